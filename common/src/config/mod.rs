@@ -1,0 +1,290 @@
+//! Typed scenario configuration, validated once.
+//!
+//! A scenario file (TOML, see `configs/`) is parsed into the raw structs of
+//! [`raw`], which deny unknown fields, and then [`resolve`]d into a [`Swarm`]: every
+//! matrix has the right shape, every number is finite, the design (Riccati gains,
+//! stress matrix, compensation terms) has been computed, and every target is
+//! reachable. Every error names the field that is wrong and the value
+//! (`formation.edges[3]: agent 12 does not exist`). Past this point nothing is
+//! re-checked: the control core trusts a `Swarm`.
+
+mod error;
+pub mod generate;
+pub mod raw;
+mod resolve;
+
+use std::path::Path;
+
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+use crate::design::{Compensation, StressDesign};
+
+pub use error::ConfigError;
+pub use resolve::resolve;
+
+/// Which protocol of the paper runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scheme {
+    /// Full state measured: protocol (2)–(3), triggers (6.1)–(6.2), laws (7.1)–(7.3).
+    State,
+    /// Only q = Cp measured: observer protocol (40), triggers (42.1)–(42.2), laws (43.1)–(43.3).
+    Output,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    Leader,
+    Follower,
+}
+
+/// One neighbour j of agent i, with the edge weight wᵢⱼ = −Ωᵢⱼ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour {
+    /// 0-based index of the neighbour.
+    pub index: usize,
+    pub weight: f64,
+    pub role: Role,
+}
+
+/// μ and ϖ of the threshold term μ·e^(−ϖt).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TriggerParams {
+    pub mu: f64,
+    pub varpi: f64,
+}
+
+/// Initial values of the adaptive parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AdaptiveInit {
+    pub gamma0: f64,
+    pub varphi0: f64,
+    pub phi0: f64,
+    pub d0: f64,
+}
+
+/// The linear system (1) and its design.
+#[derive(Debug, Clone)]
+pub struct System {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: Option<DMatrix<f64>>,
+    pub r1: DMatrix<f64>,
+    pub r2: Option<DMatrix<f64>>,
+    /// Solution of PA + AᵀP − PBBᵀP + R₁ = 0 (Theorem 1).
+    pub p_care: DMatrix<f64>,
+    /// K = −BᵀP.
+    pub k_gain: DMatrix<f64>,
+    /// Solution of QAᵀ + AQ − QCᵀCQ + R₂ = 0 (Theorem 3), output-based only.
+    pub q_care: Option<DMatrix<f64>>,
+    /// F = −QCᵀ, output-based only.
+    pub f_gain: Option<DMatrix<f64>>,
+    /// Remark 3: vᵢ from p*ᵢ.
+    pub compensation: Compensation,
+}
+
+impl System {
+    /// State dimension d.
+    pub fn dim(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Input dimension m (also the dimension of vᵢ and yᵢ).
+    pub fn inputs(&self) -> usize {
+        self.b.ncols()
+    }
+}
+
+/// Initial condition of one agent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InitialState {
+    /// p(0).
+    pub p: DVector<f64>,
+    /// z(0), the observer state (output-based scheme; zero unless configured).
+    pub z: DVector<f64>,
+}
+
+/// One target transformation (a row of Table 1).
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub description: Option<String>,
+    pub gamma: DMatrix<f64>,
+    pub b: DVector<f64>,
+    /// Γaᵢ + b for every agent (the leaders' p*ᵢ; the followers' true affine target).
+    pub targets: Vec<DVector<f64>>,
+    /// The paper's event count per agent (Tables 2 and 3), if known.
+    pub paper_events: Option<Vec<u32>>,
+}
+
+/// A stretch of a run during which one scenario's targets hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Segment {
+    /// Index into `Swarm::scenarios`.
+    pub scenario: usize,
+    /// First instant k of the segment.
+    pub start_step: usize,
+}
+
+/// What one run executes: one scenario, or a chain of them (a maneuver).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Plan {
+    pub name: String,
+    pub segments: Vec<Segment>,
+    /// Total number of instants N.
+    pub steps: usize,
+}
+
+impl Plan {
+    /// The segment in force at instant k.
+    pub fn segment_at(&self, k: usize) -> &Segment {
+        let idx = self
+            .segments
+            .iter()
+            .rposition(|s| s.start_step <= k)
+            .unwrap_or(0);
+        &self.segments[idx]
+    }
+    /// The segment that starts exactly at instant k, if any (k > 0 is a target switch).
+    pub fn switch_at(&self, k: usize) -> Option<&Segment> {
+        self.segments.iter().find(|s| s.start_step == k)
+    }
+    /// The scenario whose targets hold at the end of the run.
+    pub fn final_scenario(&self) -> usize {
+        self.segments.last().map(|s| s.scenario).unwrap_or(0)
+    }
+}
+
+/// A named sequence of scenarios.
+#[derive(Debug, Clone)]
+pub struct Maneuver {
+    pub name: String,
+    pub sequence: Vec<usize>,
+}
+
+/// A validated swarm: everything the control core and the runtime need.
+#[derive(Debug, Clone)]
+pub struct Swarm {
+    pub name: String,
+    pub description: Option<String>,
+    pub scheme: Scheme,
+    pub system: System,
+    /// Number of agents n.
+    pub n: usize,
+    pub roles: Vec<Role>,
+    /// Nominal configuration, n×d (row i is aᵢ).
+    pub nominal: DMatrix<f64>,
+    /// 0-based state components that carry positions (the stress is computed on these).
+    pub position_components: Vec<usize>,
+    /// 0-based undirected edges as given in the file.
+    pub edges: Vec<(usize, usize)>,
+    pub stress: StressDesign,
+    /// Neighbours of each agent in ascending index, with wᵢⱼ = −Ωᵢⱼ.
+    pub neighbours: Vec<Vec<Neighbour>>,
+    pub trigger_leader: TriggerParams,
+    pub trigger_follower: TriggerParams,
+    pub adaptive: AdaptiveInit,
+    pub dt: f64,
+    pub duration: f64,
+    /// Instants per scenario: N = duration / dt.
+    pub steps: usize,
+    pub initial: Vec<InitialState>,
+    pub scenarios: Vec<Scenario>,
+    pub maneuvers: Vec<Maneuver>,
+}
+
+impl Swarm {
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Swarm, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "swarm".to_owned());
+        Self::from_toml(&text, &stem)
+    }
+
+    /// Parses and validates TOML text; `default_name` is used when the file has no `name`.
+    pub fn from_toml(text: &str, default_name: &str) -> Result<Swarm, ConfigError> {
+        let raw: raw::RawConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            message: e.to_string(),
+        })?;
+        resolve(raw, default_name)
+    }
+
+    pub fn role(&self, i: usize) -> Role {
+        self.roles[i]
+    }
+
+    pub fn leaders(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.n).filter(|&i| self.roles[i] == Role::Leader)
+    }
+
+    pub fn followers(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.n).filter(|&i| self.roles[i] == Role::Follower)
+    }
+
+    pub fn scenario_index(&self, name: &str) -> Option<usize> {
+        self.scenarios.iter().position(|s| s.name == name)
+    }
+
+    /// Turns a `--scenario` selector into run plans:
+    /// `all` runs every scenario on its own; a maneuver name or a comma-separated
+    /// list (`nominal,rotation,scale-up`) runs one chained plan, each segment lasting
+    /// `simulation.duration`; a single name runs that scenario.
+    pub fn plans(&self, selector: &str) -> Result<Vec<Plan>, ConfigError> {
+        let selector = selector.trim();
+        if selector == "all" {
+            return Ok((0..self.scenarios.len())
+                .map(|i| self.chain_plan(self.scenarios[i].name.clone(), &[i]))
+                .collect());
+        }
+        if let Some(m) = self.maneuvers.iter().find(|m| m.name == selector) {
+            return Ok(vec![self.chain_plan(m.name.clone(), &m.sequence)]);
+        }
+        let mut seq = Vec::new();
+        for name in selector.split(',').map(str::trim) {
+            let idx = self.scenario_index(name).ok_or_else(|| ConfigError::Invalid {
+                field: "--scenario".to_owned(),
+                message: format!(
+                    "no scenario or maneuver named {name:?} (known: {})",
+                    self.known_names().join(", ")
+                ),
+            })?;
+            seq.push(idx);
+        }
+        let name = seq
+            .iter()
+            .map(|&i| self.scenarios[i].name.as_str())
+            .collect::<Vec<_>>()
+            .join("+");
+        Ok(vec![self.chain_plan(name, &seq)])
+    }
+
+    fn known_names(&self) -> Vec<String> {
+        let mut names = vec!["all".to_owned()];
+        names.extend(self.scenarios.iter().map(|s| s.name.clone()));
+        names.extend(self.maneuvers.iter().map(|m| m.name.clone()));
+        names
+    }
+
+    fn chain_plan(&self, name: String, sequence: &[usize]) -> Plan {
+        let segments = sequence
+            .iter()
+            .enumerate()
+            .map(|(j, &scenario)| Segment {
+                scenario,
+                start_step: j * self.steps,
+            })
+            .collect();
+        Plan {
+            name,
+            segments,
+            steps: self.steps * sequence.len(),
+        }
+    }
+}

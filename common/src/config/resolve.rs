@@ -1,0 +1,589 @@
+//! Validation: raw TOML structs in, a [`Swarm`] out, or the first error with its field.
+
+use std::collections::HashSet;
+
+use nalgebra::{DMatrix, DVector};
+use rand::distributions::{Distribution, Uniform};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::raw::{RawConfig, RawMatrix, RawTriggerParams};
+use super::{
+    AdaptiveInit, ConfigError, InitialState, Maneuver, Neighbour, Role, Scenario, Scheme, Swarm,
+    System, TriggerParams,
+};
+use crate::design::{self, stress, Compensation};
+
+type Result<T> = std::result::Result<T, ConfigError>;
+
+/// Default range of the random initial state components (Case 1 and 2 of the paper:
+/// "the initial states are chosen randomly").
+const DEFAULT_RANGE: (f64, f64) = (-5.0, 5.0);
+const DEFAULT_SEED: u64 = 1;
+
+/// Validates a raw configuration into a [`Swarm`].
+pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
+    let name = raw.name.clone().unwrap_or_else(|| default_name.to_owned());
+    let system = resolve_system(&raw)?;
+    let d = system.dim();
+    let scheme = if system.c.is_some() {
+        Scheme::Output
+    } else {
+        Scheme::State
+    };
+
+    // --- formation -------------------------------------------------------------
+    let nominal = matrix("formation.nominal", &raw.formation.nominal, None, Some(d))?;
+    let n = nominal.nrows();
+    if n < 2 {
+        return Err(ConfigError::invalid(
+            "formation.nominal",
+            format!("a formation needs at least 2 agents, found {n}"),
+        ));
+    }
+    let roles = resolve_leaders(&raw.formation.leaders, n)?;
+    let edges = resolve_edges(&raw.formation.edges, n)?;
+    let position_components = resolve_position_components(&raw, &nominal)?;
+    let leaders: Vec<usize> = (0..n).filter(|&i| roles[i] == Role::Leader).collect();
+    let positions = nominal.select_columns(position_components.iter());
+
+    stress::check_leaders_span(&positions, &leaders)
+        .map_err(|e| ConfigError::invalid("formation.leaders", e.to_string()))?;
+    let stress = match &raw.formation.stress {
+        Some(rows) => {
+            let omega = matrix("formation.stress", rows, Some(n), Some(n))?;
+            stress::check_stress(&omega, &positions, &edges, &leaders)
+                .map_err(|e| stress_error("formation.stress", e))?
+        }
+        None => stress::design_stress(&positions, &edges, &leaders)
+            .map_err(|e| stress_error("formation.edges", e))?,
+    };
+    let neighbours = neighbours_of(&stress.omega, &edges, &roles);
+
+    // --- trigger, adaptive, simulation -----------------------------------------
+    let trigger_leader = trigger_params("trigger.leader", &raw.trigger.leader)?;
+    let trigger_follower = trigger_params("trigger.follower", &raw.trigger.follower)?;
+    let adaptive = resolve_adaptive(&raw)?;
+    let dt = positive("simulation.dt", raw.simulation.dt)?;
+    let duration = positive("simulation.duration", raw.simulation.duration)?;
+    let steps_f = duration / dt;
+    let steps = steps_f.round();
+    if (steps - steps_f).abs() > 1e-6 * steps_f.max(1.0) || steps < 1.0 || steps > 1e9 {
+        return Err(ConfigError::invalid(
+            "simulation.duration",
+            format!("{duration} s is not a whole number (≥ 1) of steps of dt = {dt} s"),
+        ));
+    }
+    let steps = steps as usize;
+    let initial = resolve_initial(&raw, n, d)?;
+
+    // --- scenarios and maneuvers -------------------------------------------------
+    let scenarios = resolve_scenarios(&raw, &nominal, &roles, &system.compensation)?;
+    let maneuvers = resolve_maneuvers(&raw, &scenarios)?;
+
+    Ok(Swarm {
+        name,
+        description: raw.description.clone(),
+        scheme,
+        system,
+        n,
+        roles,
+        nominal,
+        position_components,
+        edges,
+        stress,
+        neighbours,
+        trigger_leader,
+        trigger_follower,
+        adaptive,
+        dt,
+        duration,
+        steps,
+        initial,
+        scenarios,
+        maneuvers,
+    })
+}
+
+fn resolve_system(raw: &RawConfig) -> Result<System> {
+    let s = &raw.system;
+    let a = matrix("system.A", &s.a, None, None)?;
+    let d = a.nrows();
+    if a.ncols() != d {
+        return Err(ConfigError::invalid(
+            "system.A",
+            format!("must be square, found {}×{}", a.nrows(), a.ncols()),
+        ));
+    }
+    let b = matrix("system.B", &s.b, Some(d), None)?;
+    let r1 = matrix("system.R1", &s.r1, Some(d), Some(d))?;
+    let (p_care, k_gain) = design::state_feedback(&a, &b, &r1).map_err(|e| {
+        let field = match e {
+            design::RiccatiError::NotSymmetricPositiveDefinite { .. } => "system.R1",
+            _ => "system.B",
+        };
+        ConfigError::invalid(field, e.to_string())
+    })?;
+    let (c, r2, q_care, f_gain) = match (&s.c, &s.r2) {
+        (None, None) => (None, None, None, None),
+        (None, Some(_)) => {
+            return Err(ConfigError::invalid(
+                "system.R2",
+                "R2 weighs the observer, which runs only when C is given",
+            ))
+        }
+        (Some(_), None) => {
+            return Err(ConfigError::invalid(
+                "system.R2",
+                "missing: the output-based scheme (C given) needs the observer weight R2",
+            ))
+        }
+        (Some(c), Some(r2)) => {
+            let c = matrix("system.C", c, None, Some(d))?;
+            let r2 = matrix("system.R2", r2, Some(d), Some(d))?;
+            let (q, f) = design::observer_gain(&a, &c, &r2).map_err(|e| {
+                let field = match e {
+                    design::RiccatiError::NotSymmetricPositiveDefinite { .. } => "system.R2",
+                    _ => "system.C",
+                };
+                ConfigError::invalid(field, e.to_string())
+            })?;
+            (Some(c), Some(r2), Some(q), Some(f))
+        }
+    };
+    let compensation = Compensation::new(&a, &b, &k_gain)
+        .map_err(|e| ConfigError::invalid("system.B", e.to_string()))?;
+    Ok(System {
+        a,
+        b,
+        c,
+        r1,
+        r2,
+        p_care,
+        k_gain,
+        q_care,
+        f_gain,
+        compensation,
+    })
+}
+
+/// A TOML list of rows as a matrix, with optional required row/column counts.
+fn matrix(
+    field: &str,
+    rows: &RawMatrix,
+    nrows: Option<usize>,
+    ncols: Option<usize>,
+) -> Result<DMatrix<f64>> {
+    if rows.is_empty() {
+        return Err(ConfigError::invalid(field, "must have at least one row"));
+    }
+    let width = rows[0].len();
+    if width == 0 {
+        return Err(ConfigError::invalid(
+            format!("{field}[0]"),
+            "a row must not be empty",
+        ));
+    }
+    for (i, row) in rows.iter().enumerate() {
+        if row.len() != width {
+            return Err(ConfigError::invalid(
+                format!("{field}[{i}]"),
+                format!("has {} entries but row 0 has {width}", row.len()),
+            ));
+        }
+        for (j, x) in row.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(ConfigError::invalid(
+                    format!("{field}[{i}][{j}]"),
+                    format!("{x} is not a finite number"),
+                ));
+            }
+        }
+    }
+    if let Some(r) = nrows {
+        if rows.len() != r {
+            return Err(ConfigError::invalid(
+                field,
+                format!("must have {r} rows, found {}", rows.len()),
+            ));
+        }
+    }
+    if let Some(c) = ncols {
+        if width != c {
+            return Err(ConfigError::invalid(
+                field,
+                format!("must have {c} columns, found {width}"),
+            ));
+        }
+    }
+    Ok(DMatrix::from_fn(rows.len(), width, |i, j| rows[i][j]))
+}
+
+fn vector(field: &str, xs: &[f64], len: usize) -> Result<DVector<f64>> {
+    if xs.len() != len {
+        return Err(ConfigError::invalid(
+            field,
+            format!("must have {len} entries, found {}", xs.len()),
+        ));
+    }
+    for (i, x) in xs.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ConfigError::invalid(
+                format!("{field}[{i}]"),
+                format!("{x} is not a finite number"),
+            ));
+        }
+    }
+    Ok(DVector::from_column_slice(xs))
+}
+
+fn positive(field: &str, x: f64) -> Result<f64> {
+    if !x.is_finite() {
+        return Err(ConfigError::invalid(
+            field,
+            format!("{x} is not a finite number"),
+        ));
+    }
+    if x <= 0.0 {
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be > 0, found {x}"),
+        ));
+    }
+    Ok(x)
+}
+
+/// A 1-based agent id from the file, as a 0-based index.
+fn agent_index(field: &str, id: i64, n: usize) -> Result<usize> {
+    if id < 1 || id as u64 > n as u64 {
+        return Err(ConfigError::invalid(
+            field,
+            format!("agent {id} does not exist (agents are 1..={n})"),
+        ));
+    }
+    Ok((id - 1) as usize)
+}
+
+fn resolve_leaders(ids: &[i64], n: usize) -> Result<Vec<Role>> {
+    let mut roles = vec![Role::Follower; n];
+    for (k, &id) in ids.iter().enumerate() {
+        let field = format!("formation.leaders[{k}]");
+        let i = agent_index(&field, id, n)?;
+        if roles[i] == Role::Leader {
+            return Err(ConfigError::invalid(
+                field,
+                format!("agent {id} is listed twice"),
+            ));
+        }
+        roles[i] = Role::Leader;
+    }
+    if ids.is_empty() {
+        return Err(ConfigError::invalid(
+            "formation.leaders",
+            "no leaders: Assumption 1 needs leaders that affinely span the space",
+        ));
+    }
+    if ids.len() == n {
+        return Err(ConfigError::invalid(
+            "formation.leaders",
+            "every agent is a leader: at least one follower is needed",
+        ));
+    }
+    Ok(roles)
+}
+
+fn resolve_edges(raw: &[Vec<i64>], n: usize) -> Result<Vec<(usize, usize)>> {
+    let mut seen = HashSet::new();
+    let mut edges = Vec::with_capacity(raw.len());
+    for (k, pair) in raw.iter().enumerate() {
+        let field = format!("formation.edges[{k}]");
+        if pair.len() != 2 {
+            return Err(ConfigError::invalid(
+                field,
+                format!("an edge is a pair [i, j], found {} entries", pair.len()),
+            ));
+        }
+        let i = agent_index(&field, pair[0], n)?;
+        let j = agent_index(&field, pair[1], n)?;
+        if i == j {
+            return Err(ConfigError::invalid(
+                field,
+                format!("self-loop on agent {}", pair[0]),
+            ));
+        }
+        if !seen.insert((i.min(j), i.max(j))) {
+            return Err(ConfigError::invalid(
+                field,
+                format!("edge ({}, {}) is listed twice", pair[0], pair[1]),
+            ));
+        }
+        edges.push((i, j));
+    }
+    if edges.is_empty() {
+        return Err(ConfigError::invalid("formation.edges", "the graph has no edges"));
+    }
+    Ok(edges)
+}
+
+fn resolve_position_components(raw: &RawConfig, nominal: &DMatrix<f64>) -> Result<Vec<usize>> {
+    let d = nominal.ncols();
+    let comps: Vec<usize> = match &raw.formation.position_components {
+        Some(list) => {
+            let mut out = Vec::new();
+            for (k, &c) in list.iter().enumerate() {
+                let field = format!("formation.position_components[{k}]");
+                if c < 0 || c as u64 >= d as u64 {
+                    return Err(ConfigError::invalid(
+                        field,
+                        format!("component {c} does not exist (0..{d})"),
+                    ));
+                }
+                if out.contains(&(c as usize)) {
+                    return Err(ConfigError::invalid(field, format!("component {c} is listed twice")));
+                }
+                out.push(c as usize);
+            }
+            out.sort_unstable();
+            out
+        }
+        None => (0..d)
+            .filter(|&j| nominal.column(j).iter().any(|x| *x != 0.0))
+            .collect(),
+    };
+    if comps.is_empty() {
+        return Err(ConfigError::invalid(
+            "formation.nominal",
+            "every component of the nominal configuration is zero",
+        ));
+    }
+    Ok(comps)
+}
+
+/// Neighbour lists in ascending index with wᵢⱼ = −Ωᵢⱼ (the paper's Section II-A).
+fn neighbours_of(omega: &DMatrix<f64>, edges: &[(usize, usize)], roles: &[Role]) -> Vec<Vec<Neighbour>> {
+    let n = roles.len();
+    let mut lists: Vec<Vec<Neighbour>> = vec![Vec::new(); n];
+    for &(i, j) in edges {
+        lists[i].push(Neighbour {
+            index: j,
+            weight: -omega[(i, j)],
+            role: roles[j],
+        });
+        lists[j].push(Neighbour {
+            index: i,
+            weight: -omega[(j, i)],
+            role: roles[i],
+        });
+    }
+    for list in &mut lists {
+        list.sort_by_key(|nb| nb.index);
+    }
+    lists
+}
+
+fn stress_error(field: &str, e: stress::StressError) -> ConfigError {
+    ConfigError::invalid(field, e.to_string())
+}
+
+fn trigger_params(field: &str, raw: &RawTriggerParams) -> Result<TriggerParams> {
+    Ok(TriggerParams {
+        mu: positive(&format!("{field}.mu"), raw.mu)?,
+        varpi: positive(&format!("{field}.varpi"), raw.varpi)?,
+    })
+}
+
+fn resolve_adaptive(raw: &RawConfig) -> Result<AdaptiveInit> {
+    let a = &raw.adaptive;
+    let d0 = positive("adaptive.d0", a.d0)?;
+    if d0 <= 1.0 {
+        return Err(ConfigError::invalid(
+            "adaptive.d0",
+            format!("dᵢ(0) must be > 1 (eq. (3)), found {d0}"),
+        ));
+    }
+    Ok(AdaptiveInit {
+        gamma0: positive("adaptive.gamma0", a.gamma0)?,
+        varphi0: positive("adaptive.varphi0", a.varphi0)?,
+        phi0: positive("adaptive.phi0", a.phi0)?,
+        d0,
+    })
+}
+
+fn resolve_initial(raw: &RawConfig, n: usize, d: usize) -> Result<Vec<InitialState>> {
+    let init = raw.initial.clone().unwrap_or(super::raw::RawInitial {
+        seed: None,
+        range: None,
+        states: None,
+        observer: None,
+    });
+    let states = match &init.states {
+        Some(rows) => matrix("initial.states", rows, Some(n), Some(d))?,
+        None => {
+            let (lo, hi) = match &init.range {
+                None => DEFAULT_RANGE,
+                Some(r) => {
+                    let v = vector("initial.range", r, 2)?;
+                    if v[0] >= v[1] {
+                        return Err(ConfigError::invalid(
+                            "initial.range",
+                            format!("low must be below high, found [{}, {}]", v[0], v[1]),
+                        ));
+                    }
+                    (v[0], v[1])
+                }
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(init.seed.unwrap_or(DEFAULT_SEED));
+            let dist = Uniform::new(lo, hi);
+            // Row-major draw: agent 1's components first, then agent 2's, ...
+            let mut m = DMatrix::zeros(n, d);
+            for i in 0..n {
+                for j in 0..d {
+                    m[(i, j)] = dist.sample(&mut rng);
+                }
+            }
+            m
+        }
+    };
+    let observer = match &init.observer {
+        Some(rows) => matrix("initial.observer", rows, Some(n), Some(d))?,
+        None => DMatrix::zeros(n, d),
+    };
+    Ok((0..n)
+        .map(|i| InitialState {
+            p: states.row(i).transpose(),
+            z: observer.row(i).transpose(),
+        })
+        .collect())
+}
+
+fn resolve_scenarios(
+    raw: &RawConfig,
+    nominal: &DMatrix<f64>,
+    roles: &[Role],
+    compensation: &Compensation,
+) -> Result<Vec<Scenario>> {
+    let d = nominal.ncols();
+    let n = nominal.nrows();
+    if raw.scenarios.is_empty() {
+        return Err(ConfigError::invalid(
+            "scenario",
+            "at least one [[scenario]] (a target transformation Γ, b) is needed",
+        ));
+    }
+    let mut names = HashSet::new();
+    let mut out = Vec::with_capacity(raw.scenarios.len());
+    for (k, s) in raw.scenarios.iter().enumerate() {
+        let owner = format!("scenario[{k}]");
+        if s.name.trim().is_empty() || s.name.contains(',') || s.name == "all" {
+            return Err(ConfigError::invalid(
+                format!("{owner}.name"),
+                format!("{:?} is not a usable name (non-empty, no commas, not \"all\")", s.name),
+            ));
+        }
+        if !names.insert(s.name.clone()) {
+            return Err(ConfigError::invalid(
+                format!("{owner}.name"),
+                format!("scenario {:?} is defined twice", s.name),
+            ));
+        }
+        let owner = format!("scenario[{k}] ({})", s.name);
+        let gamma = matrix(&format!("{owner}.Gamma"), &s.gamma, Some(d), Some(d))?;
+        let b = vector(&format!("{owner}.b"), &s.b, d)?;
+        let targets: Vec<DVector<f64>> = (0..n)
+            .map(|i| &gamma * nominal.row(i).transpose() + &b)
+            .collect();
+        for i in 0..n {
+            if roles[i] == Role::Leader {
+                compensation.v_for(&targets[i]).map_err(|e| {
+                    ConfigError::invalid(
+                        owner.clone(),
+                        format!(
+                            "leader {}: target p* = {} cannot be held: {e}",
+                            i + 1,
+                            fmt_vec(&targets[i])
+                        ),
+                    )
+                })?;
+            }
+        }
+        let paper_events = match &s.paper_events {
+            None => None,
+            Some(list) => {
+                let field = format!("{owner}.paper_events");
+                if list.len() != n {
+                    return Err(ConfigError::invalid(
+                        field,
+                        format!("must list one count per agent ({n}), found {}", list.len()),
+                    ));
+                }
+                let mut counts = Vec::with_capacity(n);
+                for (i, &c) in list.iter().enumerate() {
+                    if c < 0 || c > u32::MAX as i64 {
+                        return Err(ConfigError::invalid(
+                            format!("{field}[{i}]"),
+                            format!("{c} is not an event count"),
+                        ));
+                    }
+                    counts.push(c as u32);
+                }
+                Some(counts)
+            }
+        };
+        out.push(Scenario {
+            name: s.name.clone(),
+            description: s.description.clone(),
+            gamma,
+            b,
+            targets,
+            paper_events,
+        });
+    }
+    Ok(out)
+}
+
+fn resolve_maneuvers(raw: &RawConfig, scenarios: &[Scenario]) -> Result<Vec<Maneuver>> {
+    let mut out: Vec<Maneuver> = Vec::new();
+    for (k, m) in raw.maneuvers.iter().enumerate() {
+        let owner = format!("maneuver[{k}]");
+        if m.name.trim().is_empty()
+            || m.name.contains(',')
+            || m.name == "all"
+            || scenarios.iter().any(|s| s.name == m.name)
+            || out.iter().any(|o| o.name == m.name)
+        {
+            return Err(ConfigError::invalid(
+                format!("{owner}.name"),
+                format!(
+                    "{:?} must be non-empty, without commas, not \"all\" and unlike any scenario or other maneuver",
+                    m.name
+                ),
+            ));
+        }
+        if m.sequence.is_empty() {
+            return Err(ConfigError::invalid(
+                format!("{owner}.sequence"),
+                "must name at least one scenario",
+            ));
+        }
+        let mut seq = Vec::with_capacity(m.sequence.len());
+        for (j, name) in m.sequence.iter().enumerate() {
+            let idx = scenarios.iter().position(|s| &s.name == name).ok_or_else(|| {
+                ConfigError::invalid(
+                    format!("{owner}.sequence[{j}]"),
+                    format!("no scenario named {name:?}"),
+                )
+            })?;
+            seq.push(idx);
+        }
+        out.push(Maneuver {
+            name: m.name.clone(),
+            sequence: seq,
+        });
+    }
+    Ok(out)
+}
+
+pub(crate) fn fmt_vec(v: &DVector<f64>) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+    format!("[{}]", parts.join(", "))
+}

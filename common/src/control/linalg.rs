@@ -1,0 +1,71 @@
+//! Tiny dense kernels with a fixed summation order.
+//!
+//! The core spells its matrix–vector products out so that the order of every
+//! floating-point addition is fixed by this file alone: the simulator and the agent
+//! process then agree to the bit.
+
+use nalgebra::{DMatrix, DVector};
+
+/// out += m · x, summing over columns in ascending order for each row.
+pub(crate) fn matvec_add(out: &mut DVector<f64>, m: &DMatrix<f64>, x: &DVector<f64>) {
+    for r in 0..m.nrows() {
+        let mut s = 0.0;
+        for c in 0..m.ncols() {
+            s += m[(r, c)] * x[c];
+        }
+        out[r] += s;
+    }
+}
+
+/// m · x.
+pub(crate) fn matvec(m: &DMatrix<f64>, x: &DVector<f64>) -> DVector<f64> {
+    let mut out = DVector::zeros(m.nrows());
+    matvec_add(&mut out, m, x);
+    out
+}
+
+/// x ← x + dt · dx.
+pub(crate) fn euler(x: &mut DVector<f64>, dt: f64, dx: &DVector<f64>) {
+    for i in 0..x.len() {
+        x[i] += dt * dx[i];
+    }
+}
+
+/// ‖x‖².
+pub(crate) fn norm2(x: &DVector<f64>) -> f64 {
+    let mut s = 0.0;
+    for v in x.iter() {
+        s += v * v;
+    }
+    s
+}
+
+/// The plant and observer derivatives shared by leaders and followers:
+/// ṗ = Ap + Bu (1) and, output-based, ż = Az + Bu + F(Cz − Cp) (40).
+pub(crate) fn plant_derivatives(
+    spec: &super::AgentSpec,
+    p: &DVector<f64>,
+    z: &DVector<f64>,
+    u: &DVector<f64>,
+) -> (DVector<f64>, Option<DVector<f64>>) {
+    let mut bu = matvec(&spec.b, u);
+    let mut dp = matvec(&spec.a, p);
+    for i in 0..dp.len() {
+        dp[i] += bu[i];
+    }
+    let dz = match (&spec.c, &spec.f_gain) {
+        (Some(c), Some(f)) => {
+            // Cz − q with q = Cp.
+            let mut innov = matvec(c, z);
+            let q = matvec(c, p);
+            for i in 0..innov.len() {
+                innov[i] -= q[i];
+            }
+            matvec_add(&mut bu, &spec.a, z);
+            matvec_add(&mut bu, f, &innov);
+            Some(bu)
+        }
+        _ => None,
+    };
+    (dp, dz)
+}

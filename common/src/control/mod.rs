@@ -1,0 +1,239 @@
+//! The control core: one agent's dynamics, controller, adaptive laws and triggering
+//! function, advanced one instant at a time.
+//!
+//! No clock, no async, no network: the caller passes the time, the agent's own last
+//! broadcast sample and its neighbours' last samples (in ascending neighbour id, the
+//! order of `Swarm::neighbours`). The in-process simulator and the agent process
+//! call exactly these functions, so both give the same bits.
+//!
+//! One instant tₖ, as every mode of the project runs it:
+//! 1. [`Agent::trigger_value`] with the samples broadcast before tₖ; `> 0` is an event;
+//! 2. on an event, [`Agent::sample`] is the new broadcast;
+//! 3. [`Agent::advance`] with the samples including those of tₖ: one forward-Euler
+//!    step of every state of the agent.
+
+mod follower;
+mod leader;
+mod linalg;
+
+use nalgebra::DVector;
+
+use crate::config::{Neighbour, Role, Scheme, Swarm, TriggerParams};
+use crate::design::CompensationError;
+
+pub use follower::FollowerState;
+pub use leader::LeaderState;
+
+/// What an agent broadcasts at its events.
+///
+/// `state` is p̂ᵢ (state-based) or ẑᵢ (output-based), length d; `comp` is the
+/// leader's compensation vᵢ or the follower's estimate ŷᵢ, length m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub state: DVector<f64>,
+    pub comp: DVector<f64>,
+}
+
+/// The constant part of an agent: its matrices, gains and neighbours.
+#[derive(Debug, Clone)]
+pub struct AgentSpec {
+    /// 0-based index (the paper's id minus one).
+    pub index: usize,
+    pub role: Role,
+    pub scheme: Scheme,
+    pub neighbours: Vec<Neighbour>,
+    pub trigger: TriggerParams,
+    pub a: nalgebra::DMatrix<f64>,
+    pub b: nalgebra::DMatrix<f64>,
+    pub k_gain: nalgebra::DMatrix<f64>,
+    /// C and F of the observer (output-based scheme only).
+    pub c: Option<nalgebra::DMatrix<f64>>,
+    pub f_gain: Option<nalgebra::DMatrix<f64>>,
+    pub compensation: crate::design::Compensation,
+}
+
+impl AgentSpec {
+    pub fn dim(&self) -> usize {
+        self.a.nrows()
+    }
+    pub fn inputs(&self) -> usize {
+        self.b.ncols()
+    }
+}
+
+/// The evolving part of an agent.
+#[derive(Debug, Clone)]
+pub enum AgentState {
+    Leader(LeaderState),
+    Follower(FollowerState),
+}
+
+/// One agent of the swarm, advanced by the caller one instant at a time.
+#[derive(Debug, Clone)]
+pub struct Agent {
+    pub spec: AgentSpec,
+    pub state: AgentState,
+}
+
+impl Agent {
+    /// Agent `index` (0-based) of `swarm`, at its initial state. A leader starts
+    /// without a target: call [`Agent::set_target`] before the first instant.
+    pub fn new(swarm: &Swarm, index: usize) -> Agent {
+        let sys = &swarm.system;
+        let spec = AgentSpec {
+            index,
+            role: swarm.roles[index],
+            scheme: swarm.scheme,
+            neighbours: swarm.neighbours[index].clone(),
+            trigger: match swarm.roles[index] {
+                Role::Leader => swarm.trigger_leader,
+                Role::Follower => swarm.trigger_follower,
+            },
+            a: sys.a.clone(),
+            b: sys.b.clone(),
+            k_gain: sys.k_gain.clone(),
+            c: sys.c.clone(),
+            f_gain: sys.f_gain.clone(),
+            compensation: sys.compensation.clone(),
+        };
+        let init = &swarm.initial[index];
+        let m = sys.inputs();
+        let state = match spec.role {
+            Role::Leader => AgentState::Leader(LeaderState::new(
+                init.p.clone(),
+                init.z.clone(),
+                swarm.adaptive.gamma0,
+                m,
+            )),
+            Role::Follower => AgentState::Follower(FollowerState::new(
+                init.p.clone(),
+                init.z.clone(),
+                DVector::zeros(m),
+                &swarm.adaptive,
+            )),
+        };
+        Agent { spec, state }
+    }
+
+    pub fn role(&self) -> Role {
+        self.spec.role
+    }
+
+    /// Gives a leader its target p*ᵢ and computes vᵢ from it (Remark 3).
+    /// Followers ignore targets: they learn the formation from their neighbours.
+    pub fn set_target(&mut self, target: &DVector<f64>) -> Result<(), CompensationError> {
+        if let AgentState::Leader(l) = &mut self.state {
+            l.v = self.spec.compensation.v_for(target)?;
+            l.target = Some(target.clone());
+        }
+        Ok(())
+    }
+
+    /// The leader's current target, if it is a leader with one.
+    pub fn target(&self) -> Option<&DVector<f64>> {
+        match &self.state {
+            AgentState::Leader(l) => l.target.as_ref(),
+            AgentState::Follower(_) => None,
+        }
+    }
+
+    /// The true state pᵢ.
+    pub fn p(&self) -> &DVector<f64> {
+        match &self.state {
+            AgentState::Leader(l) => &l.p,
+            AgentState::Follower(f) => &f.p,
+        }
+    }
+
+    /// The observer state zᵢ (equal to its initial value in the state-based scheme).
+    pub fn z(&self) -> &DVector<f64> {
+        match &self.state {
+            AgentState::Leader(l) => &l.z,
+            AgentState::Follower(f) => &f.z,
+        }
+    }
+
+    /// What this agent would broadcast now: (pᵢ or zᵢ, vᵢ or yᵢ).
+    pub fn sample(&self) -> Sample {
+        let measured = match self.spec.scheme {
+            Scheme::State => self.p(),
+            Scheme::Output => self.z(),
+        };
+        let comp = match &self.state {
+            AgentState::Leader(l) => &l.v,
+            AgentState::Follower(f) => &f.y,
+        };
+        Sample {
+            state: measured.clone(),
+            comp: comp.clone(),
+        }
+    }
+
+    /// The triggering function fᵢ(t): (6.1)/(6.2) state-based, (42.1)/(42.2)
+    /// output-based. `own` is this agent's last broadcast sample, `neighbours` its
+    /// neighbours' last samples in the order of `spec.neighbours`. An event is
+    /// `trigger_value(..) > 0`.
+    pub fn trigger_value(&self, t: f64, own: &Sample, neighbours: &[&Sample]) -> f64 {
+        debug_assert_eq!(neighbours.len(), self.spec.neighbours.len());
+        match &self.state {
+            AgentState::Leader(l) => l.trigger_value(&self.spec, t, own),
+            AgentState::Follower(f) => f.trigger_value(&self.spec, t, own, neighbours),
+        }
+    }
+
+    /// One forward-Euler step of length `dt` of every state of the agent, with the
+    /// samples in force right after this instant's events.
+    pub fn advance(&mut self, dt: f64, own: &Sample, neighbours: &[&Sample]) {
+        debug_assert_eq!(neighbours.len(), self.spec.neighbours.len());
+        let spec = &self.spec;
+        match &mut self.state {
+            AgentState::Leader(l) => l.advance(spec, dt, own),
+            AgentState::Follower(f) => f.advance(spec, dt, own, neighbours),
+        }
+    }
+
+    /// The adaptive parameters, for reports and traces.
+    pub fn adaptive(&self) -> Adaptive {
+        match &self.state {
+            AgentState::Leader(l) => Adaptive {
+                gamma: Some(l.gamma),
+                varphi: None,
+                phi: None,
+                d: None,
+            },
+            AgentState::Follower(f) => Adaptive {
+                gamma: None,
+                varphi: Some(f.varphi),
+                phi: Some(f.phi),
+                d: Some(f.d),
+            },
+        }
+    }
+
+    /// The compensation estimate yᵢ of a follower (None for leaders).
+    pub fn y(&self) -> Option<&DVector<f64>> {
+        match &self.state {
+            AgentState::Leader(_) => None,
+            AgentState::Follower(f) => Some(&f.y),
+        }
+    }
+}
+
+/// The adaptive parameters of one agent: γ for leaders; φ, ϕ, d for followers.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Adaptive {
+    pub gamma: Option<f64>,
+    pub varphi: Option<f64>,
+    pub phi: Option<f64>,
+    pub d: Option<f64>,
+}
+
+/// ‖x − y‖² summed in index order.
+pub(crate) fn dist2(x: &DVector<f64>, y: &DVector<f64>) -> f64 {
+    let mut s = 0.0;
+    for i in 0..x.len() {
+        let e = x[i] - y[i];
+        s += e * e;
+    }
+    s
+}

@@ -1,0 +1,128 @@
+//! Every Zenoh key expression of the project, built in this one place.
+//!
+//! Layout, for a run id `<run>` and a 1-based agent id `<id>`:
+//! - `affine/<run>/agent/<id>/sample`   an agent's samples, published only at its events;
+//! - `affine/<run>/agent/<id>/status`   an agent's status messages to the coordinator;
+//! - `affine/<run>/ctl`                 the coordinator's broadcast control (start, step, stop);
+//! - `affine/<run>/ctl/agent/<id>`      control addressed to one agent (its target);
+//! - `affine/<run>/alive/agent/<id>`    an agent's liveliness token (its "ready");
+//! - `affine/<run>/alive/coordinator`   the coordinator's liveliness token.
+//!
+//! Plain strings: this module does not depend on zenoh.
+
+/// Root of every key of the project.
+pub const ROOT: &str = "affine";
+
+/// Keys of one run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunKeys {
+    run: String,
+}
+
+impl RunKeys {
+    /// `run` must be a single key chunk: non-empty, without `/`, `*`, `$`, `?`, `#`.
+    pub fn new(run: &str) -> Result<RunKeys, String> {
+        if run.is_empty()
+            || run
+                .chars()
+                .any(|c| matches!(c, '/' | '*' | '$' | '?' | '#') || c.is_whitespace())
+        {
+            return Err(format!(
+                "run id {run:?} must be non-empty and contain no '/', '*', '$', '?', '#' or spaces"
+            ));
+        }
+        Ok(RunKeys { run: run.to_owned() })
+    }
+
+    pub fn run(&self) -> &str {
+        &self.run
+    }
+
+    pub fn sample(&self, id: usize) -> String {
+        format!("{ROOT}/{}/agent/{id}/sample", self.run)
+    }
+
+    pub fn status(&self, id: usize) -> String {
+        format!("{ROOT}/{}/agent/{id}/status", self.run)
+    }
+
+    /// Everything the agents publish: samples and status.
+    pub fn all_agents(&self) -> String {
+        format!("{ROOT}/{}/agent/**", self.run)
+    }
+
+    /// All sample keys.
+    pub fn all_samples(&self) -> String {
+        format!("{ROOT}/{}/agent/*/sample", self.run)
+    }
+
+    pub fn control(&self) -> String {
+        format!("{ROOT}/{}/ctl", self.run)
+    }
+
+    pub fn control_for(&self, id: usize) -> String {
+        format!("{ROOT}/{}/ctl/agent/{id}", self.run)
+    }
+
+    pub fn alive_agent(&self, id: usize) -> String {
+        format!("{ROOT}/{}/alive/agent/{id}", self.run)
+    }
+
+    pub fn alive_agents(&self) -> String {
+        format!("{ROOT}/{}/alive/agent/*", self.run)
+    }
+
+    pub fn alive_coordinator(&self) -> String {
+        format!("{ROOT}/{}/alive/coordinator", self.run)
+    }
+
+    /// Liveliness of every run's coordinator (for `monitor` discovery).
+    pub fn any_coordinator() -> String {
+        format!("{ROOT}/*/alive/coordinator")
+    }
+}
+
+/// Parses `affine/<run>/agent/<id>/<kind>` into (id, kind).
+pub fn parse_agent_key(key: &str) -> Option<(String, usize, String)> {
+    let mut parts = key.split('/');
+    if parts.next()? != ROOT {
+        return None;
+    }
+    let run = parts.next()?.to_owned();
+    if parts.next()? != "agent" {
+        return None;
+    }
+    let id: usize = parts.next()?.parse().ok()?;
+    let kind = parts.next()?.to_owned();
+    if parts.next().is_some() || id == 0 {
+        return None;
+    }
+    Some((run, id, kind))
+}
+
+/// Parses `affine/<run>/alive/agent/<id>` into the id.
+pub fn parse_alive_agent(key: &str) -> Option<usize> {
+    let rest = key.rsplit_once("/alive/agent/")?.1;
+    let id: usize = rest.parse().ok()?;
+    (id > 0).then_some(id)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_round_trip() {
+        let k = RunKeys::new("r1").unwrap();
+        assert_eq!(k.sample(3), "affine/r1/agent/3/sample");
+        assert_eq!(
+            parse_agent_key(&k.sample(3)),
+            Some(("r1".into(), 3, "sample".into()))
+        );
+        assert_eq!(parse_alive_agent(&k.alive_agent(12)), Some(12));
+        assert_eq!(parse_agent_key("affine/r1/agent/0/sample"), None);
+        assert_eq!(parse_agent_key("affine/r1/agent/x/sample"), None);
+        assert!(RunKeys::new("a/b").is_err());
+        assert!(RunKeys::new("").is_err());
+    }
+}

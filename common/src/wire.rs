@@ -1,0 +1,321 @@
+//! The wire: every message that crosses Zenoh, and its codec, in this one module.
+//!
+//! Call sites use [`encode`] and the `decode_*` functions and never name the codec
+//! (bincode 2, standard configuration, behind a size limit). Every message carries a
+//! version byte. Decoding rejects unknown versions, trailing bytes, wrong vector
+//! lengths and non-finite numbers: a peer never acts on a malformed message.
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Adaptive, Sample};
+
+/// Version of the wire format; bumped on any incompatible change.
+pub const VERSION: u8 = 1;
+
+/// Largest message accepted (1 MiB): bounds allocation on hostile input.
+const LIMIT: usize = 1 << 20;
+
+fn config() -> impl bincode::config::Config {
+    bincode::config::standard().with_limit::<LIMIT>()
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WireError {
+    #[error("cannot decode: {0}")]
+    Decode(String),
+    #[error("{0} trailing bytes after the message")]
+    TrailingBytes(usize),
+    #[error("wire version {found}, expected {VERSION}")]
+    Version { found: u8 },
+    #[error("{field} has {found} entries, expected {expected}")]
+    Length {
+        field: &'static str,
+        found: usize,
+        expected: usize,
+    },
+    #[error("{0} is not finite")]
+    NonFinite(&'static str),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+#[derive(Serialize, Deserialize)]
+struct Envelope<T> {
+    version: u8,
+    body: T,
+}
+
+#[derive(Deserialize)]
+struct VersionOnly {
+    version: u8,
+}
+
+/// Encodes a message with its version byte.
+pub fn encode<T: Serialize>(body: &T) -> Vec<u8> {
+    bincode::serde::encode_to_vec(
+        Envelope {
+            version: VERSION,
+            body,
+        },
+        config(),
+    )
+    // Encoding plain data into a Vec cannot fail except beyond LIMIT, which no
+    // message of this project reaches.
+    .unwrap_or_default()
+}
+
+fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, WireError> {
+    // Check the version first so an old peer gets a clear error, not a garbled decode.
+    let (v, _): (VersionOnly, usize) = bincode::serde::decode_from_slice(bytes, config())
+        .map_err(|e| WireError::Decode(e.to_string()))?;
+    if v.version != VERSION {
+        return Err(WireError::Version { found: v.version });
+    }
+    let (env, used): (Envelope<T>, usize) = bincode::serde::decode_from_slice(bytes, config())
+        .map_err(|e| WireError::Decode(e.to_string()))?;
+    if used != bytes.len() {
+        return Err(WireError::TrailingBytes(bytes.len() - used));
+    }
+    Ok(env.body)
+}
+
+fn finite(field: &'static str, xs: &[f64]) -> Result<(), WireError> {
+    if xs.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(WireError::NonFinite(field))
+    }
+}
+
+fn length(field: &'static str, xs: &[f64], expected: usize) -> Result<(), WireError> {
+    if xs.len() == expected {
+        Ok(())
+    } else {
+        Err(WireError::Length {
+            field,
+            found: xs.len(),
+            expected,
+        })
+    }
+}
+
+/// An agent's broadcast at an event (or its initial broadcast, instant 0 with
+/// `initial` set).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleMsg {
+    /// 1-based id of the sender.
+    pub agent: u32,
+    /// Instant k of the broadcast.
+    pub instant: u64,
+    /// The initial broadcast at t₀ (not an event).
+    pub initial: bool,
+    /// Sender's wall clock at publication, ns since the Unix epoch (latency figures).
+    pub sent_unix_ns: u64,
+    /// p̂ᵢ or ẑᵢ (length d).
+    pub state: Vec<f64>,
+    /// vᵢ or ŷᵢ (length m).
+    pub comp: Vec<f64>,
+}
+
+impl SampleMsg {
+    pub fn to_sample(&self) -> Sample {
+        Sample {
+            state: nalgebra::DVector::from_column_slice(&self.state),
+            comp: nalgebra::DVector::from_column_slice(&self.comp),
+        }
+    }
+}
+
+/// Decodes a sample of a swarm with state dimension `d` and input dimension `m`.
+pub fn decode_sample(bytes: &[u8], d: usize, m: usize) -> Result<SampleMsg, WireError> {
+    let s: SampleMsg = decode(bytes)?;
+    length("state", &s.state, d)?;
+    length("comp", &s.comp, m)?;
+    finite("state", &s.state)?;
+    finite("comp", &s.comp)?;
+    if s.agent == 0 {
+        return Err(WireError::Invalid("agent id 0".into()));
+    }
+    Ok(s)
+}
+
+/// How a run is paced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    /// Virtual time paced by the coordinator; deterministic.
+    Lockstep,
+    /// Each agent on its own clock, one tick per `period_ns` of wall time.
+    Realtime,
+}
+
+/// Coordinator → agents.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Control {
+    /// To one leader: hold p*ᵢ = `target` from instant `from_instant` on. `epoch`
+    /// counts the target switches of the run (0 = the first targets).
+    Target {
+        epoch: u32,
+        from_instant: u64,
+        target: Vec<f64>,
+    },
+    /// Broadcast: publish the initial sample and report `Initialized` once every
+    /// neighbour's initial sample is held.
+    Init,
+    /// Broadcast: run `steps` instants. Real-time: tick k is due at
+    /// `start_unix_ns + k·period_ns`.
+    Start {
+        mode: Mode,
+        steps: u64,
+        start_unix_ns: u64,
+        period_ns: u64,
+    },
+    /// Lockstep broadcast: instant `k` is decided; `triggered` (1-based ids) are the
+    /// agents that broadcast at k. Each agent waits for those of its neighbours'
+    /// samples, takes its Euler step (c) of instant k, then decides instant k+1 with
+    /// the targets of `target_epoch`.
+    Step {
+        k: u64,
+        triggered: Vec<u32>,
+        target_epoch: u32,
+    },
+    /// Broadcast: stop now and send the final status.
+    Stop,
+}
+
+pub fn decode_control(bytes: &[u8]) -> Result<Control, WireError> {
+    let c: Control = decode(bytes)?;
+    if let Control::Target { target, .. } = &c {
+        finite("target", target)?;
+    }
+    if let Control::Start { period_ns, .. } = &c {
+        if *period_ns == 0 {
+            return Err(WireError::Invalid("period_ns 0".into()));
+        }
+    }
+    Ok(c)
+}
+
+/// An agent's final figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinalStatus {
+    pub pid: u32,
+    /// Instants of the agent's events (the initial broadcast excluded).
+    pub event_steps: Vec<u64>,
+    /// Payload bytes published on the sample key, initial sample included.
+    pub bytes_sent: u64,
+    /// Malformed samples received and dropped.
+    pub dropped_samples: u64,
+    pub p_final: Vec<f64>,
+    pub adaptive: Adaptive,
+    /// Instants completed.
+    pub steps_done: u64,
+    pub tick_overruns: Option<u64>,
+    pub latency_p50_us: Option<f64>,
+    pub latency_p99_us: Option<f64>,
+}
+
+/// Agent → coordinator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    /// A leader holds the targets of `epoch`.
+    TargetAck { epoch: u32 },
+    /// The initial sample is out and every neighbour's initial sample is held.
+    Initialized,
+    /// Lockstep: instant k decided (steps (a) and (b)); `triggered` says whether this
+    /// agent broadcast at k.
+    StepDone { k: u64, triggered: bool },
+    /// Real-time: alive at tick k.
+    Heartbeat { k: u64 },
+    Final(Box<FinalStatus>),
+    /// The agent gives up; the message says why.
+    Failed { message: String },
+}
+
+pub fn decode_status(bytes: &[u8]) -> Result<Status, WireError> {
+    let s: Status = decode(bytes)?;
+    if let Status::Final(f) = &s {
+        finite("p_final", &f.p_final)?;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> SampleMsg {
+        SampleMsg {
+            agent: 3,
+            instant: 17,
+            initial: false,
+            sent_unix_ns: 1,
+            state: vec![1.0, -2.5, 3.0],
+            comp: vec![0.1, 0.2, 0.3],
+        }
+    }
+
+    #[test]
+    fn sample_round_trip_is_exact() {
+        let s = sample();
+        let bytes = encode(&s);
+        assert_eq!(decode_sample(&bytes, 3, 3).unwrap(), s);
+    }
+
+    #[test]
+    fn rejects_trailing_bytes() {
+        let mut bytes = encode(&sample());
+        bytes.push(0);
+        assert_eq!(decode_sample(&bytes, 3, 3), Err(WireError::TrailingBytes(1)));
+    }
+
+    #[test]
+    fn rejects_wrong_length() {
+        let bytes = encode(&sample());
+        assert!(matches!(
+            decode_sample(&bytes, 4, 3),
+            Err(WireError::Length { field: "state", found: 3, expected: 4 })
+        ));
+    }
+
+    #[test]
+    fn rejects_non_finite() {
+        let mut s = sample();
+        s.comp[1] = f64::NAN;
+        assert_eq!(
+            decode_sample(&encode(&s), 3, 3),
+            Err(WireError::NonFinite("comp"))
+        );
+    }
+
+    #[test]
+    fn rejects_unknown_version() {
+        let mut bytes = encode(&sample());
+        bytes[0] = 9;
+        assert_eq!(
+            decode_sample(&bytes, 3, 3),
+            Err(WireError::Version { found: 9 })
+        );
+    }
+
+    #[test]
+    fn rejects_garbage_and_truncation() {
+        assert!(decode_sample(b"", 3, 3).is_err());
+        assert!(decode_sample(&[1, 255, 255, 255, 255, 255], 3, 3).is_err());
+        let bytes = encode(&sample());
+        assert!(decode_sample(&bytes[..bytes.len() - 1], 3, 3).is_err());
+        assert!(decode_control(&bytes).is_err() || decode_status(&bytes).is_err());
+    }
+
+    #[test]
+    fn control_and_status_round_trip() {
+        let c = Control::Step {
+            k: 5,
+            triggered: vec![1, 7],
+            target_epoch: 0,
+        };
+        assert_eq!(decode_control(&encode(&c)).unwrap(), c);
+        let s = Status::StepDone { k: 5, triggered: true };
+        assert_eq!(decode_status(&encode(&s)).unwrap(), s);
+    }
+}

@@ -1,0 +1,9 @@
+//! The coordinator: spawns a swarm of agent processes from a scenario file, supplies
+//! the leader targets, paces or starts the run, counts the traffic on the wire and
+//! writes the report. It also runs the in-process reference (`simulate`), prints the
+//! design (`design`) and attaches to a running swarm (`monitor`).
+
+pub mod design_cmd;
+pub mod output;
+pub mod run;
+pub mod simulate;

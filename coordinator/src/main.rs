@@ -1,0 +1,75 @@
+//! `coordinator`: command-line entry point. Parses arguments, sets up tracing and
+//! calls the library; all logic lives in `coordinator::*`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "coordinator",
+    version,
+    about = "Affine formation control of a multi-agent swarm with adaptive event-triggering",
+    long_about = "Affine formation control of a multi-agent swarm with adaptive event-triggering \
+(Liu, Liu, Shu, Lam). `simulate` runs every agent in this process on the control core; \
+`run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
+the gains, the stress matrix and the assumptions; `monitor` watches a running swarm."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run every agent in this process (the reference run) and write the results.
+    Simulate(coordinator::simulate::SimulateArgs),
+    /// Print P, K (Q, F), Ω and its eigenvalues, the compensation terms and the assumptions.
+    Design(coordinator::design_cmd::DesignArgs),
+    /// Spawn one agent process per agent and run the swarm over Zenoh.
+    Run(coordinator::run::RunArgs),
+    /// Run one agent in this process (how `run` starts its agents).
+    #[command(hide = true)]
+    Agent(agent::AgentArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Agent(args) => agent::main_with(args),
+        command => {
+            init_tracing();
+            match run(command) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    }
+}
+
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Simulate(args) => coordinator::simulate::simulate_command(&args).map(|_| ()),
+        Command::Design(args) => coordinator::design_cmd::design_command(&args),
+        Command::Run(args) => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()?;
+            rt.block_on(coordinator::run::run_command(args))
+        }
+        Command::Agent(_) => unreachable!("handled in main"),
+    }
+}
+
+fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}

@@ -1,0 +1,52 @@
+//! What a run leaves on disk, the same for `simulate` and `run`:
+//! `DIR/<scenario>/report.json`, `trace.csv` (every agent's states per instant) and
+//! `events.csv` (one line per event: agent, instant, time).
+
+use std::fs;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use common::report::Report;
+use common::trace::{write_swarm_csv, AgentTrace};
+
+/// The directory of one scenario's results (created).
+pub fn scenario_dir(out: &Path, scenario: &str) -> Result<PathBuf> {
+    let dir = out.join(scenario);
+    fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}
+
+pub fn write_report(dir: &Path, report: &Report) -> Result<PathBuf> {
+    let path = dir.join("report.json");
+    let text = serde_json::to_string_pretty(report).context("serializing the report")?;
+    fs::write(&path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
+
+pub fn read_report(path: &Path) -> Result<Report> {
+    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+pub fn write_trace(dir: &Path, traces: &[AgentTrace], dt: f64) -> Result<PathBuf> {
+    let path = dir.join("trace.csv");
+    let file = fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+    write_swarm_csv(traces, dt, BufWriter::new(file))
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
+
+/// `events.csv`: `agent,k,t` for every event, agents in id order, instants ascending.
+pub fn write_events(dir: &Path, events: &[Vec<u64>], dt: f64) -> Result<PathBuf> {
+    use std::fmt::Write;
+    let path = dir.join("events.csv");
+    let mut s = String::from("agent,k,t\n");
+    for (i, ev) in events.iter().enumerate() {
+        for &k in ev {
+            let _ = writeln!(s, "{},{},{}", i + 1, k, k as f64 * dt);
+        }
+    }
+    fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}

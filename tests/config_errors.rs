@@ -1,0 +1,197 @@
+//! Scenario files broken in exactly one way each: every one must give an error that
+//! names the field (and never a panic), both through the library and through the
+//! `coordinator` binary, before anything is spawned.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::config::{ConfigError, Swarm};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn case(name: &str) -> String {
+    std::fs::read_to_string(repo().join("configs").join(name)).expect("config file")
+}
+
+fn replace_once(text: &str, from: &str, to: &str) -> String {
+    assert_eq!(text.matches(from).count(), 1, "{from:?} must occur once");
+    text.replacen(from, to, 1)
+}
+
+/// Loads `text`, expecting an `Invalid` error on `field` whose message contains `needle`.
+fn expect_invalid(text: &str, field: &str, needle: &str) -> String {
+    match Swarm::from_toml(text, "broken") {
+        Ok(_) => panic!("expected an error on {field}, got a valid swarm"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert_eq!(e.field(), Some(field), "wrong field in: {msg}");
+            assert!(msg.contains(needle), "{msg:?} should mention {needle:?}");
+            msg
+        }
+    }
+}
+
+#[test]
+fn both_cases_are_valid() {
+    let c1 = Swarm::from_toml(&case("case1-state.toml"), "c1").expect("case 1");
+    assert_eq!((c1.n, c1.scenarios.len(), c1.steps), (10, 6, 1000));
+    let c2 = Swarm::from_toml(&case("case2-output.toml"), "c2").expect("case 2");
+    assert_eq!((c2.n, c2.scenarios.len(), c2.steps), (7, 6, 2500));
+}
+
+#[test]
+fn unknown_field_is_named() {
+    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 2, 3, 4]\ncolour = \"red\"");
+    match Swarm::from_toml(&text, "broken") {
+        Err(ConfigError::Parse { message }) => {
+            assert!(message.contains("colour"), "{message}");
+            assert!(message.contains("unknown field"), "{message}");
+        }
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+#[test]
+fn wrong_matrix_shape_is_named() {
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "B = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 1.0, 1.0]]",
+        "B = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]",
+    );
+    expect_invalid(&text, "system.B", "3 rows");
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "[2.0, 4.0, 0.0], [-2.0, -4.0, 0.0]",
+        "[2.0, 4.0], [-2.0, -4.0, 0.0]",
+    );
+    expect_invalid(&text, "formation.nominal", "3 columns");
+}
+
+#[test]
+fn too_few_leaders() {
+    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 2, 3]");
+    expect_invalid(&text, "formation.leaders", "4");
+}
+
+#[test]
+fn leaders_not_affinely_spanning() {
+    // Agents 1, 5, 6, 7 all lie in the plane z = 0.
+    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 5, 6, 7]");
+    expect_invalid(&text, "formation.leaders", "span");
+}
+
+#[test]
+fn agent_that_does_not_exist() {
+    let text = replace_once(&case("case1-state.toml"), "[8, 10],", "[8, 12],");
+    let msg = expect_invalid(&text, "formation.edges[25]", "agent 12 does not exist");
+    assert_eq!(msg, "formation.edges[25]: agent 12 does not exist (agents are 1..=10)");
+}
+
+#[test]
+fn graph_without_a_valid_stress() {
+    // Without the diagonal (2, 6), Case 2's square admits no equilibrium stress.
+    let text = replace_once(&case("case2-output.toml"), ", [2, 6]]", "]");
+    expect_invalid(&text, "formation.edges", "stress");
+}
+
+#[test]
+fn singular_omega_ff() {
+    // An eighth agent joins Case 2 with two edges, but the explicit stress gives
+    // those edges no weight: Ω is still an equilibrium stress, yet the new follower's
+    // row of Ω_ff is zero, so the followers cannot be localized.
+    let mut text = case("case2-output.toml");
+    text = replace_once(&text, "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n]", "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n  [0.5, 0.0, 0.5, 0.0],\n]");
+    text = replace_once(&text, ", [2, 6]]", ", [2, 6], [8, 5], [8, 7]]");
+    let s = 1.0 / 27f64.sqrt();
+    let w = |x: f64| x * s;
+    // Case 2's unique unit-norm stress, edges (1,2),(1,4),(1,7),(2,3),(2,6),(3,4),(4,5),(5,6),(6,7).
+    let weights = [((1, 2), 1.0), ((1, 4), -1.0), ((1, 7), 2.0), ((2, 3), 2.0), ((2, 6), -1.0), ((3, 4), 2.0), ((4, 5), 2.0), ((5, 6), 2.0), ((6, 7), 2.0)];
+    let mut omega = [[0.0f64; 8]; 8];
+    for ((i, j), x) in weights {
+        let (i, j) = (i - 1, j - 1);
+        omega[i][j] -= w(x);
+        omega[j][i] -= w(x);
+        omega[i][i] += w(x);
+        omega[j][j] += w(x);
+    }
+    let rows: Vec<String> = omega
+        .iter()
+        .map(|r| format!("[{}]", r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")))
+        .collect();
+    text = replace_once(&text, "position_components = [0, 2]", &format!("position_components = [0, 2]\nstress = [{}]", rows.join(", ")));
+    // Table 3 counts seven agents; this swarm has eight.
+    let text = strip_paper_events(&text);
+    expect_invalid(&text, "formation.stress", "Ω_ff");
+}
+
+fn strip_paper_events(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.starts_with("paper_events"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn non_stabilizable_pair() {
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "B = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 1.0, 1.0]]",
+        "B = [[1.0], [0.0], [0.0]]",
+    );
+    let text = replace_once(&text, "A = [[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 1.0]]", "A = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]");
+    expect_invalid(&text, "system.B", "stabilizable");
+}
+
+#[test]
+fn non_finite_number() {
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "A = [[1.0, 1.0, 0.0],",
+        "A = [[1.0, nan, 0.0],",
+    );
+    expect_invalid(&text, "system.A[0][1]", "not a finite number");
+    let text = replace_once(&case("case1-state.toml"), "mu = 1.0, varpi = 1.0 }\nfollower", "mu = inf, varpi = 1.0 }\nfollower");
+    expect_invalid(&text, "trigger.leader.mu", "not a finite number");
+}
+
+#[test]
+fn non_positive_dt() {
+    let text = replace_once(&case("case1-state.toml"), "dt = 0.01", "dt = 0.0");
+    expect_invalid(&text, "simulation.dt", "must be > 0");
+    let text = replace_once(&case("case1-state.toml"), "dt = 0.01", "dt = -0.01");
+    expect_invalid(&text, "simulation.dt", "must be > 0");
+}
+
+#[test]
+fn unreachable_target_names_the_leader() {
+    // Case 2 with a target velocity: U₂Ap* ≠ 0 (Remark 3 (2)).
+    let text = replace_once(
+        &case("case2-output.toml"),
+        "Gamma = [[2.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 0.0]]",
+        "Gamma = [[2.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 0.0]]",
+    );
+    let msg = expect_invalid(&text, "scenario[2] (scale-up)", "leader 1");
+    assert!(msg.contains("U2"), "{msg}");
+}
+
+#[test]
+fn the_binary_reports_config_errors_without_panicking() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("broken.toml");
+    let text = replace_once(&case("case1-state.toml"), "dt = 0.01", "dt = 0.0");
+    std::fs::write(&path, text).unwrap();
+    for sub in ["simulate", "design", "run"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_coordinator"))
+            .arg(sub)
+            .arg(&path)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{sub}: {stderr}");
+        assert!(stderr.contains("simulation.dt: must be > 0"), "{sub}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{sub}: {stderr}");
+    }
+}
