@@ -16,7 +16,7 @@ mod resolve;
 use std::path::Path;
 
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::design::{Compensation, StressDesign};
 
@@ -24,7 +24,7 @@ pub use error::ConfigError;
 pub use resolve::resolve;
 
 /// Which protocol of the paper runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
     /// Full state measured: protocol (2)–(3), triggers (6.1)–(6.2), laws (7.1)–(7.3).
@@ -33,7 +33,7 @@ pub enum Scheme {
     Output,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Role {
     Leader,

@@ -36,9 +36,9 @@ pub enum CompensationError {
     /// Full-column-rank case: Ap* ∉ range(B), so no constant vᵢ makes p* an equilibrium.
     #[error("target is not reachable with a constant compensation: U2·A·p* ≠ 0 (‖U2·A·p*‖ = {residual:.3e} > tolerance {tolerance:.3e})")]
     TargetNotReachable { residual: f64, tolerance: f64 },
-    /// The SVD of B did not converge.
-    #[error("the SVD of B did not converge")]
-    NoConvergence,
+    /// A numerical step failed (SVD without convergence, inaccurate U₂).
+    #[error("numerical failure: {detail}")]
+    Numerical { detail: &'static str },
 }
 
 /// Which case of Remark 3 applies (B square and invertible counts as `FullRowRank`).
@@ -97,7 +97,7 @@ impl Compensation {
             format!("shape {m}×{d} (B is {d}×{m}, A is {d}×{d})"),
         )?;
 
-        let (sv, _) = svd(b.clone(), false)?;
+        let sv = singular_values(b.clone())?;
         let s_max = sv.iter().copied().fold(0.0, f64::max);
         let tol = d.max(m) as f64 * f64::EPSILON * s_max;
         let rank = sv.iter().filter(|&&s| s > tol).count();
@@ -126,16 +126,7 @@ impl Compensation {
         let (u, u2_a) = match form {
             CompensationForm::FullRowRank => (None, DMatrix::zeros(0, d)),
             CompensationForm::FullColumnRank => {
-                // U₂: orthonormal rows spanning the left null space of B, from the SVD of
-                // B padded to d×d; the left singular vectors of the d − m zero singular
-                // values satisfy U₂B = 0, and [U₁; U₂] is invertible since U₂ ⟂ range(B).
-                let mut padded = DMatrix::zeros(d, d);
-                padded.columns_mut(0, m).copy_from(b);
-                let (sv, u) = svd(padded, true)?;
-                let u = u.ok_or(CompensationError::NoConvergence)?;
-                let mut order: Vec<usize> = (0..d).collect();
-                order.sort_by(|&i, &j| sv[i].total_cmp(&sv[j]));
-                let u2 = DMatrix::from_fn(d - m, d, |r, c| u[(c, order[r])]);
+                let u2 = left_null_basis(b, &b_pinv)?;
                 let u2_a = &u2 * a;
                 (Some((b_pinv.clone(), u2)), u2_a)
             }
@@ -236,15 +227,67 @@ fn left_inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Singular values (unordered) and, if asked, the left singular vectors of `m`.
-fn svd(
-    m: DMatrix<f64>,
-    want_u: bool,
-) -> Result<(Vec<f64>, Option<DMatrix<f64>>), CompensationError> {
+/// U₂ ((d−m)×d): orthonormal rows spanning the left null space of B, so U₂B = 0 and
+/// U = [U₁; U₂] is invertible (U₂ ⟂ range B). Pivoted Gram–Schmidt on the columns of the
+/// projector I − B·U₁ gives a canonical basis (exactly the paper's rows [1,0,0,0],
+/// [0,0,1,0] in Case 2). For ill-conditioned B that projector is inaccurate, so the
+/// result is verified (‖U₂B‖ ≤ 1e-12·‖B‖, U₂U₂ᵀ = I) and otherwise redone with the
+/// projector I − QQᵀ from the Householder QR of B, which is accurate for any rank-m B.
+fn left_null_basis(b: &DMatrix<f64>, u1: &DMatrix<f64>) -> Result<DMatrix<f64>, CompensationError> {
+    let (d, m) = b.shape();
+    let id = DMatrix::identity(d, d);
+    let accurate = |u2: &DMatrix<f64>| {
+        (u2 * b).norm() <= 1e-12 * b.norm()
+            && (u2 * u2.transpose() - DMatrix::identity(d - m, d - m)).norm() <= 1e-12
+    };
+    let u2 = rows_spanning(&id - b * u1, d - m);
+    if accurate(&u2) {
+        return Ok(u2);
+    }
+    let q = b.clone().qr().q();
+    let u2 = rows_spanning(&id - &q * q.transpose(), d - m);
+    accurate(&u2)
+        .then_some(u2)
+        .ok_or(CompensationError::Numerical {
+            detail: "no accurate basis U2 of the left null space of B",
+        })
+}
+
+/// `k` orthonormal rows spanning the range of the (symmetric) projector `proj` of rank k,
+/// by Gram–Schmidt with column pivoting (largest remaining column first).
+fn rows_spanning(mut proj: DMatrix<f64>, k: usize) -> DMatrix<f64> {
+    let d = proj.nrows();
+    let mut rows = DMatrix::zeros(k, d);
+    for r in 0..k {
+        // An exact projector of rank k − r has a column of norm ≥ √((k − r)/d).
+        let (j, norm) = (0..d)
+            .map(|j| (j, proj.column(j).norm()))
+            .fold((0, 0.0), |best, c| if c.1 > best.1 { c } else { best });
+        if norm < 0.5 / (d as f64).sqrt() {
+            break; // leaves zero rows; the caller's verification rejects them
+        }
+        let mut q = proj.column(j) / norm;
+        for _ in 0..2 {
+            for i in 0..r {
+                let prev = rows.row(i).transpose();
+                q -= &prev * prev.dot(&q);
+            }
+        }
+        q /= q.norm();
+        proj -= &q * (q.transpose() * &proj);
+        rows.row_mut(r).copy_from(&q.transpose());
+    }
+    rows
+}
+
+/// Singular values of `m` (unordered).
+fn singular_values(m: DMatrix<f64>) -> Result<Vec<f64>, CompensationError> {
     let iters = 1000 * (m.nrows() + m.ncols());
-    let svd = SVD::try_new_unordered(m, want_u, false, f64::EPSILON, iters)
-        .ok_or(CompensationError::NoConvergence)?;
-    Ok((svd.singular_values.iter().copied().collect(), svd.u))
+    SVD::try_new_unordered(m, false, false, f64::EPSILON, iters)
+        .map(|svd| svd.singular_values.iter().copied().collect())
+        .ok_or(CompensationError::Numerical {
+            detail: "the SVD of B did not converge",
+        })
 }
 
 #[cfg(test)]
@@ -307,6 +350,7 @@ mod tests {
         // U2 spans the rows [1,0,0,0], [0,0,1,0] (up to rotation): U2ᵀU2 = diag(1,0,1,0).
         let u2 = comp.u2().unwrap();
         assert_eq!(u2.shape(), (2, 4));
+        assert_eq!(u2, &m(2, 4, &[1., 0., 0., 0., 0., 0., 1., 0.]), "{u2}");
         assert!((u2 * &b).norm() < 1e-15);
         assert!((u2 * u2.transpose() - DMatrix::identity(2, 2)).norm() < 1e-14);
         let proj = DMatrix::from_diagonal(&DVector::from_column_slice(&[1., 0., 1., 0.]));
@@ -352,16 +396,25 @@ mod tests {
         assert!(comp
             .v_for(&DVector::from_column_slice(&[0., 0., 1.]))
             .is_err());
-        // Ill-conditioned B (κ ≈ 2e7): the normal equations are too inaccurate, QR is used.
-        let b = m(3, 2, &[1., 1., 0., 1e-7, 0., 0.]);
-        let comp = Compensation::new(&a, &b, &DMatrix::zeros(2, 3)).unwrap();
-        let u1 = comp.u1().unwrap();
-        assert!(
-            (u1 * &b - DMatrix::identity(2, 2)).norm() < 1e-8,
-            "{}",
-            u1 * &b
-        );
-        assert!((comp.u2().unwrap() * &b).norm() < 1e-12);
+        // Ill-conditioned B: the normal equations (κ ≈ 2e7) resp. the projector I − B·U1
+        // (κ ≈ 2e10) are too inaccurate, so the QR fallbacks must take over.
+        for eps in [1e-7, 1e-10] {
+            let b = m(4, 2, &[1., 1., 0., eps, 0.3, 0.3, 0., 0.]);
+            let comp = Compensation::new(&DMatrix::identity(4, 4), &b, &DMatrix::zeros(2, 4));
+            let comp = comp.unwrap();
+            let u1 = comp.u1().unwrap();
+            assert!(
+                (u1 * &b - DMatrix::identity(2, 2)).norm() < 1e-9,
+                "{}",
+                u1 * &b
+            );
+            let u2 = comp.u2().unwrap();
+            assert!((u2 * &b).norm() < 1e-15, "{}", u2 * &b);
+            assert!(
+                (u2 * u2.transpose() - DMatrix::identity(2, 2)).norm() < 1e-14,
+                "{u2}"
+            );
+        }
     }
 
     #[test]

@@ -50,7 +50,7 @@ pub enum RiccatiError {
     #[error("no convergence: {stage}")]
     NoConvergence { stage: &'static str },
     /// The computed solution does not satisfy the equation to the required accuracy.
-    #[error("the Riccati solution is inaccurate: relative residual {relative_residual:.3e} exceeds {RESIDUAL_TOL:e}")]
+    #[error("the Riccati solution is inaccurate: relative residual {relative_residual:.3e} exceeds {RESIDUAL_TOL:e} (ill-conditioned: is an unstable mode nearly uncontrollable/unobservable?)")]
     InaccurateSolution { relative_residual: f64 },
     /// The computed solution is not positive definite.
     #[error("the computed Riccati solution {name} is not positive definite")]
@@ -184,7 +184,12 @@ fn stuck(stage: &'static str) -> RiccatiError {
     RiccatiError::NoConvergence { stage }
 }
 
+/// Eigenvalues via the real Schur form. nalgebra's Schur divides by max |mᵢⱼ| and so
+/// fails on the zero matrix (n ≥ 3, e.g. single integrators A = 0): handled directly.
 fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, RiccatiError> {
+    if m.iter().all(|&v| v == 0.0) {
+        return Ok(vec![Complex::new(0.0, 0.0); m.nrows()]);
+    }
     Schur::try_new(m.clone(), f64::EPSILON, 1000 * (m.nrows() + 1))
         .map(|s| s.complex_eigenvalues().iter().copied().collect())
         .ok_or(stuck("the Schur (eigenvalue) iteration did not converge"))
@@ -229,11 +234,10 @@ fn fmt_complex(z: Complex<f64>) -> String {
     fn num(x: f64) -> String {
         let s = format!("{x:.6}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" {
-            "0".into()
-        } else {
-            s.into()
-        }
+        s.strip_prefix('-')
+            .filter(|t| *t == "0")
+            .unwrap_or(s)
+            .to_string()
     }
     let im = num(z.im.abs());
     let sign = if z.im < 0.0 && im != "0" { '-' } else { '+' };
@@ -397,9 +401,7 @@ mod tests {
         (a, b)
     }
     fn case2() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let mut a = DMatrix::zeros(4, 4);
-        a[(0, 1)] = 1.0;
-        a[(2, 3)] = 1.0;
+        let a = DMatrix::<f64>::identity(2, 2).kronecker(&m(2, 2, &[0., 1., 0., 0.]));
         let b = m(4, 2, &[0., 0., 1., 0., 0., 0., 0., 1.]);
         let c = m(2, 4, &[1., 1., 0., 0., 0., 0., 1., 1.]);
         (a, b, c)
@@ -461,6 +463,17 @@ mod tests {
         let (p, k) = state_feedback(&one, &one, &one).unwrap();
         assert!((p[(0, 0)] - (1.0 + 2f64.sqrt())).abs() < 1e-13);
         assert!((k[(0, 0)] + 1.0 + 2f64.sqrt()).abs() < 1e-13);
+        // Single integrators A = 0, B = I: P = I, K = −I (also A = 0 in the PBH test).
+        let (a, id) = (DMatrix::zeros(3, 3), DMatrix::identity(3, 3));
+        let (p, k) = state_feedback(&a, &id, &id).unwrap();
+        assert!((&p - &id).norm() < 1e-12 && (&k + &id).norm() < 1e-12);
+        let e = check_stabilizable(&a, &DMatrix::zeros(3, 1)).unwrap_err();
+        assert_eq!(
+            e,
+            RiccatiError::NotStabilizable {
+                eigenvalue: "0+0i".into()
+            }
+        );
     }
 
     #[test]

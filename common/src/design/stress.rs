@@ -1,13 +1,1224 @@
-//! The stress matrix Ω of a graph and nominal configuration (Zhao 2018).
+//! The stress matrix Ω of the communication graph and the nominal configuration.
+//!
+//! Why this exists: every controller of the paper (affine-formation-adaptive-etc, Sec. III)
+//! is built on Ω and its follower block Ω_ff, and the target formation of the followers is
+//! p_f* = −(Ω_ff⁻¹ Ω_fl ⊗ I_d) p_l* (Remark after Assumption 2). The paper prints only a
+//! rounded, slightly asymmetric Ω for Case 1 (eq. (70)) and some eigenvalues for Case 2, so a
+//! run has to compute Ω itself from the nominal configuration P(a) and the graph, and must
+//! reject a configuration / graph / leader set for which no valid Ω exists, saying which
+//! condition fails:
+//!
+//! * Assumption 1: the leaders' nominal positions affinely span R^d (rank [P_l 1] = d + 1);
+//! * Assumption 2: Ω ⪰ 0 with rank(Ω) = n − d − 1;
+//! * Remark (affine localizability): Ω_ff is nonsingular (then positive definite).
+//!
+//! Ω is an *equilibrium stress* matrix (Lin et al. 2015; Zhao 2018): Ω_ij = −w_ij on edges,
+//! 0 off edges, Ω_ii = Σ_j w_ij, and Σ_j w_ij (p_i − p_j) = 0 for every agent, i.e.
+//! Ω·[P 1] = 0. It is designed as in Zhao 2018 ("Affine formation maneuver control of
+//! multiagent systems", IEEE TAC 63(12)): take an orthonormal basis N of the equilibrium
+//! stresses and an orthonormal basis Q of range([P 1])^⊥, and maximize the smallest
+//! nontrivial eigenvalue λ_min(Qᵀ Ω(N c) Q) over ‖c‖ ≤ 1 (so ‖w‖₂ = 1 at the optimum) — a
+//! small SDP solved by our own barrier method in [`sdp`].
+//!
+//! Indices everywhere are 0-based (agent i is row i of `positions`); the paper numbers
+//! agents from 1. Cost: n = 100, d = 2 or 3, |E| ≈ 300–400 takes about 0.1–0.2 s in
+//! release mode and 10–20 s unoptimized (the `hundred_agents` test prints the time).
+
+mod sdp;
+
+use std::collections::BTreeMap;
+use std::fmt;
+
 use nalgebra::DMatrix;
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum StressError {
-    #[error("placeholder")]
-    Placeholder,
+/// Relative threshold on singular values of the equilibrium matrix for the stress null space.
+const NULL_SPACE_TOL: f64 = 1e-10;
+/// Relative tolerance of the rank, PSD, symmetry, off-edge and equilibrium checks.
+const CHECK_TOL: f64 = 1e-9;
+
+/// What is wrong with one entry of `edges`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EdgeFault {
+    /// Both ends are the same agent.
+    SelfLoop,
+    /// An end is not a row of `positions` (there are `n` agents).
+    OutOfRange { n: usize },
+    /// The same undirected pair already appears at `edges[first]`.
+    Duplicate { first: usize },
 }
 
+impl fmt::Display for EdgeFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EdgeFault::SelfLoop => write!(f, "self-loop"),
+            EdgeFault::OutOfRange { n } => {
+                write!(f, "agent index out of range (there are {n} agents, 0..{n})")
+            }
+            EdgeFault::Duplicate { first } => write!(f, "duplicate of edges[{first}]"),
+        }
+    }
+}
+
+/// What is wrong with one entry of `leaders`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LeaderFault {
+    /// Not a row of `positions` (there are `n` agents).
+    OutOfRange { n: usize },
+    /// The same agent already appears at `leaders[first]`.
+    Duplicate { first: usize },
+}
+
+impl fmt::Display for LeaderFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LeaderFault::OutOfRange { n } => {
+                write!(f, "agent index out of range (there are {n} agents, 0..{n})")
+            }
+            LeaderFault::Duplicate { first } => write!(f, "duplicate of leaders[{first}]"),
+        }
+    }
+}
+
+/// Why a stress matrix could not be designed, or why a given one fails a condition.
+///
+/// All indices (`index`, `i`, `j`, `row`, agents inside `edge`, ...) are 0-based positions in
+/// the data passed in: rows of `positions`/`omega`, entries of `edges`/`leaders`. A caller
+/// showing them to a person adds 1 (the paper numbers agents from 1), e.g. `BadEdge { index: 3,
+/// .. }` is `formation.edges[3]` in 0-based code. `d` is `positions.ncols()`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StressError {
+    /// Matrix dimensions do not fit together (or are empty).
+    #[error("shape mismatch: {reason}")]
+    ShapeMismatch { reason: String },
+    /// An entry of `what` is NaN or infinite.
+    #[error("{what}[{row}][{col}] (0-based) is not finite")]
+    NonFinite {
+        what: &'static str,
+        row: usize,
+        col: usize,
+    },
+    /// `edges[index]` is a self-loop, out of range, or a duplicate.
+    #[error("edges[{index}] = ({}, {}) (0-based agents) is invalid: {reason}", .edge.0, .edge.1)]
+    BadEdge {
+        index: usize,
+        edge: (usize, usize),
+        reason: EdgeFault,
+    },
+    /// `leaders[index]` is out of range or a duplicate.
+    #[error("leaders[{index}] = {agent} (0-based agent) is invalid: {reason}")]
+    BadLeader {
+        index: usize,
+        agent: usize,
+        reason: LeaderFault,
+    },
+    /// Assumption 1 needs at least d + 1 leaders.
+    #[error("Assumption 1 needs at least dp+1 = {needed} leaders, found {leaders}")]
+    TooFewLeaders { leaders: usize, needed: usize },
+    /// Assumption 1: rank [P_l 1] < d + 1.
+    #[error(
+        "Assumption 1 fails: the leaders' nominal positions do not affinely span R^{} \
+         (rank of [P_l 1] is {rank}, needs {needed})",
+        .needed.saturating_sub(1)
+    )]
+    LeadersNotSpanning { rank: usize, needed: usize },
+    /// rank [P 1] < d + 1: the nominal configuration lies in a lower-dimensional affine subspace.
+    #[error(
+        "the nominal configuration does not affinely span R^{} (rank of [P 1] is {rank}, \
+         needs {needed})",
+        .needed.saturating_sub(1)
+    )]
+    ConfigurationNotSpanning { rank: usize, needed: usize },
+    /// The equilibrium matrix has full column rank.
+    #[error("this graph admits no nonzero equilibrium stress for the nominal configuration")]
+    NoStress,
+    /// Assumption 2 cannot be met: the best unit-norm stress has λ_min ≤ ~0 on range([P 1])^⊥.
+    #[error(
+        "Assumption 2 fails: this graph admits no positive semidefinite stress of rank \
+         n−d−1 = {expected_rank} (best smallest nontrivial eigenvalue found: {best_lambda:.3e})"
+    )]
+    NoPsdStress {
+        best_lambda: f64,
+        expected_rank: usize,
+    },
+    /// λ_min(Ω_ff) is not positive (relative to ‖Ω‖).
+    #[error(
+        "Ω_ff (the follower block) is singular: smallest eigenvalue {min_eig:.3e} relative to \
+         λ_max(Ω) = {max_eig:.3e}; with Ω ⪰ 0 of rank n−d−1 this happens exactly when the \
+         leaders do not (robustly) affinely span R^d"
+    )]
+    SingularOmegaFf { min_eig: f64, max_eig: f64 },
+    /// Ω ≠ Ωᵀ beyond the tolerance.
+    #[error("Ω is not symmetric: Ω[{i}][{j}] = {a_ij} but Ω[{j}][{i}] = {a_ji} (0-based)")]
+    NotSymmetric {
+        i: usize,
+        j: usize,
+        a_ij: f64,
+        a_ji: f64,
+    },
+    /// Ω has a nonzero entry on a pair that is not an edge.
+    #[error(
+        "Ω[{i}][{j}] = {value} (0-based) but ({i}, {j}) is not an edge; a stress matrix is \
+         zero off the edges"
+    )]
+    NonzeroOffEdge { i: usize, j: usize, value: f64 },
+    /// Ω·[P 1] ≠ 0: `residual` = max(‖Ω P_c‖/(‖Ω‖‖P_c‖), ‖Ω 1‖/(‖Ω‖√n)), P_c = centered P.
+    #[error(
+        "Ω is not an equilibrium stress: Ω·[P 1] ≠ 0 (relative residual {residual:.3e} > \
+         {tolerance:.1e})"
+    )]
+    NotEquilibrium { residual: f64, tolerance: f64 },
+    /// Assumption 2: rank(Ω) ≠ n − d − 1.
+    #[error("Assumption 2 fails: rank(Ω) = {rank}, expected n−d−1 = {expected}")]
+    WrongRank { rank: usize, expected: usize },
+    /// Assumption 2: Ω has a negative eigenvalue.
+    #[error(
+        "Assumption 2 fails: Ω is not positive semidefinite (smallest eigenvalue {min_eig:.3e})"
+    )]
+    NotPsd { min_eig: f64 },
+    /// A decomposition did not converge (not expected for finite input).
+    #[error("numerical failure in the stress design: {reason}")]
+    NumericalFailure { reason: String },
+}
+
+/// Result of designing or checking a stress.
 #[derive(Debug, Clone)]
 pub struct StressDesign {
+    /// n×n stress matrix: Ω_ij = −w_ij on edges, 0 off edges, Ω_ii = Σ_j w_ij (symmetric).
     pub omega: DMatrix<f64>,
+    /// w per edge, in the order of the `edges` argument (designed: ‖w‖₂ = 1).
+    pub weights: Vec<f64>,
+    /// All n eigenvalues of Ω, ascending (the first d + 1 are ≈ 0).
+    pub eigenvalues: Vec<f64>,
+    /// Eigenvalues of Ω_ff (rows/columns of the non-leaders, ascending agent order), ascending.
+    pub omega_ff_eigenvalues: Vec<f64>,
+    /// Numerical rank of Ω (eigenvalues above 1e-9·λ_max).
+    pub rank: usize,
+}
+
+/// Validated inputs.
+struct Problem {
+    n: usize,
+    dp: usize,
+    /// Edges with i < j, in the caller's order.
+    edges: Vec<(usize, usize)>,
+    /// Non-leaders, ascending.
+    followers: Vec<usize>,
+}
+
+fn numerical(reason: String) -> StressError {
+    StressError::NumericalFailure { reason }
+}
+
+fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), StressError> {
+    for row in 0..m.nrows() {
+        for col in 0..m.ncols() {
+            if !m[(row, col)].is_finite() {
+                return Err(StressError::NonFinite { what, row, col });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate(
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    leaders: &[usize],
+) -> Result<Problem, StressError> {
+    let (n, dp) = positions.shape();
+    if n == 0 {
+        return Err(StressError::ShapeMismatch {
+            reason: "positions has no rows (no agents)".into(),
+        });
+    }
+    if dp == 0 {
+        return Err(StressError::ShapeMismatch {
+            reason: "positions has no columns (dimension dp must be at least 1)".into(),
+        });
+    }
+    check_finite("positions", positions)?;
+
+    let mut seen: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let mut normalized = Vec::with_capacity(edges.len());
+    for (index, &(a, b)) in edges.iter().enumerate() {
+        let bad = |reason| StressError::BadEdge {
+            index,
+            edge: (a, b),
+            reason,
+        };
+        if a >= n || b >= n {
+            return Err(bad(EdgeFault::OutOfRange { n }));
+        }
+        if a == b {
+            return Err(bad(EdgeFault::SelfLoop));
+        }
+        let key = (a.min(b), a.max(b));
+        if let Some(&first) = seen.get(&key) {
+            return Err(bad(EdgeFault::Duplicate { first }));
+        }
+        seen.insert(key, index);
+        normalized.push(key);
+    }
+
+    let mut leader_at: Vec<Option<usize>> = vec![None; n];
+    for (index, &agent) in leaders.iter().enumerate() {
+        let bad = |reason| StressError::BadLeader {
+            index,
+            agent,
+            reason,
+        };
+        match leader_at.get(agent) {
+            None => return Err(bad(LeaderFault::OutOfRange { n })),
+            Some(Some(first)) => return Err(bad(LeaderFault::Duplicate { first: *first })),
+            Some(None) => leader_at[agent] = Some(index),
+        }
+    }
+    let followers = (0..n).filter(|&i| leader_at[i].is_none()).collect();
+    Ok(Problem {
+        n,
+        dp,
+        edges: normalized,
+        followers,
+    })
+}
+
+/// P − 1μᵀ (μ = centroid) and the RMS distance to the centroid.
+fn centered(positions: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
+    let (n, dp) = positions.shape();
+    let mut pc = positions.clone();
+    for col in 0..dp {
+        let mean = positions.column(col).sum() / n as f64;
+        for row in 0..n {
+            pc[(row, col)] -= mean;
+        }
+    }
+    let rms = (pc.norm_squared() / n as f64).sqrt();
+    (pc, rms)
+}
+
+/// Rank of [P_S 1] for the rows S: 1 + rank of the centered rows, singular values counted
+/// above 1e-9·σ_max of the whole centered configuration (so "spanning" is judged at the scale
+/// of the formation, not of the subset).
+fn affine_rank(positions: &DMatrix<f64>, rows: &[usize]) -> Result<usize, StressError> {
+    if rows.is_empty() {
+        return Ok(0);
+    }
+    let (pc_all, _) = centered(positions);
+    let scale = sdp::singular_values(&pc_all)
+        .map_err(numerical)?
+        .first()
+        .copied()
+        .unwrap_or(0.0);
+    let sub = DMatrix::from_fn(rows.len(), positions.ncols(), |r, c| {
+        positions[(rows[r], c)]
+    });
+    let (sub_c, _) = centered(&sub);
+    if sdp::not_above(scale, 0.0) || sub_c.amax() == 0.0 {
+        return Ok(1);
+    }
+    let sigma = sdp::singular_values(&sub_c).map_err(numerical)?;
+    Ok(1 + sigma.iter().filter(|&&s| s > CHECK_TOL * scale).count())
+}
+
+fn leaders_span(positions: &DMatrix<f64>, leaders: &[usize]) -> Result<(), StressError> {
+    let needed = positions.ncols() + 1;
+    if leaders.len() < needed {
+        return Err(StressError::TooFewLeaders {
+            leaders: leaders.len(),
+            needed,
+        });
+    }
+    let rank = affine_rank(positions, leaders)?;
+    if rank < needed {
+        return Err(StressError::LeadersNotSpanning { rank, needed });
+    }
+    Ok(())
+}
+
+fn configuration_spans(positions: &DMatrix<f64>) -> Result<(), StressError> {
+    let needed = positions.ncols() + 1;
+    let all: Vec<usize> = (0..positions.nrows()).collect();
+    let rank = affine_rank(positions, &all)?;
+    if rank < needed {
+        return Err(StressError::ConfigurationNotSpanning { rank, needed });
+    }
+    Ok(())
+}
+
+/// Assumption 1 alone: the leaders' nominal positions affinely span R^dp
+/// (rank of [P_l 1] = dp + 1). `positions` is n×dp, `leaders` 0-based row indices.
+pub fn check_leaders_span(positions: &DMatrix<f64>, leaders: &[usize]) -> Result<(), StressError> {
+    validate(positions, &[], leaders)?;
+    leaders_span(positions, leaders)
+}
+
+/// Stress matrix of the weights `w` on the (validated, i < j) edges.
+fn omega_from_weights(n: usize, edges: &[(usize, usize)], w: &[f64]) -> DMatrix<f64> {
+    let mut omega = DMatrix::zeros(n, n);
+    for (&(i, j), &wij) in edges.iter().zip(w) {
+        omega[(i, j)] -= wij;
+        omega[(j, i)] -= wij;
+        omega[(i, i)] += wij;
+        omega[(j, j)] += wij;
+    }
+    omega
+}
+
+/// Equilibrium matrix M (n·dp × |E|): column e = (i, j) holds p_i − p_j in block i and
+/// p_j − p_i in block j, so M w = 0 ⇔ Σ_j w_ij (p_i − p_j) = 0 ∀ i ⇔ Ω(w)·[P 1] = 0
+/// (Ω(w)·1 = 0 holds by construction). Mᵀ is the rigidity matrix.
+fn equilibrium_matrix(positions: &DMatrix<f64>, edges: &[(usize, usize)]) -> DMatrix<f64> {
+    let (n, dp) = positions.shape();
+    let mut eq = DMatrix::zeros(n * dp, edges.len());
+    for (e, &(i, j)) in edges.iter().enumerate() {
+        for a in 0..dp {
+            let diff = positions[(i, a)] - positions[(j, a)];
+            eq[(i * dp + a, e)] = diff;
+            eq[(j * dp + a, e)] = -diff;
+        }
+    }
+    eq
+}
+
+/// Eigen-structure checks shared by the design and the check: Ω ⪰ 0, rank n − d − 1 and
+/// Ω_ff nonsingular. `omega` must be symmetric.
+fn evaluate(
+    omega: DMatrix<f64>,
+    weights: Vec<f64>,
+    prob: &Problem,
+) -> Result<StressDesign, StressError> {
+    let expected = prob.n - prob.dp - 1;
+    let eigenvalues = sdp::sym_eigenvalues(&omega).map_err(numerical)?;
+    let max_abs = eigenvalues.iter().fold(0.0_f64, |a, &v| a.max(v.abs()));
+    let tol = CHECK_TOL * max_abs;
+    let min_eig = eigenvalues.first().copied().unwrap_or(0.0);
+    if min_eig < -tol {
+        return Err(StressError::NotPsd { min_eig });
+    }
+    let rank = eigenvalues.iter().filter(|&&v| v > tol).count();
+    if rank != expected {
+        return Err(StressError::WrongRank { rank, expected });
+    }
+    let f = &prob.followers;
+    let omega_ff = DMatrix::from_fn(f.len(), f.len(), |a, b| omega[(f[a], f[b])]);
+    let omega_ff_eigenvalues = sdp::sym_eigenvalues(&omega_ff).map_err(numerical)?;
+    if let Some(&min_ff) = omega_ff_eigenvalues.first() {
+        if sdp::not_above(min_ff, tol) {
+            return Err(StressError::SingularOmegaFf {
+                min_eig: min_ff,
+                max_eig: max_abs,
+            });
+        }
+    }
+    Ok(StressDesign {
+        omega,
+        weights,
+        eigenvalues,
+        omega_ff_eigenvalues,
+        rank,
+    })
+}
+
+/// Design a stress matrix for the nominal configuration (Zhao 2018).
+///
+/// `positions` is n×dp (row i = agent i's nominal position, only the position components),
+/// `edges` 0-based undirected pairs (any order; duplicates, self-loops and out-of-range
+/// indices are rejected), `leaders` 0-based indices. Checks Assumption 1, finds the
+/// equilibrium stresses, and returns the unit-norm stress w (‖w‖₂ = 1) maximizing the
+/// smallest nontrivial eigenvalue of Ω, with Ω ⪰ 0 of rank n − dp − 1 and Ω_ff ≻ 0, or says
+/// which of these cannot hold. Deterministic. If n = dp + 1 (every agent a leader) the only
+/// admissible stress is Ω = 0, which is returned.
+pub fn design_stress(
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    leaders: &[usize],
+) -> Result<StressDesign, StressError> {
+    let prob = validate(positions, edges, leaders)?;
+    leaders_span(positions, leaders)?;
+    let (n, dp, m) = (prob.n, prob.dp, prob.edges.len());
+    let r = n - dp - 1; // n ≥ #leaders ≥ dp + 1
+    if r == 0 {
+        let omega = DMatrix::zeros(n, n);
+        return evaluate(omega, vec![0.0; m], &prob);
+    }
+
+    // Work in a centered, unit-RMS copy of P: stresses and range([P 1]) are unchanged.
+    let (mut pc, rms) = centered(positions);
+    pc /= rms;
+
+    let eq = equilibrium_matrix(&pc, &prob.edges);
+    let basis = sdp::null_space(&eq, NULL_SPACE_TOL).map_err(numerical)?;
+    if basis.ncols() == 0 {
+        return Err(StressError::NoStress);
+    }
+
+    // 2. An orthonormal basis of range([P 1]) = ker Ω (Assumption 2); the nontrivial
+    //    eigenvalues of Ω are those of Qᵀ Ω Q on its complement.
+    let mut pbar = DMatrix::from_element(n, dp + 1, 1.0 / (n as f64).sqrt());
+    pbar.view_mut((0, 0), (n, dp)).copy_from(&pc);
+    let range = sdp::range_basis(&pbar);
+
+    // 3. max λ_min(Σ c_l S_l) over ‖c‖ ≤ 1 (barrier method), w = N c/‖N c‖.
+    let problem = sdp::StressSdp::new(n, &prob.edges, &basis, &range);
+    let solution = problem.solve();
+    let w_raw = &basis * &solution.c;
+    let norm = w_raw.norm();
+    let no_psd = |hint: &nalgebra::DVector<f64>| StressError::NoPsdStress {
+        best_lambda: problem.best_unit_lambda(hint).unwrap_or(0.0),
+        expected_rank: r,
+    };
+    if sdp::not_above(norm, 1e-12) || sdp::not_above(solution.t, 0.0) {
+        return Err(no_psd(&solution.c));
+    }
+    let weights: Vec<f64> = w_raw.iter().map(|&v| v / norm).collect();
+    let omega = omega_from_weights(n, &prob.edges, &weights);
+    match evaluate(omega, weights, &prob) {
+        Err(StressError::NotPsd { .. } | StressError::WrongRank { .. }) => Err(no_psd(&solution.c)),
+        other => other,
+    }
+}
+
+/// Check a given (explicit) Ω against the conditions of the paper: square n×n, finite,
+/// symmetric, zero off the edges, Ω·[P 1] = 0 (relative tolerance 1e-9, see
+/// [`StressError::NotEquilibrium`]), Ω ⪰ 0 with rank n − dp − 1, Ω_ff nonsingular.
+/// Assumption 1 is not part of this check (use [`check_leaders_span`]); without it Ω_ff is
+/// singular. Returns the symmetrized Ω and the weights read from it (w_ij = −Ω_ij per edge).
+pub fn check_stress(
+    omega: &DMatrix<f64>,
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    leaders: &[usize],
+) -> Result<StressDesign, StressError> {
+    let prob = validate(positions, edges, leaders)?;
+    let n = prob.n;
+    if omega.shape() != (n, n) {
+        return Err(StressError::ShapeMismatch {
+            reason: format!(
+                "omega is {}×{} but positions has {n} rows (expected {n}×{n})",
+                omega.nrows(),
+                omega.ncols()
+            ),
+        });
+    }
+    check_finite("omega", omega)?;
+    configuration_spans(positions)?;
+
+    let amax = omega.amax();
+    let entry_tol = CHECK_TOL * amax;
+    let mut is_edge = vec![false; n * n];
+    for &(i, j) in &prob.edges {
+        is_edge[i * n + j] = true;
+        is_edge[j * n + i] = true;
+    }
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let (a_ij, a_ji) = (omega[(i, j)], omega[(j, i)]);
+            if (a_ij - a_ji).abs() > entry_tol {
+                return Err(StressError::NotSymmetric { i, j, a_ij, a_ji });
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && !is_edge[i * n + j] && omega[(i, j)].abs() > entry_tol {
+                return Err(StressError::NonzeroOffEdge {
+                    i,
+                    j,
+                    value: omega[(i, j)],
+                });
+            }
+        }
+    }
+    let sym = (omega + omega.transpose()) * 0.5;
+
+    // Ω·[P 1] = 0, judged separately for the (centered) positions and the ones column.
+    let omega_norm = sym.norm();
+    if omega_norm > 0.0 {
+        let (pc, _) = centered(positions);
+        let pc_norm = pc.norm();
+        let res_p = (&sym * &pc).norm() / (omega_norm * pc_norm);
+        let ones = nalgebra::DVector::from_element(n, 1.0);
+        let res_1 = (&sym * &ones).norm() / (omega_norm * (n as f64).sqrt());
+        let residual = res_p.max(res_1);
+        if residual.is_nan() || residual > CHECK_TOL {
+            return Err(StressError::NotEquilibrium {
+                residual,
+                tolerance: CHECK_TOL,
+            });
+        }
+    }
+    let weights = prob.edges.iter().map(|&(i, j)| -sym[(i, j)]).collect();
+    evaluate(sym, weights, &prob)
+}
+
+/// Tiny deterministic 64-bit LCG (Knuth's MMIX constants) for [`generic_formation`].
+struct Lcg(u64);
+
+impl Lcg {
+    fn new(seed: u64) -> Self {
+        let mut lcg = Lcg(seed ^ 0x9E37_79B9_7F4A_7C15);
+        lcg.next_f64();
+        lcg
+    }
+
+    /// Uniform in [0, 1).
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Barycentric coordinates of `p` in the simplex with vertex rows `simplex` of `positions`.
+fn barycentric(positions: &DMatrix<f64>, simplex: &[usize], p: &[f64]) -> Option<Vec<f64>> {
+    let dp = p.len();
+    let a0 = simplex[0];
+    let t = DMatrix::from_fn(dp, dp, |row, col| {
+        positions[(simplex[col + 1], row)] - positions[(a0, row)]
+    });
+    let rhs = nalgebra::DVector::from_fn(dp, |row, _| p[row] - positions[(a0, row)]);
+    let beta = t.lu().solve(&rhs)?;
+    let mut coords = vec![1.0 - beta.sum()];
+    coords.extend(beta.iter().copied());
+    coords.iter().all(|v| v.is_finite()).then_some(coords)
+}
+
+/// A generic n-agent nominal formation in R^dp and a sparse graph on it, for tests and
+/// benchmarks (e.g. the 100-agent benchmark). Deterministic in `seed` (inline LCG).
+///
+/// Agents 0..=dp are the vertices of the corner simplex {x ≥ −2, Σ(x_a + 2) ≤ 3dp + 1} and
+/// form a clique; every later agent v gets a pseudo-random position in [−1, 1]^dp, lies in
+/// one simplex of the current stacked triangulation, is joined to its dp + 1 vertices, and
+/// splits it into dp + 1 simplices. So |E| = dp(dp+1)/2 + (n − dp − 1)(dp + 1) (294 edges
+/// for n = 100, dp = 2; 390 for dp = 3), every agent has ≈ 2(dp + 1) neighbours, and with
+/// the first dp + 1 agents as leaders the graph admits a PSD stress of rank n − dp − 1 with
+/// Ω_ff ≻ 0: writing p_v = Σ α_va p_a over its simplex, b_v = e_v − Σ α_va e_a satisfies
+/// b_vᵀ[P 1] = 0 and b_v b_vᵀ is supported on v's clique, so Ω = Σ_v b_v b_vᵀ is such a
+/// stress (Ω_ff = B_fᵀ B_f with B_f unit triangular). Edges are returned as (i, j), i < j.
+/// For n ≤ dp + 1 only (part of) the simplex clique is returned; for dp = 0 nothing.
+pub fn generic_formation(n: usize, dp: usize, seed: u64) -> (DMatrix<f64>, Vec<(usize, usize)>) {
+    let mut positions = DMatrix::zeros(n, dp);
+    let mut edges = Vec::new();
+    if dp == 0 {
+        return (positions, edges);
+    }
+    let corners = n.min(dp + 1);
+    let side = 3.0 * dp as f64 + 1.0;
+    for i in 0..corners {
+        for a in 0..dp {
+            positions[(i, a)] = if i == a + 1 { side - 2.0 } else { -2.0 };
+        }
+    }
+    for i in 0..corners {
+        for j in (i + 1)..corners {
+            edges.push((i, j));
+        }
+    }
+    let mut simplices: Vec<Vec<usize>> = vec![(0..=dp).collect()];
+    let mut rng = Lcg::new(seed);
+    for v in (dp + 1)..n {
+        let p: Vec<f64> = (0..dp).map(|_| 2.0 * rng.next_f64() - 1.0).collect();
+        for (a, &x) in p.iter().enumerate() {
+            positions[(v, a)] = x;
+        }
+        // The simplex containing p: the one with the largest smallest barycentric coordinate.
+        let mut best = (0, f64::NEG_INFINITY);
+        for (s, simplex) in simplices.iter().enumerate() {
+            if let Some(coords) = barycentric(&positions, simplex, &p) {
+                let worst = coords.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+                if worst > best.1 {
+                    best = (s, worst);
+                }
+            }
+        }
+        let chosen = simplices[best.0].clone();
+        for &a in &chosen {
+            edges.push((a, v));
+        }
+        for slot in 0..chosen.len() {
+            let mut split = chosen.clone();
+            split[slot] = v;
+            if slot == 0 {
+                simplices[best.0] = split;
+            } else {
+                simplices.push(split);
+            }
+        }
+    }
+    (positions, edges)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Instant;
+
+    /// 1-based pairs as printed in the paper → 0-based.
+    fn zero_based(pairs: &[(usize, usize)]) -> Vec<(usize, usize)> {
+        pairs.iter().map(|&(i, j)| (i - 1, j - 1)).collect()
+    }
+
+    fn pbar(positions: &DMatrix<f64>) -> DMatrix<f64> {
+        let (n, dp) = positions.shape();
+        let mut pbar = DMatrix::from_element(n, dp + 1, 1.0);
+        pbar.view_mut((0, 0), (n, dp)).copy_from(positions);
+        pbar
+    }
+
+    /// Every property a valid design must have, checked independently of `evaluate`.
+    fn assert_valid(
+        d: &StressDesign,
+        positions: &DMatrix<f64>,
+        edges: &[(usize, usize)],
+        leaders: &[usize],
+    ) {
+        let (n, dp) = positions.shape();
+        let omega = &d.omega;
+        assert!((omega - omega.transpose()).amax() == 0.0, "Ω not symmetric");
+        let residual = (omega * pbar(positions)).amax();
+        assert!(residual < 1e-9, "‖Ω·P̄‖ = {residual:e}");
+        let wnorm: f64 = d.weights.iter().map(|w| w * w).sum::<f64>().sqrt();
+        assert!((wnorm - 1.0).abs() < 1e-12, "‖w‖ = {wnorm}");
+        for (e, &(i, j)) in edges.iter().enumerate() {
+            assert_eq!(omega[(i, j)], -d.weights[e]);
+        }
+        let lmax = d.eigenvalues[n - 1];
+        assert!(d.eigenvalues[0] > -1e-9 * lmax);
+        assert_eq!(d.rank, n - dp - 1);
+        assert!(d.eigenvalues[dp] < 1e-9 * lmax && d.eigenvalues[dp + 1] > 1e-9 * lmax);
+        assert_eq!(d.omega_ff_eigenvalues.len(), n - leaders.len());
+        assert!(d.omega_ff_eigenvalues[0] > 0.0);
+        let again =
+            check_stress(omega, positions, edges, leaders).expect("designed Ω passes check_stress");
+        assert_eq!(again.rank, d.rank);
+    }
+
+    // ---------------------------------------------------------------- Case 1 (Sec. IV)
+
+    fn case1() -> (DMatrix<f64>, Vec<(usize, usize)>, Vec<usize>) {
+        #[rustfmt::skip]
+        let p = DMatrix::from_row_slice(10, 3, &[
+            2.0, 4.0, 0.0,   -2.0, -4.0, 0.0,   -2.0, 2.0, 4.0,   2.0, -2.0, 4.0,
+            -2.0, 4.0, 0.0,  -4.0, 0.0, 0.0,    4.0, 0.0, 0.0,    2.0, -4.0, 0.0,
+            2.0, 2.0, 4.0,   -2.0, -2.0, 4.0,
+        ]);
+        // Nonzero pattern of eq. (70), 1-based.
+        let edges = zero_based(&[
+            (1, 3),
+            (1, 5),
+            (1, 6),
+            (1, 7),
+            (1, 9),
+            (1, 10),
+            (2, 6),
+            (2, 8),
+            (2, 9),
+            (2, 10),
+            (3, 5),
+            (3, 7),
+            (3, 9),
+            (3, 10),
+            (4, 6),
+            (4, 8),
+            (4, 9),
+            (4, 10),
+            (5, 6),
+            (5, 8),
+            (5, 10),
+            (6, 9),
+            (6, 10),
+            (7, 8),
+            (7, 9),
+            (8, 10),
+            (9, 10),
+        ]);
+        (p, edges, vec![0, 1, 2, 3])
+    }
+
+    #[rustfmt::skip]
+    const EQ70: [f64; 100] = [
+        0.41, 0.0, -0.05, 0.0, -0.27, 0.05, -0.10, 0.0, -0.09, 0.15,
+        0.0, 0.56, 0.0, 0.0, 0.0, -0.23, 0.0, -0.34, 0.23, -0.23,
+        -0.05, 0.0, 0.44, 0.0, -0.15, 0.0, 0.20, 0.0, -0.24, -0.20,
+        0.0, 0.0, 0.0, 0.36, 0.0, 0.14, 0.0, -0.14, -0.14, -0.21,
+        -0.27, 0.0, -0.15, 0.0, 0.51, -0.34, 0.0, 0.10, 0.0, 0.15,
+        0.05, -0.23, 0.0, 0.14, -0.34, 0.52, 0.0, 0.0, 0.06, -0.21,
+        -0.20, 0.0, 0.20, 0.0, 0.0, 0.0, 0.39, -0.20, -0.20, 0.0,
+        0.0, -0.34, 0.0, -0.14, 0.10, 0.0, -0.20, 0.44, 0.0, 0.14,
+        -0.09, 0.23, -0.24, -0.14, 0.0, 0.06, -0.20, 0.0, 0.56, -0.18,
+        0.15, -0.23, -0.20, -0.21, 0.15, -0.21, 0.0, 0.14, -0.18, 0.59,
+    ];
+
+    #[test]
+    fn case1_reproduces_eq70() {
+        let (p, edges, leaders) = case1();
+        let d = design_stress(&p, &edges, &leaders).expect("Case 1 design");
+        assert_valid(&d, &p, &edges, &leaders);
+        assert_eq!(d.rank, 6);
+        let printed = DMatrix::from_row_slice(10, 10, &EQ70);
+        eprintln!("Case 1 Ω (3 decimals):");
+        for i in 0..10 {
+            let row: Vec<String> = (0..10)
+                .map(|j| format!("{:6.3}", d.omega[(i, j)]))
+                .collect();
+            eprintln!("  [{}]", row.join(","));
+        }
+        let sums: Vec<String> = (0..10)
+            .map(|i| format!("{:.2}", printed.row(i).sum()))
+            .collect();
+        eprintln!("row sums of the printed (70): [{}]", sums.join(", "));
+
+        // The printed (1,7) = −0.10 is a typo: with it row 1 of (70) sums to 0.10, with the
+        // (7,1) value −0.20 it sums to 0. Compare with both, assert against (7,1).
+        let w17 = d.omega[(0, 6)];
+        eprintln!(
+            "Ω[1][7] = Ω[7][1] = {w17:.4}: |Δ| to printed (1,7) = −0.10 is {:.4}, to (7,1) = −0.20 is {:.4}",
+            (w17 + 0.10).abs(),
+            (w17 + 0.20).abs()
+        );
+        assert!((w17 + 0.20).abs() <= 0.025, "Ω[0][6] = {w17}");
+
+        // All other entries. The printed Ω_44 = 0.36 contradicts its own row: the printed
+        // off-diagonal entries of row 4 force Ω_44 = 0.35 for a zero row sum (Ω·1 = 0).
+        let mut max_dev: f64 = 0.0;
+        let mut worst = (0, 0);
+        for i in 0..10 {
+            for j in 0..10 {
+                if (i, j) == (0, 6) || (i, j) == (6, 0) || (i, j) == (3, 3) {
+                    continue;
+                }
+                let dev = (d.omega[(i, j)] - printed[(i, j)]).abs();
+                if dev > max_dev {
+                    max_dev = dev;
+                    worst = (i, j);
+                }
+            }
+        }
+        let w44 = d.omega[(3, 3)];
+        let implied44 = -(printed.row(3).sum() - printed[(3, 3)]);
+        eprintln!(
+            "max |Ω − (70)| over the other 97 entries = {max_dev:.4} at 1-based ({}, {}); Ω_44 = {w44:.4} vs printed 0.36 (|Δ| {:.4}) and row-implied {implied44:.2} (|Δ| {:.4})",
+            worst.0 + 1,
+            worst.1 + 1,
+            (w44 - 0.36).abs(),
+            (w44 - implied44).abs()
+        );
+        assert!(max_dev <= 0.025, "max deviation {max_dev} at {worst:?}");
+        assert!(
+            (w44 - implied44).abs() <= 0.025 && (w44 - 0.36).abs() <= 0.03,
+            "Ω_44 = {w44}"
+        );
+        eprintln!(
+            "Case 1 eigenvalues {:?}\n  λ(Ω_ff) {:?}",
+            d.eigenvalues, d.omega_ff_eigenvalues
+        );
+    }
+
+    #[test]
+    fn case1_printed_eq70_fails_check() {
+        let (p, edges, leaders) = case1();
+        let printed = DMatrix::from_row_slice(10, 10, &EQ70);
+        eprintln!(
+            "printed (70): max |Ω·P̄| = {:.3}",
+            (&printed * pbar(&p)).amax()
+        );
+        let err = check_stress(&printed, &p, &edges, &leaders).unwrap_err();
+        assert!(
+            matches!(err, StressError::NotSymmetric { i: 0, j: 6, .. }),
+            "{err}"
+        );
+        // Symmetrized, the rounding still breaks Ω·[P 1] = 0.
+        let sym = (&printed + printed.transpose()) * 0.5;
+        let err = check_stress(&sym, &p, &edges, &leaders).unwrap_err();
+        assert!(matches!(err, StressError::NotEquilibrium { .. }), "{err}");
+        let raw = (&sym * pbar(&p)).amax();
+        eprintln!("printed (70), symmetrized: max |Ω·P̄| = {raw:.3}; {err}");
+        assert!(raw > 0.01);
+    }
+
+    // ---------------------------------------------------------------- Case 2 (Sec. IV)
+
+    fn case2() -> (DMatrix<f64>, Vec<(usize, usize)>, Vec<usize>) {
+        // Position components (x, y) = state components 0 and 2 of P(a).
+        #[rustfmt::skip]
+        let p = DMatrix::from_row_slice(7, 2, &[
+            -1.0, 1.0,  -1.0, -1.0,  0.0, -1.0,  1.0, -1.0,  1.0, 0.0,  1.0, 1.0,  0.0, 1.0,
+        ]);
+        let edges = zero_based(&[
+            (1, 2),
+            (1, 4),
+            (1, 7),
+            (2, 3),
+            (2, 6),
+            (3, 4),
+            (4, 5),
+            (5, 6),
+            (6, 7),
+        ]);
+        (p, edges, vec![0, 1, 2])
+    }
+
+    #[test]
+    fn case2_unique_stress() {
+        let (p, edges, leaders) = case2();
+        let d = design_stress(&p, &edges, &leaders).expect("Case 2 design");
+        assert_valid(&d, &p, &edges, &leaders);
+        assert_eq!(d.rank, 4);
+        let s = 27f64.sqrt();
+        let expected = [1.0, -1.0, 2.0, 2.0, -1.0, 2.0, 2.0, 2.0, 2.0].map(|v| v / s);
+        for (e, (&w, &x)) in d.weights.iter().zip(&expected).enumerate() {
+            assert!((w - x).abs() < 1e-9, "w[{e}] = {w}, expected {x}");
+        }
+        let positive = &d.eigenvalues[3..];
+        for (&l, &x) in positive.iter().zip(&[0.77, 0.88, 1.15, 1.43]) {
+            assert!((l - x).abs() <= 0.005, "λ(Ω) = {positive:?}");
+        }
+        for (&l, &x) in d
+            .omega_ff_eigenvalues
+            .iter()
+            .zip(&[0.043, 0.417, 0.930, 1.304])
+        {
+            assert!(
+                (l - x).abs() <= 0.0005,
+                "λ(Ω_ff) = {:?}",
+                d.omega_ff_eigenvalues
+            );
+        }
+        eprintln!(
+            "Case 2: λ(Ω) = {:?}\n  λ(Ω_ff) = {:?}",
+            d.eigenvalues, d.omega_ff_eigenvalues
+        );
+    }
+
+    #[test]
+    fn deterministic_bits() {
+        let (p, edges, leaders) = case1();
+        let a = design_stress(&p, &edges, &leaders).unwrap();
+        let b = design_stress(&p, &edges, &leaders).unwrap();
+        assert_eq!(a.omega, b.omega);
+        assert_eq!(a.weights, b.weights);
+        // Edge order and orientation do not matter beyond the order of `weights`.
+        let swapped: Vec<(usize, usize)> = edges.iter().rev().map(|&(i, j)| (j, i)).collect();
+        let c = design_stress(&p, &swapped, &leaders).unwrap();
+        assert!((&a.omega - &c.omega).amax() < 1e-9);
+    }
+
+    // ---------------------------------------------------------------- failures
+
+    #[test]
+    fn too_few_leaders() {
+        let (p, edges, _) = case2();
+        let err = design_stress(&p, &edges, &[0, 1]).unwrap_err();
+        assert_eq!(
+            err,
+            StressError::TooFewLeaders {
+                leaders: 2,
+                needed: 3
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "Assumption 1 needs at least dp+1 = 3 leaders, found 2"
+        );
+        assert_eq!(check_leaders_span(&p, &[0, 1]), Err(err));
+    }
+
+    #[test]
+    fn colinear_leaders() {
+        let (p, edges, _) = case2();
+        // Agents 2, 3, 4 (1-based) all lie on y = −1.
+        let err = design_stress(&p, &edges, &[1, 2, 3]).unwrap_err();
+        assert_eq!(err, StressError::LeadersNotSpanning { rank: 2, needed: 3 });
+        assert!(
+            err.to_string()
+                .contains("do not affinely span R^2 (rank of [P_l 1] is 2, needs 3)"),
+            "{err}"
+        );
+        assert_eq!(check_leaders_span(&p, &[0, 1, 2]), Ok(()));
+    }
+
+    #[test]
+    fn no_stress() {
+        let (p, mut edges, leaders) = case2();
+        edges.remove(4); // (2, 6), 1-based
+        assert_eq!(
+            design_stress(&p, &edges, &leaders).unwrap_err(),
+            StressError::NoStress
+        );
+        // A tree (path 1-2-...-7) never has a nonzero stress.
+        let path: Vec<(usize, usize)> = (0..6).map(|i| (i, i + 1)).collect();
+        assert_eq!(
+            design_stress(&p, &path, &leaders).unwrap_err(),
+            StressError::NoStress
+        );
+    }
+
+    #[test]
+    fn only_indefinite_stress() {
+        // Wheel in the plane: hub 4 at the centre of the square rim 0-1-2-3, joined to all
+        // four rim vertices. Its only equilibrium stress (k = 1) is w = −1 on the rim edges
+        // and +2 on the spokes (at (1, 1): −1·(2, 0) − 1·(0, 2) + 2·(1, 1) = 0), up to scale.
+        // With xᵀΩx = Σ_e w_e (x_i − x_j)², x = (1, −1, 1, −1, 0) gives 4·(−1)·4 + 4·2·1 = −8
+        // < 0, and x = e_4 gives −4·2 < 0 for −Ω: both signs are indefinite, so no PSD stress
+        // of rank n − d − 1 = 2 exists although a stress does.
+        #[rustfmt::skip]
+        let wheel = DMatrix::from_row_slice(5, 2, &[
+            1.0, 1.0,  -1.0, 1.0,  -1.0, -1.0,  1.0, -1.0,  0.0, 0.0,
+        ]);
+        let edges = vec![
+            (0, 1),
+            (1, 2),
+            (2, 3),
+            (3, 0),
+            (0, 4),
+            (1, 4),
+            (2, 4),
+            (3, 4),
+        ];
+        let k = sdp::null_space(&equilibrium_matrix(&wheel, &edges), NULL_SPACE_TOL).unwrap();
+        assert_eq!(k.ncols(), 1, "the wheel has a unique stress");
+        let err = design_stress(&wheel, &edges, &[0, 1, 2]).unwrap_err();
+        eprintln!("{err}");
+        match err {
+            StressError::NoPsdStress {
+                best_lambda,
+                expected_rank,
+            } => {
+                assert_eq!(expected_rank, 2);
+                assert!(best_lambda < -1e-3, "best λ = {best_lambda}");
+            }
+            other => panic!("expected NoPsdStress, got {other}"),
+        }
+        // The stress itself is as described: check_stress on it fails only on PSD-ness.
+        let w: Vec<f64> = [-1.0, -1.0, -1.0, -1.0, 2.0, 2.0, 2.0, 2.0].to_vec();
+        let omega = omega_from_weights(5, &edges, &w);
+        assert!((&omega * pbar(&wheel)).amax() < 1e-12);
+        for sign in [1.0, -1.0] {
+            let err = check_stress(&(&omega * sign), &wheel, &edges, &[0, 1, 2]).unwrap_err();
+            assert!(matches!(err, StressError::NotPsd { .. }), "{err}");
+        }
+    }
+
+    #[test]
+    fn singular_omega_ff() {
+        // (a) check_stress does not check Assumption 1. With only leaders 1, 2 (1-based) of
+        // Case 2 there is an affine motion of the plane fixing p_1 and p_2 (reflection /
+        // shear about their line); it lies in ker Ω = range([P 1]) and vanishes on the
+        // leaders, so its follower part is a null vector of Ω_ff.
+        let (p, edges, leaders) = case2();
+        let d = design_stress(&p, &edges, &leaders).unwrap();
+        let err = check_stress(&d.omega, &p, &edges, &[0, 1]).unwrap_err();
+        match err {
+            StressError::SingularOmegaFf { min_eig, .. } => assert!(min_eig.abs() < 1e-12),
+            other => panic!("expected SingularOmegaFf, got {other}"),
+        }
+        // (b) design_stress: leaders 0, 1, 3 nearly colinear (agent 3 sits 1e-7 off the
+        // edge 0–1 of the outer triangle). They pass the 1e-9 rank test of Assumption 1,
+        // but the near-affine motion fixing them makes λ_min(Ω_ff) ~ (1e-7)²·λ_max(Ω).
+        #[rustfmt::skip]
+        let p = DMatrix::from_row_slice(6, 2, &[
+            0.0, 0.0,  4.0, 0.0,  0.0, 4.0,  2.0, 1e-7,  1.0, 1.0,  2.0, 1.5,
+        ]);
+        let edges = vec![
+            (0, 1),
+            (0, 2),
+            (1, 2),
+            (0, 3),
+            (1, 3),
+            (2, 3),
+            (0, 4),
+            (2, 4),
+            (3, 4),
+            (2, 5),
+            (3, 5),
+            (1, 5),
+        ];
+        assert_eq!(check_leaders_span(&p, &[0, 1, 3]), Ok(()));
+        let err = design_stress(&p, &edges, &[0, 1, 3]).unwrap_err();
+        assert!(matches!(err, StressError::SingularOmegaFf { .. }), "{err}");
+        eprintln!("{err}");
+        // With a well-spread leader set the same formation is fine.
+        let d = design_stress(&p, &edges, &[0, 1, 2]).expect("well-spread leaders");
+        assert_valid(&d, &p, &edges, &[0, 1, 2]);
+    }
+
+    #[test]
+    fn bad_edges() {
+        let (p, edges, leaders) = case2();
+        let mut dup = edges.clone();
+        dup.push((1, 0)); // reversed (1, 2), 1-based
+        assert_eq!(
+            design_stress(&p, &dup, &leaders).unwrap_err(),
+            StressError::BadEdge {
+                index: 9,
+                edge: (1, 0),
+                reason: EdgeFault::Duplicate { first: 0 }
+            }
+        );
+        let mut self_loop = edges.clone();
+        self_loop.insert(3, (2, 2));
+        let err = design_stress(&p, &self_loop, &leaders).unwrap_err();
+        assert_eq!(
+            err,
+            StressError::BadEdge {
+                index: 3,
+                edge: (2, 2),
+                reason: EdgeFault::SelfLoop
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "edges[3] = (2, 2) (0-based agents) is invalid: self-loop"
+        );
+        let mut out = edges.clone();
+        out[5] = (0, 7);
+        assert_eq!(
+            check_stress(&DMatrix::zeros(7, 7), &p, &out, &leaders).unwrap_err(),
+            StressError::BadEdge {
+                index: 5,
+                edge: (0, 7),
+                reason: EdgeFault::OutOfRange { n: 7 }
+            }
+        );
+    }
+
+    #[test]
+    fn bad_leaders_and_shapes() {
+        let (p, edges, _) = case2();
+        assert_eq!(
+            design_stress(&p, &edges, &[0, 1, 1]).unwrap_err(),
+            StressError::BadLeader {
+                index: 2,
+                agent: 1,
+                reason: LeaderFault::Duplicate { first: 1 }
+            }
+        );
+        assert_eq!(
+            check_leaders_span(&p, &[0, 9, 1]).unwrap_err(),
+            StressError::BadLeader {
+                index: 1,
+                agent: 9,
+                reason: LeaderFault::OutOfRange { n: 7 }
+            }
+        );
+        let err = check_stress(&DMatrix::zeros(6, 7), &p, &edges, &[0, 1, 2]).unwrap_err();
+        assert!(matches!(err, StressError::ShapeMismatch { .. }), "{err}");
+        let err = design_stress(&DMatrix::zeros(0, 2), &[], &[]).unwrap_err();
+        assert!(matches!(err, StressError::ShapeMismatch { .. }), "{err}");
+        let err = design_stress(&DMatrix::zeros(3, 0), &[], &[]).unwrap_err();
+        assert!(matches!(err, StressError::ShapeMismatch { .. }), "{err}");
+    }
+
+    #[test]
+    fn non_finite() {
+        let (mut p, edges, leaders) = case2();
+        p[(4, 1)] = f64::NAN;
+        assert_eq!(
+            design_stress(&p, &edges, &leaders).unwrap_err(),
+            StressError::NonFinite {
+                what: "positions",
+                row: 4,
+                col: 1
+            }
+        );
+        let (p, edges, leaders) = case2();
+        let mut omega = design_stress(&p, &edges, &leaders).unwrap().omega;
+        omega[(2, 3)] = f64::INFINITY;
+        assert_eq!(
+            check_stress(&omega, &p, &edges, &leaders).unwrap_err(),
+            StressError::NonFinite {
+                what: "omega",
+                row: 2,
+                col: 3
+            }
+        );
+    }
+
+    #[test]
+    fn check_stress_rejections() {
+        let (p, edges, leaders) = case2();
+        let d = design_stress(&p, &edges, &leaders).unwrap();
+        // Off-edge entry (1-based (1,3) is not an edge), kept symmetric and row sums zero.
+        let mut off = d.omega.clone();
+        for (i, j, v) in [(0, 2, 0.1), (2, 0, 0.1), (0, 0, -0.1), (2, 2, -0.1)] {
+            off[(i, j)] += v;
+        }
+        assert!(matches!(
+            check_stress(&off, &p, &edges, &leaders).unwrap_err(),
+            StressError::NonzeroOffEdge { i: 0, j: 2, .. }
+        ));
+        // −Ω is an equilibrium stress but not PSD.
+        let neg = -&d.omega;
+        assert!(matches!(
+            check_stress(&neg, &p, &edges, &leaders).unwrap_err(),
+            StressError::NotPsd { .. }
+        ));
+        // Ω = 0 is an equilibrium stress of rank 0.
+        assert_eq!(
+            check_stress(&DMatrix::zeros(7, 7), &p, &edges, &leaders).unwrap_err(),
+            StressError::WrongRank {
+                rank: 0,
+                expected: 4
+            }
+        );
+        // Scaling and translating keep Ω valid.
+        let moved = p.map(|v| 1000.0 * v + 5.0);
+        check_stress(&(&d.omega * 3.0), &moved, &edges, &leaders).expect("scaled Ω, moved P");
+    }
+
+    #[test]
+    fn all_leaders_simplex() {
+        // n = dp + 1: every agent is a leader and Ω = 0 is the only (and a valid) stress.
+        let p = DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        let d = design_stress(&p, &[(0, 1), (1, 2), (0, 2)], &[0, 1, 2]).unwrap();
+        assert_eq!(d.rank, 0);
+        assert!(d.omega.iter().all(|&v| v == 0.0));
+        assert!(d.omega_ff_eigenvalues.is_empty());
+    }
+
+    // ---------------------------------------------------------------- generic formations
+
+    fn check_generic(n: usize, dp: usize, seed: u64) -> std::time::Duration {
+        let (p, edges) = generic_formation(n, dp, seed);
+        assert_eq!(p.shape(), (n, dp));
+        assert_eq!(edges.len(), dp * (dp + 1) / 2 + (n - dp - 1) * (dp + 1));
+        let leaders: Vec<usize> = (0..=dp).collect();
+        let start = Instant::now();
+        let d = design_stress(&p, &edges, &leaders)
+            .unwrap_or_else(|e| panic!("n = {n}, dp = {dp}: {e}"));
+        let elapsed = start.elapsed();
+        assert_valid(&d, &p, &edges, &leaders);
+        eprintln!(
+            "generic n = {n}, dp = {dp}, |E| = {}: λ_min+(Ω) = {:.3e}, λ_min(Ω_ff) = {:.3e}, design {elapsed:.3?}",
+            edges.len(),
+            d.eigenvalues[dp + 1],
+            d.omega_ff_eigenvalues[0]
+        );
+        elapsed
+    }
+
+    #[test]
+    fn generic_formations_admit_stress() {
+        for dp in [2, 3] {
+            for n in [10, 30] {
+                check_generic(n, dp, 7);
+            }
+        }
+        let (a, ea) = generic_formation(30, 2, 1);
+        let (b, eb) = generic_formation(30, 2, 1);
+        assert_eq!((a.clone(), ea.clone()), (b, eb));
+        assert_ne!(a, generic_formation(30, 2, 2).0);
+        assert_eq!(generic_formation(2, 2, 0).1, vec![(0, 1)]);
+        assert_eq!(generic_formation(4, 0, 0).0.shape(), (4, 0));
+    }
+
+    #[test]
+    fn hundred_agents() {
+        for dp in [2, 3] {
+            let elapsed = check_generic(100, dp, 2024);
+            eprintln!("100 agents, dp = {dp}: design_stress took {elapsed:.3?}");
+        }
+    }
 }

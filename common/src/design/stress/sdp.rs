@@ -1,6 +1,6 @@
 //! Numerical kernels of the stress design in `stress.rs` (Zhao 2018, "Affine formation
 //! maneuver control of multiagent systems", IEEE TAC 63(12), stress design by SDP):
-//! the null space of the equilibrium matrix, an orthonormal basis Q of range([P 1])^⊥,
+//! the null space of the equilibrium matrix, an orthonormal basis of range([P 1]),
 //! sorted symmetric eigen-decompositions, and the small semidefinite program
 //!
 //! ```text
@@ -14,17 +14,27 @@
 //! input: decompositions use nalgebra's `try_*` constructors with iteration caps and report
 //! failure as `Err(String)`, which `stress.rs` turns into `StressError::NumericalFailure`.
 
+use std::cmp::Ordering;
+
 use nalgebra::{Cholesky, DMatrix, DVector, SymmetricEigen, QR, SVD};
 
-/// Barrier parameter growth per outer iteration of the barrier method.
+/// Barrier parameter growth per outer iteration of the barrier method; the larger factor is
+/// used once a centering needed at most `EASY_CENTERING` Newton steps (late on the path).
 const TAU_GROWTH: f64 = 10.0;
+const TAU_GROWTH_EASY: f64 = 100.0;
+const EASY_CENTERING: usize = 5;
 /// Stop when the duality-gap bound ν/τ (ν = r + 1) is below this (‖w‖ = 1, so λ is O(1)).
 const GAP_TOL: f64 = 1e-10;
 /// Centering stops when half the squared Newton decrement is below this.
-const NEWTON_TOL: f64 = 1e-10;
+const NEWTON_TOL: f64 = 1e-6;
 /// Newton steps allowed per centering, and in total.
 const MAX_CENTERING_STEPS: usize = 200;
 const MAX_TOTAL_STEPS: usize = 3000;
+
+/// `x > y` is false (including when either is NaN): the NaN-safe "not positive enough".
+pub(super) fn not_above(x: f64, y: f64) -> bool {
+    x.partial_cmp(&y) != Some(Ordering::Greater)
+}
 
 /// Iteration cap for nalgebra's iterative decompositions (they loop forever with cap 0).
 fn iteration_cap(dim: usize) -> usize {
@@ -41,8 +51,10 @@ pub(super) fn null_space(a: &DMatrix<f64>, rel_tol: f64) -> Result<DMatrix<f64>,
     }
     let mut padded = DMatrix::zeros(rows.max(cols), cols);
     padded.view_mut((0, 0), (rows, cols)).copy_from(a);
-    let svd = SVD::try_new(padded, false, true, f64::EPSILON, iteration_cap(cols))
-        .ok_or_else(|| format!("the SVD of the {rows}×{cols} equilibrium matrix did not converge"))?;
+    let svd =
+        SVD::try_new(padded, false, true, f64::EPSILON, iteration_cap(cols)).ok_or_else(|| {
+            format!("the SVD of the {rows}×{cols} equilibrium matrix did not converge")
+        })?;
     let v_t = svd
         .v_t
         .ok_or_else(|| "the SVD returned no right singular vectors".to_string())?;
@@ -61,23 +73,25 @@ pub(super) fn singular_values(a: &DMatrix<f64>) -> Result<Vec<f64>, String> {
         return Ok(Vec::new());
     }
     let dim = a.nrows().max(a.ncols());
-    let svd = SVD::try_new(a.clone(), false, false, f64::EPSILON, iteration_cap(dim))
-        .ok_or_else(|| format!("the SVD of a {}×{} matrix did not converge", a.nrows(), a.ncols()))?;
+    let svd = SVD::try_new(a.clone(), false, false, f64::EPSILON, iteration_cap(dim)).ok_or_else(
+        || {
+            format!(
+                "the SVD of a {}×{} matrix did not converge",
+                a.nrows(),
+                a.ncols()
+            )
+        },
+    )?;
     Ok(svd.singular_values.iter().copied().collect())
 }
 
-/// Orthonormal basis Q (n × (n − q)) of the orthogonal complement of range(`pbar`), where
-/// `pbar` is n × q with full column rank: the last n − q columns of the full Householder Q
-/// of `pbar` (obtained by applying Qᵀ to the identity).
-pub(super) fn complement_basis(pbar: &DMatrix<f64>) -> DMatrix<f64> {
-    let (n, q) = pbar.shape();
-    if q >= n {
-        return DMatrix::zeros(n, 0);
+/// Orthonormal basis (n × q) of range(`pbar`), `pbar` n × q with full column rank (thin
+/// Householder QR).
+pub(super) fn range_basis(pbar: &DMatrix<f64>) -> DMatrix<f64> {
+    if pbar.is_empty() {
+        return DMatrix::zeros(pbar.nrows(), 0);
     }
-    let qr = QR::new(pbar.clone());
-    let mut q_t = DMatrix::identity(n, n);
-    qr.q_tr_mul(&mut q_t);
-    q_t.rows(q, n - q).transpose()
+    QR::new(pbar.clone()).q()
 }
 
 /// Eigenvalues (ascending) and matching unit eigenvectors (columns) of the symmetric part
@@ -88,8 +102,9 @@ pub(super) fn sym_eigen(m: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), St
         return Ok((Vec::new(), DMatrix::zeros(n, 0)));
     }
     let sym = (m + m.transpose()) * 0.5;
-    let eig = SymmetricEigen::try_new(sym, f64::EPSILON, iteration_cap(n))
-        .ok_or_else(|| format!("the symmetric eigen-decomposition of a {n}×{n} matrix did not converge"))?;
+    let eig = SymmetricEigen::try_new(sym, f64::EPSILON, iteration_cap(n)).ok_or_else(|| {
+        format!("the symmetric eigen-decomposition of a {n}×{n} matrix did not converge")
+    })?;
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| {
         eig.eigenvalues[a]
@@ -106,96 +121,133 @@ pub(super) fn sym_eigenvalues(m: &DMatrix<f64>) -> Result<Vec<f64>, String> {
     sym_eigen(m).map(|(values, _)| values)
 }
 
+/// Gradient, Newton direction and central-path tangent at one point.
+struct NewtonStep {
+    grad: DVector<f64>,
+    dir: DVector<f64>,
+    tangent: DVector<f64>,
+}
+
 /// Result of the barrier method.
 pub(super) struct SdpSolution {
     /// Coordinates of the stress in the orthonormal stress basis N, ‖c‖ < 1.
     pub c: DVector<f64>,
     /// Certified lower bound: λ_min(S(c)) > t.
     pub t: f64,
-    /// Newton steps taken (for diagnostics).
-    pub newton_steps: usize,
 }
 
-/// The stress SDP: S(c) = G diag(N c) Gᵀ, where column e of `g` is g_e = Qᵀ(e_i − e_j) for
-/// edge e = (i, j) (so Qᵀ Ω(w) Q = Σ_e w_e g_e g_eᵀ) and `basis` = N is an orthonormal basis
-/// (|E| × k) of the equilibrium stresses.
+/// The stress SDP over c ∈ R^k, w = N c, in n-space. With Π the orthogonal projector onto
+/// range([P 1]) and Q an orthonormal basis of its complement, S(c) = Qᵀ Ω(w) Q and, since
+/// Ω(w) Π = 0 for every equilibrium stress,
+///
+/// ```text
+///   X(c, t) = Ω(w) − t (I − Π) + Π = Q (S(c) − tI) Qᵀ + Π,
+/// ```
+///
+/// so X ≻ 0 ⇔ S(c) ≻ tI, log det X = log det(S(c) − tI), and X⁻¹ − Π = Q (S − tI)⁻¹ Qᵀ.
+/// Working with X avoids forming Q and keeps each S_l as the sparse Ω_l = Σ_e N_el b_e b_eᵀ
+/// (b_e = e_i − e_j), so Gᵀ(S − tI)⁻¹G = Bᵀ(X⁻¹ − Π)B is index arithmetic.
 pub(super) struct StressSdp<'a> {
-    g: &'a DMatrix<f64>,
-    g_t: DMatrix<f64>,
+    n: usize,
+    /// Edges (i, j), i < j, in the order of the rows of `basis`.
+    edges: &'a [(usize, usize)],
+    /// N: orthonormal basis (|E| × k) of the equilibrium stresses.
     basis: &'a DMatrix<f64>,
+    basis_t: DMatrix<f64>,
+    /// Π = P̃P̃ᵀ for an orthonormal basis P̃ of range([P 1]).
+    range_proj: DMatrix<f64>,
+    /// r = n − d − 1, the size of S(c).
+    r: usize,
 }
 
 impl<'a> StressSdp<'a> {
-    pub(super) fn new(g: &'a DMatrix<f64>, basis: &'a DMatrix<f64>) -> Self {
+    /// `range` is an orthonormal basis (n × (d + 1)) of range([P 1]).
+    pub(super) fn new(
+        n: usize,
+        edges: &'a [(usize, usize)],
+        basis: &'a DMatrix<f64>,
+        range: &DMatrix<f64>,
+    ) -> Self {
         StressSdp {
-            g,
-            g_t: g.transpose(),
+            n,
+            edges,
             basis,
+            basis_t: basis.transpose(),
+            range_proj: range * range.transpose(),
+            r: n.saturating_sub(range.ncols()),
         }
     }
 
-    /// S(c) = Σ_l c_l S_l = G diag(N c) Gᵀ (symmetrized).
-    pub(super) fn gram(&self, c: &DVector<f64>) -> DMatrix<f64> {
+    /// Ω(N c): Ω_ij = −w_ij on edges, Ω_ii = Σ_j w_ij.
+    fn omega(&self, c: &DVector<f64>) -> DMatrix<f64> {
         let w = self.basis * c;
-        let mut gw = self.g.clone();
-        for (mut col, &we) in gw.column_iter_mut().zip(w.iter()) {
-            col *= we;
+        let mut omega = DMatrix::zeros(self.n, self.n);
+        for (&(i, j), &wij) in self.edges.iter().zip(w.iter()) {
+            omega[(i, j)] -= wij;
+            omega[(j, i)] -= wij;
+            omega[(i, i)] += wij;
+            omega[(j, j)] += wij;
         }
-        let s = &gw * &self.g_t;
-        (&s + s.transpose()) * 0.5
+        omega
+    }
+
+    /// X(c, t) = Ω(N c) − t (I − Π) + Π.
+    fn shifted(&self, c: &DVector<f64>, t: f64) -> DMatrix<f64> {
+        let mut x = self.omega(c) + &self.range_proj * (1.0 + t);
+        for i in 0..self.n {
+            x[(i, i)] -= t;
+        }
+        x
     }
 
     /// Barrier φ(c, t) = −τ t − log det(S(c) − tI) − log(1 − ‖c‖²); `None` outside the
     /// strictly feasible set.
     fn barrier(&self, c: &DVector<f64>, t: f64, tau: f64) -> Option<f64> {
         let beta = 1.0 - c.norm_squared();
-        if !(beta > 0.0) {
+        if not_above(beta, 0.0) {
             return None;
         }
-        let mut x = self.gram(c);
-        for i in 0..x.nrows() {
-            x[(i, i)] -= t;
-        }
-        let chol = Cholesky::new(x)?;
+        let chol = Cholesky::new(self.shifted(c, t))?;
         let value = -tau * t - chol.ln_determinant() - beta.ln();
         value.is_finite().then_some(value)
     }
 
     /// Gradient and Newton direction of φ at a strictly feasible (c, t), over the k + 1
-    /// variables (c, t). With X = S(c) − tI, K = Gᵀ X⁻¹ G and Y = X⁻¹ G:
-    /// ∂/∂c_l (−log det X) = −tr(X⁻¹S_l) = −(Nᵀ diag K)_l, ∂/∂t = tr X⁻¹,
-    /// ∂²/∂c_l∂c_m = tr(X⁻¹S_l X⁻¹S_m) = (Nᵀ (K∘K) N)_lm, ∂²/∂c_l∂t = −tr(X⁻¹S_l X⁻¹)
-    /// = −(Nᵀ colnorm²(Y))_l, ∂²/∂t² = tr X⁻² = ‖X⁻¹‖_F²; plus the terms of −log(1 − ‖c‖²).
-    fn newton(
-        &self,
-        c: &DVector<f64>,
-        t: f64,
-        tau: f64,
-    ) -> Option<(DVector<f64>, DVector<f64>)> {
-        let k = c.len();
+    /// variables (c, t). With X̂ = S(c) − tI, W = X⁻¹ − Π = Q X̂⁻¹ Qᵀ, U = W B and
+    /// K = Bᵀ W B (= Gᵀ X̂⁻¹ G for G = QᵀB):
+    /// ∂/∂c_l (−log det X̂) = −tr(X̂⁻¹S_l) = −(Nᵀ diag K)_l, ∂/∂t = tr X̂⁻¹ = tr W,
+    /// ∂²/∂c_l∂c_m = tr(X̂⁻¹S_l X̂⁻¹S_m) = (Nᵀ (K∘K) N)_lm,
+    /// ∂²/∂c_l∂t = −tr(X̂⁻¹S_l X̂⁻¹) = −(Nᵀ colnorm²(U))_l, ∂²/∂t² = tr X̂⁻² = ‖W‖_F²;
+    /// plus the terms of −log(1 − ‖c‖²). Also returns the central-path tangent
+    /// dx/dτ = H⁻¹ e_t (from ∇φ = −τ e_t + ∇B(x) = 0).
+    fn newton(&self, c: &DVector<f64>, t: f64, tau: f64) -> Option<NewtonStep> {
+        let (n, k, m) = (self.n, c.len(), self.edges.len());
         let beta = 1.0 - c.norm_squared();
-        if !(beta > 0.0) {
+        if not_above(beta, 0.0) {
             return None;
         }
-        let mut x = self.gram(c);
-        for i in 0..x.nrows() {
-            x[(i, i)] -= t;
+        let l_inv = Cholesky::new(self.shifted(c, t))?
+            .l()
+            .solve_lower_triangular(&DMatrix::identity(n, n))?;
+        let w = l_inv.transpose() * &l_inv - &self.range_proj; // X⁻¹ − Π
+        let mut u = DMatrix::zeros(n, m);
+        for (mut col, &(a, b)) in u.column_iter_mut().zip(self.edges) {
+            col.copy_from(&(w.column(a) - w.column(b)));
         }
-        let chol = Cholesky::new(x)?;
-        let l = chol.l();
-        let z = l.solve_lower_triangular(self.g)?; // L⁻¹ G
-        let y = l.tr_solve_lower_triangular(&z)?; // X⁻¹ G
-        let x_inv = chol.inverse();
-        let kmat = z.tr_mul(&z); // Gᵀ X⁻¹ G
+        let kmat = DMatrix::from_fn(m, m, |e, f| {
+            let (i, j) = self.edges[e];
+            u[(i, f)] - u[(j, f)]
+        });
         let d1 = kmat.diagonal();
-        let d2 = DVector::from_iterator(y.ncols(), y.column_iter().map(|col| col.norm_squared()));
+        let d2 = DVector::from_iterator(m, u.column_iter().map(|col| col.norm_squared()));
         let hww = kmat.component_mul(&kmat);
-        let hcc = self.basis.tr_mul(&(&hww * self.basis));
-        let nd1 = self.basis.tr_mul(&d1);
-        let nd2 = self.basis.tr_mul(&d2);
+        let hcc = &self.basis_t * (&hww * self.basis);
+        let nd1 = &self.basis_t * &d1;
+        let nd2 = &self.basis_t * &d2;
 
         let mut h = DMatrix::zeros(k + 1, k + 1);
-        h.view_mut((0, 0), (k, k)).copy_from(&hcc);
+        h.view_mut((0, 0), (k, k))
+            .copy_from(&((&hcc + hcc.transpose()) * 0.5));
         let mut grad = DVector::zeros(k + 1);
         for i in 0..k {
             for j in 0..k {
@@ -206,12 +258,11 @@ impl<'a> StressSdp<'a> {
             h[(k, i)] = -nd2[i];
             grad[i] = -nd1[i] + 2.0 * c[i] / beta;
         }
-        h[(k, k)] = x_inv.norm_squared();
-        grad[k] = -tau + x_inv.trace();
+        h[(k, k)] = w.norm_squared();
+        grad[k] = -tau + w.trace();
 
-        let rhs = -&grad;
-        let dir = match Cholesky::new(h.clone()) {
-            Some(hc) => hc.solve(&rhs),
+        let hc = match Cholesky::new(h.clone()) {
+            Some(hc) => hc,
             None => {
                 // Numerically indefinite Hessian (only near the end of the path): regularize once.
                 let scale = h.diagonal().iter().fold(0.0_f64, |a, &v| a.max(v.abs()));
@@ -219,32 +270,48 @@ impl<'a> StressSdp<'a> {
                 for i in 0..=k {
                     reg[(i, i)] += 1e-12 * scale.max(f64::MIN_POSITIVE);
                 }
-                Cholesky::new(reg)?.solve(&rhs)
+                Cholesky::new(reg)?
             }
         };
-        (grad.iter().all(|v| v.is_finite()) && dir.iter().all(|v| v.is_finite()))
-            .then_some((grad, dir))
+        let mut rhs = grad.clone();
+        rhs.neg_mut();
+        let dir = hc.solve(&rhs);
+        let mut e_t = DVector::zeros(k + 1);
+        e_t[k] = 1.0;
+        let tangent = hc.solve(&e_t);
+        let finite = |v: &DVector<f64>| v.iter().all(|x| x.is_finite());
+        (finite(&grad) && finite(&dir) && finite(&tangent)).then_some(NewtonStep {
+            grad,
+            dir,
+            tangent,
+        })
     }
 
-    /// Damped Newton minimization of φ(·; τ) from the strictly feasible (c, t).
-    fn center(&self, c: &mut DVector<f64>, t: &mut f64, tau: f64, steps: &mut usize) {
+    /// Damped Newton minimization of φ(·; τ) from the strictly feasible (c, t). Returns the
+    /// central-path tangent at the final point (if the last Newton system was solved there).
+    fn center(
+        &self,
+        c: &mut DVector<f64>,
+        t: &mut f64,
+        tau: f64,
+        steps: &mut usize,
+    ) -> Option<DVector<f64>> {
         let k = c.len();
         for _ in 0..MAX_CENTERING_STEPS {
             if *steps >= MAX_TOTAL_STEPS {
-                return;
+                return None;
             }
-            let Some((grad, dir)) = self.newton(c, *t, tau) else {
-                return;
-            };
-            let dec2 = -grad.dot(&dir);
-            if !(dec2.is_finite() && dec2 > 0.0) || 0.5 * dec2 <= NEWTON_TOL {
-                return;
+            let step = self.newton(c, *t, tau)?;
+            let dec2 = -step.grad.dot(&step.dir);
+            if !(dec2.is_finite() && dec2 > 0.0) {
+                return None;
             }
-            let Some(phi0) = self.barrier(c, *t, tau) else {
-                return;
-            };
-            let dc = dir.rows(0, k).into_owned();
-            let dt = dir[k];
+            if 0.5 * dec2 <= NEWTON_TOL {
+                return Some(step.tangent);
+            }
+            let phi0 = self.barrier(c, *t, tau)?;
+            let dc = step.dir.rows(0, k).into_owned();
+            let dt = step.dir[k];
             // Inside the quadratic-convergence region of the self-concordant barrier
             // (decrement < 1/4) the full step is feasible and is taken even if roundoff hides
             // the decrease; otherwise backtrack with the Armijo rule.
@@ -266,43 +333,85 @@ impl<'a> StressSdp<'a> {
             }
             *steps += 1;
             if !accepted {
-                return;
+                return None;
             }
+        }
+        None
+    }
+
+    /// Predictor: move the centered point along the central-path tangent towards τ_next,
+    /// halving the step until the point is strictly feasible and lowers φ(·; τ_next).
+    fn predict(
+        &self,
+        c: &mut DVector<f64>,
+        t: &mut f64,
+        tangent: &DVector<f64>,
+        delta_tau: f64,
+        tau_next: f64,
+    ) {
+        let k = c.len();
+        let Some(phi0) = self.barrier(c, *t, tau_next) else {
+            return;
+        };
+        let mut s = delta_tau;
+        for _ in 0..30 {
+            let cn = &*c + tangent.rows(0, k) * s;
+            let tn = *t + tangent[k] * s;
+            if let Some(phi) = self.barrier(&cn, tn, tau_next) {
+                if phi < phi0 {
+                    *c = cn;
+                    *t = tn;
+                    return;
+                }
+            }
+            s *= 0.5;
         }
     }
 
     /// Maximize t subject to S(c) − tI ≻ 0 and ‖c‖ < 1, following the central path from the
-    /// strictly feasible start c = 0, t = −1 until the duality-gap bound (r + 1)/τ < 1e-10.
-    /// Always returns a strictly feasible point (the best reached if Newton stalls).
+    /// strictly feasible start c = 0, t = −1 until the duality-gap bound (r + 1)/τ < 1e-10
+    /// (r = n − d − 1 is the size of S, plus 1 for the ball). Always returns a strictly
+    /// feasible point (the best reached if Newton stalls).
     pub(super) fn solve(&self) -> SdpSolution {
         let k = self.basis.ncols();
-        let r = self.g.nrows();
         let mut c = DVector::zeros(k);
         let mut t = -1.0;
-        let nu = (r + 1) as f64;
+        let nu = (self.r + 1) as f64;
         let mut tau = nu;
         let mut steps = 0;
         loop {
-            self.center(&mut c, &mut t, tau, &mut steps);
+            let before = steps;
+            let tangent = self.center(&mut c, &mut t, tau, &mut steps);
             if nu / tau <= GAP_TOL || steps >= MAX_TOTAL_STEPS {
                 break;
             }
-            tau *= TAU_GROWTH;
+            let growth = if steps - before <= EASY_CENTERING {
+                TAU_GROWTH_EASY
+            } else {
+                TAU_GROWTH
+            };
+            // Do not overshoot the target gap by more than one factor of 10.
+            let tau_next = (tau * growth)
+                .min(10.0 * nu / GAP_TOL)
+                .max(tau * TAU_GROWTH);
+            if let Some(tangent) = tangent {
+                self.predict(&mut c, &mut t, &tangent, tau_next - tau, tau_next);
+            }
+            tau = tau_next;
         }
-        SdpSolution {
-            c,
-            t,
-            newton_steps: steps,
-        }
+        SdpSolution { c, t }
     }
 
-    /// λ_min(S(ĉ)) and its eigenvector for the unit vector ĉ = c/‖c‖ (‖w‖ = 1).
+    /// λ_min(S(ĉ)) and its eigenvector (in n-space, orthogonal to range([P 1])) for the unit
+    /// vector ĉ = c/‖c‖ (‖w‖ = 1): the smallest eigenpair of Ω + αΠ with α above λ_max(Ω).
     fn unit_lambda_min(&self, c: &DVector<f64>) -> Option<(f64, DVector<f64>)> {
         let norm = c.norm();
-        if !(norm > 0.0) {
+        if not_above(norm, 0.0) {
             return None;
         }
-        let (values, vectors) = sym_eigen(&self.gram(&(c / norm))).ok()?;
+        let omega = self.omega(&(c / norm));
+        let alpha = 1.0 + omega.norm();
+        let (values, vectors) = sym_eigen(&(omega + &self.range_proj * alpha)).ok()?;
         let lambda = *values.first()?;
         Some((lambda, vectors.column(0).into_owned()))
     }
@@ -337,12 +446,15 @@ impl<'a> StressSdp<'a> {
         let (mut lambda, mut c, mut v) = best?;
         let mut step = 1.0;
         for _ in 0..100 {
-            // Supergradient of λ_min at c: h_l = vᵀ S_l v = Σ_e N_el (g_eᵀ v)².
-            let gv = &self.g_t * &v;
-            let h = self.basis.tr_mul(&gv.component_mul(&gv));
+            // Supergradient of λ_min at c: h_l = vᵀ Ω_l v = Σ_e N_el (v_i − v_j)².
+            let dv = DVector::from_iterator(
+                self.edges.len(),
+                self.edges.iter().map(|&(i, j)| (v[i] - v[j]).powi(2)),
+            );
+            let h = &self.basis_t * dv;
             let tangent = &h - &c * h.dot(&c);
             let tnorm = tangent.norm();
-            if !(tnorm > 1e-14) {
+            if not_above(tnorm, 1e-14) {
                 break;
             }
             let mut improved = false;
