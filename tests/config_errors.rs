@@ -66,7 +66,9 @@ fn wrong_matrix_shape_is_named() {
         "[2.0, 4.0, 0.0], [-2.0, -4.0, 0.0]",
         "[2.0, 4.0], [-2.0, -4.0, 0.0]",
     );
-    expect_invalid(&text, "formation.nominal", "3 columns");
+    expect_invalid(&text, "formation.nominal[1]", "has 3 entries but row 0 has 2");
+    let text = replace_once(&case("case1-state.toml"), "R1 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]", "R1 = [[1.0, 0.0], [0.0, 1.0]]");
+    expect_invalid(&text, "system.R1", "3 rows");
 }
 
 #[test]

@@ -138,3 +138,22 @@ fn a_maneuver_switches_targets_and_converges_to_the_last() {
         }
     }
 }
+
+#[test]
+fn the_control_core_depends_on_neither_zenoh_nor_tokio() {
+    // ARCHITECTURE.md's first invariant, checked on the real dependency graph.
+    let out = Command::new(env!("CARGO"))
+        .args(["tree", "-p", "common", "-e", "normal", "--prefix", "none", "--offline"])
+        .current_dir(repo())
+        .output()
+        .expect("cargo tree");
+    let tree = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(tree.contains("nalgebra"), "the tree lists common's dependencies:\n{tree}");
+    for banned in ["zenoh", "tokio", "async-std", "mio"] {
+        assert!(
+            !tree.lines().any(|l| l.starts_with(&format!("{banned} "))),
+            "common depends on {banned}:\n{tree}"
+        );
+    }
+}

@@ -68,7 +68,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     let duration = positive("simulation.duration", raw.simulation.duration)?;
     let steps_f = duration / dt;
     let steps = steps_f.round();
-    if (steps - steps_f).abs() > 1e-6 * steps_f.max(1.0) || steps < 1.0 || steps > 1e9 {
+    if (steps - steps_f).abs() > 1e-6 * steps_f.max(1.0) || !(1.0..=1e9).contains(&steps) {
         return Err(ConfigError::invalid(
             "simulation.duration",
             format!("{duration} s is not a whole number (≥ 1) of steps of dt = {dt} s"),

@@ -18,7 +18,7 @@
 //! multiagent systems", IEEE TAC 63(12)): take an orthonormal basis N of the equilibrium
 //! stresses and an orthonormal basis Q of range([P 1])^⊥, and maximize the smallest
 //! nontrivial eigenvalue λ_min(Qᵀ Ω(N c) Q) over ‖c‖ ≤ 1 (so ‖w‖₂ = 1 at the optimum) — a
-//! small SDP solved by our own barrier method in [`sdp`].
+//! small SDP solved by our own barrier method (`stress/sdp.rs`).
 //!
 //! Indices everywhere are 0-based (agent i is row i of `positions`); the paper numbers
 //! agents from 1. Cost: n = 100, d = 2 or 3, |E| ≈ 300–400 takes about 0.1–0.2 s in
@@ -142,9 +142,9 @@ pub enum StressError {
     },
     /// λ_min(Ω_ff) is not positive (relative to ‖Ω‖).
     #[error(
-        "Ω_ff (the follower block) is singular: smallest eigenvalue {min_eig:.3e} relative to \
-         λ_max(Ω) = {max_eig:.3e}; with Ω ⪰ 0 of rank n−d−1 this happens exactly when the \
-         leaders do not (robustly) affinely span R^d"
+        "Ω_ff (the follower block) is singular (smallest eigenvalue {min_eig:.3e}, λ_max(Ω) = \
+         {max_eig:.3e}): the followers cannot be localized from the leaders; a follower whose \
+         edges carry no stress, or leaders that do not affinely span R^d, cause this"
     )]
     SingularOmegaFf { min_eig: f64, max_eig: f64 },
     /// Ω ≠ Ωᵀ beyond the tolerance.
@@ -282,7 +282,8 @@ fn validate(
     })
 }
 
-/// P − 1μᵀ (μ = centroid) and the RMS distance to the centroid.
+/// P − 1μᵀ (μ = centroid) and the RMS distance to the centroid. `positions` must have
+/// entries of moderate size (see [`normalized`]) so that sums do not overflow.
 fn centered(positions: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
     let (n, dp) = positions.shape();
     let mut pc = positions.clone();
@@ -296,6 +297,17 @@ fn centered(positions: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
     (pc, rms)
 }
 
+/// P / max|P|: the same stresses, affine spans and range([P 1]) as P, but with entries in
+/// [−1, 1], so that no later sum or norm overflows for finite input (e.g. 1e300).
+fn normalized(positions: &DMatrix<f64>) -> DMatrix<f64> {
+    let amax = positions.amax();
+    if amax > 0.0 {
+        positions / amax
+    } else {
+        positions.clone()
+    }
+}
+
 /// Rank of [P_S 1] for the rows S: 1 + rank of the centered rows, singular values counted
 /// above 1e-9·σ_max of the whole centered configuration (so "spanning" is judged at the scale
 /// of the formation, not of the subset).
@@ -303,6 +315,7 @@ fn affine_rank(positions: &DMatrix<f64>, rows: &[usize]) -> Result<usize, Stress
     if rows.is_empty() {
         return Ok(0);
     }
+    let positions = &normalized(positions);
     let (pc_all, _) = centered(positions);
     let scale = sdp::singular_values(&pc_all)
         .map_err(numerical)?
@@ -396,9 +409,8 @@ fn evaluate(
         return Err(StressError::NotPsd { min_eig });
     }
     let rank = eigenvalues.iter().filter(|&&v| v > tol).count();
-    if rank != expected {
-        return Err(StressError::WrongRank { rank, expected });
-    }
+    // Ω_ff is judged before the rank: a follower whose edges carry no stress makes
+    // both fail, and "the followers cannot be localized" is the better explanation.
     let f = &prob.followers;
     let omega_ff = DMatrix::from_fn(f.len(), f.len(), |a, b| omega[(f[a], f[b])]);
     let omega_ff_eigenvalues = sdp::sym_eigenvalues(&omega_ff).map_err(numerical)?;
@@ -409,6 +421,9 @@ fn evaluate(
                 max_eig: max_abs,
             });
         }
+    }
+    if rank != expected {
+        return Err(StressError::WrongRank { rank, expected });
     }
     Ok(StressDesign {
         omega,
@@ -443,9 +458,10 @@ pub fn design_stress(
     }
 
     // Work in a centered, unit-RMS copy of P: stresses and range([P 1]) are unchanged.
-    let (mut pc, rms) = centered(positions);
+    let (mut pc, rms) = centered(&normalized(positions));
     pc /= rms;
 
+    // 1. Equilibrium stresses: orthonormal basis N (|E| × k) of ker M.
     let eq = equilibrium_matrix(&pc, &prob.edges);
     let basis = sdp::null_space(&eq, NULL_SPACE_TOL).map_err(numerical)?;
     if basis.ncols() == 0 {
@@ -529,16 +545,18 @@ pub fn check_stress(
             }
         }
     }
-    let sym = (omega + omega.transpose()) * 0.5;
+    let sym = omega * 0.5 + omega.transpose() * 0.5;
 
-    // Ω·[P 1] = 0, judged separately for the (centered) positions and the ones column.
-    let omega_norm = sym.norm();
+    // Ω·[P 1] = 0, judged separately for the (centered) positions and the ones column; the
+    // relative residual does not depend on the scale of Ω or P, so both are normalized first.
+    let scaled = if amax > 0.0 { &sym / amax } else { sym.clone() };
+    let omega_norm = scaled.norm();
     if omega_norm > 0.0 {
-        let (pc, _) = centered(positions);
+        let (pc, _) = centered(&normalized(positions));
         let pc_norm = pc.norm();
-        let res_p = (&sym * &pc).norm() / (omega_norm * pc_norm);
+        let res_p = (&scaled * &pc).norm() / (omega_norm * pc_norm);
         let ones = nalgebra::DVector::from_element(n, 1.0);
-        let res_1 = (&sym * &ones).norm() / (omega_norm * (n as f64).sqrt());
+        let res_1 = (&scaled * &ones).norm() / (omega_norm * (n as f64).sqrt());
         let residual = res_p.max(res_1);
         if residual.is_nan() || residual > CHECK_TOL {
             return Err(StressError::NotEquilibrium {
@@ -905,6 +923,19 @@ mod tests {
         assert!((&a.omega - &c.omega).amax() < 1e-9);
     }
 
+    #[test]
+    fn affine_invariance() {
+        // Equilibrium stresses and range([P 1]) are invariant under p ↦ A p + b (A
+        // invertible), so the designed Ω must be too (Zhao 2018, Lemma on affine invariance).
+        let (p, edges, leaders) = case1();
+        let a = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 0.0, 0.5, -1.0, 1.0, 0.0, 3.0]);
+        let moved = (&p * a.transpose()).map(|v| 1e4 * v + 123.0);
+        let d0 = design_stress(&p, &edges, &leaders).unwrap();
+        let d1 = design_stress(&moved, &edges, &leaders).unwrap();
+        let dev = (&d0.omega - &d1.omega).amax();
+        assert!(dev < 1e-8, "Ω changed by {dev:e} under an affine map");
+    }
+
     // ---------------------------------------------------------------- failures
 
     #[test]
@@ -1016,7 +1047,8 @@ mod tests {
         }
         // (b) design_stress: leaders 0, 1, 3 nearly colinear (agent 3 sits 1e-7 off the
         // edge 0–1 of the outer triangle). They pass the 1e-9 rank test of Assumption 1,
-        // but the near-affine motion fixing them makes λ_min(Ω_ff) ~ (1e-7)²·λ_max(Ω).
+        // but the near-affine motion fixing them makes λ_min(Ω_ff) of order (1e-7)²·λ_max(Ω)
+        // or below (≈ 5e-16 here).
         #[rustfmt::skip]
         let p = DMatrix::from_row_slice(6, 2, &[
             0.0, 0.0,  4.0, 0.0,  0.0, 4.0,  2.0, 1e-7,  1.0, 1.0,  2.0, 1.5,

@@ -101,7 +101,7 @@ pub(super) fn sym_eigen(m: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), St
     if n == 0 || m.ncols() != n {
         return Ok((Vec::new(), DMatrix::zeros(n, 0)));
     }
-    let sym = (m + m.transpose()) * 0.5;
+    let sym = m * 0.5 + m.transpose() * 0.5;
     let eig = SymmetricEigen::try_new(sym, f64::EPSILON, iteration_cap(n)).ok_or_else(|| {
         format!("the symmetric eigen-decomposition of a {n}×{n} matrix did not converge")
     })?;
