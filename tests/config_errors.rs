@@ -43,7 +43,11 @@ fn both_cases_are_valid() {
 
 #[test]
 fn unknown_field_is_named() {
-    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 2, 3, 4]\ncolour = \"red\"");
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "leaders = [1, 2, 3, 4]",
+        "leaders = [1, 2, 3, 4]\ncolour = \"red\"",
+    );
     match Swarm::from_toml(&text, "broken") {
         Err(ConfigError::Parse { message }) => {
             assert!(message.contains("colour"), "{message}");
@@ -66,21 +70,37 @@ fn wrong_matrix_shape_is_named() {
         "[2.0, 4.0, 0.0], [-2.0, -4.0, 0.0]",
         "[2.0, 4.0], [-2.0, -4.0, 0.0]",
     );
-    expect_invalid(&text, "formation.nominal[1]", "has 3 entries but row 0 has 2");
-    let text = replace_once(&case("case1-state.toml"), "R1 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]", "R1 = [[1.0, 0.0], [0.0, 1.0]]");
+    expect_invalid(
+        &text,
+        "formation.nominal[1]",
+        "has 3 entries but row 0 has 2",
+    );
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "R1 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+        "R1 = [[1.0, 0.0], [0.0, 1.0]]",
+    );
     expect_invalid(&text, "system.R1", "3 rows");
 }
 
 #[test]
 fn too_few_leaders() {
-    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 2, 3]");
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "leaders = [1, 2, 3, 4]",
+        "leaders = [1, 2, 3]",
+    );
     expect_invalid(&text, "formation.leaders", "4");
 }
 
 #[test]
 fn leaders_not_affinely_spanning() {
     // Agents 1, 5, 6, 7 all lie in the plane z = 0.
-    let text = replace_once(&case("case1-state.toml"), "leaders = [1, 2, 3, 4]", "leaders = [1, 5, 6, 7]");
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "leaders = [1, 2, 3, 4]",
+        "leaders = [1, 5, 6, 7]",
+    );
     expect_invalid(&text, "formation.leaders", "span");
 }
 
@@ -88,7 +108,10 @@ fn leaders_not_affinely_spanning() {
 fn agent_that_does_not_exist() {
     let text = replace_once(&case("case1-state.toml"), "[8, 10],", "[8, 12],");
     let msg = expect_invalid(&text, "formation.edges[25]", "agent 12 does not exist");
-    assert_eq!(msg, "formation.edges[25]: agent 12 does not exist (agents are 1..=10)");
+    assert_eq!(
+        msg,
+        "formation.edges[25]: agent 12 does not exist (agents are 1..=10)"
+    );
 }
 
 #[test]
@@ -104,12 +127,26 @@ fn singular_omega_ff() {
     // those edges no weight: Ω is still an equilibrium stress, yet the new follower's
     // row of Ω_ff is zero, so the followers cannot be localized.
     let mut text = case("case2-output.toml");
-    text = replace_once(&text, "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n]", "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n  [0.5, 0.0, 0.5, 0.0],\n]");
+    text = replace_once(
+        &text,
+        "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n]",
+        "[1.0, 0.0, 1.0, 0.0], [0.0, 0.0, 1.0, 0.0],\n  [0.5, 0.0, 0.5, 0.0],\n]",
+    );
     text = replace_once(&text, ", [2, 6]]", ", [2, 6], [8, 5], [8, 7]]");
     let s = 1.0 / 27f64.sqrt();
     let w = |x: f64| x * s;
     // Case 2's unique unit-norm stress, edges (1,2),(1,4),(1,7),(2,3),(2,6),(3,4),(4,5),(5,6),(6,7).
-    let weights = [((1, 2), 1.0), ((1, 4), -1.0), ((1, 7), 2.0), ((2, 3), 2.0), ((2, 6), -1.0), ((3, 4), 2.0), ((4, 5), 2.0), ((5, 6), 2.0), ((6, 7), 2.0)];
+    let weights = [
+        ((1, 2), 1.0),
+        ((1, 4), -1.0),
+        ((1, 7), 2.0),
+        ((2, 3), 2.0),
+        ((2, 6), -1.0),
+        ((3, 4), 2.0),
+        ((4, 5), 2.0),
+        ((5, 6), 2.0),
+        ((6, 7), 2.0),
+    ];
     let mut omega = [[0.0f64; 8]; 8];
     for ((i, j), x) in weights {
         let (i, j) = (i - 1, j - 1);
@@ -120,9 +157,24 @@ fn singular_omega_ff() {
     }
     let rows: Vec<String> = omega
         .iter()
-        .map(|r| format!("[{}]", r.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")))
+        .map(|r| {
+            format!(
+                "[{}]",
+                r.iter()
+                    .map(|x| format!("{x:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
         .collect();
-    text = replace_once(&text, "position_components = [0, 2]", &format!("position_components = [0, 2]\nstress = [{}]", rows.join(", ")));
+    text = replace_once(
+        &text,
+        "position_components = [0, 2]",
+        &format!(
+            "position_components = [0, 2]\nstress = [{}]",
+            rows.join(", ")
+        ),
+    );
     // Table 3 counts seven agents; this swarm has eight.
     let text = strip_paper_events(&text);
     expect_invalid(&text, "formation.stress", "Ω_ff");
@@ -142,7 +194,11 @@ fn non_stabilizable_pair() {
         "B = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, 1.0, 1.0]]",
         "B = [[1.0], [0.0], [0.0]]",
     );
-    let text = replace_once(&text, "A = [[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 1.0]]", "A = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]");
+    let text = replace_once(
+        &text,
+        "A = [[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 1.0]]",
+        "A = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]",
+    );
     expect_invalid(&text, "system.B", "stabilizable");
 }
 
@@ -154,7 +210,11 @@ fn non_finite_number() {
         "A = [[1.0, nan, 0.0],",
     );
     expect_invalid(&text, "system.A[0][1]", "not a finite number");
-    let text = replace_once(&case("case1-state.toml"), "mu = 1.0, varpi = 1.0 }\nfollower", "mu = inf, varpi = 1.0 }\nfollower");
+    let text = replace_once(
+        &case("case1-state.toml"),
+        "mu = 1.0, varpi = 1.0 }\nfollower",
+        "mu = inf, varpi = 1.0 }\nfollower",
+    );
     expect_invalid(&text, "trigger.leader.mu", "not a finite number");
 }
 
@@ -193,7 +253,10 @@ fn the_binary_reports_config_errors_without_panicking() {
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{sub}: {stderr}");
-        assert!(stderr.contains("simulation.dt: must be > 0"), "{sub}: {stderr}");
+        assert!(
+            stderr.contains("simulation.dt: must be > 0"),
+            "{sub}: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{sub}: {stderr}");
     }
 }

@@ -27,12 +27,27 @@ fn simulate(config: &str, out: &Path) -> String {
 }
 
 fn report(out: &Path, scenario: &str) -> Report {
-    let text = std::fs::read_to_string(out.join(scenario).join("report.json")).expect("report.json");
+    let text =
+        std::fs::read_to_string(out.join(scenario).join("report.json")).expect("report.json");
     serde_json::from_str(&text).expect("report.json parses")
 }
 
-const CASE1: [&str; 6] = ["nominal", "rotation", "scale-up", "shear", "coplanar", "combination"];
-const CASE2: [&str; 6] = ["nominal", "rotation", "scale-up", "shear", "colinear", "combination"];
+const CASE1: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "coplanar",
+    "combination",
+];
+const CASE2: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "colinear",
+    "combination",
+];
 
 fn check_rows(out: &Path, rows: &[&str], leader_tol: f64, follower_tol: f64, steps: usize) {
     for row in rows {
@@ -50,16 +65,33 @@ fn check_rows(out: &Path, rows: &[&str], leader_tol: f64, follower_tol: f64, ste
             "{row}: final follower error {} ≥ {follower_tol}",
             r.final_follower_error
         );
-        assert!(r.initial_error.leader > 1.0, "{row}: the run must start away from the targets");
+        assert!(
+            r.initial_error.leader > 1.0,
+            "{row}: the run must start away from the targets"
+        );
         for a in &r.agents {
             assert!(a.events > 0, "{row}: agent {} never triggered", a.id);
-            let gap = a.min_inter_event_s.expect("events imply an inter-event time");
-            assert!(gap > 0.0, "{row}: agent {} has a zero inter-event time", a.id);
-            assert!(a.paper_events.is_some(), "{row}: agent {} lacks the paper's count", a.id);
+            let gap = a
+                .min_inter_event_s
+                .expect("events imply an inter-event time");
+            assert!(
+                gap > 0.0,
+                "{row}: agent {} has a zero inter-event time",
+                a.id
+            );
+            assert!(
+                a.paper_events.is_some(),
+                "{row}: agent {} lacks the paper's count",
+                a.id
+            );
             assert_eq!(a.event_rate, a.events as f64 / steps as f64);
         }
         let trace = std::fs::read_to_string(out.join(row).join("trace.csv")).expect("trace.csv");
-        assert_eq!(trace.lines().count(), steps + 2, "{row}: header + N + 1 rows");
+        assert_eq!(
+            trace.lines().count(),
+            steps + 2,
+            "{row}: header + N + 1 rows"
+        );
         let events = std::fs::read_to_string(out.join(row).join("events.csv")).expect("events.csv");
         assert_eq!(events.lines().count() as u64, 1 + r.total_events());
     }
@@ -70,9 +102,15 @@ fn case1_all_six_rows_converge() {
     let dir = tempfile::tempdir().unwrap();
     let stdout = simulate("case1-state.toml", dir.path());
     for row in CASE1 {
-        assert!(stdout.contains(&format!("scenario {row} (in-process")), "{stdout}");
+        assert!(
+            stdout.contains(&format!("scenario {row} (in-process")),
+            "{stdout}"
+        );
     }
-    assert!(stdout.contains("paper"), "the table shows the paper's counts:\n{stdout}");
+    assert!(
+        stdout.contains("paper"),
+        "the table shows the paper's counts:\n{stdout}"
+    );
     check_rows(dir.path(), &CASE1, 5e-3, 1e-2, 1000);
 }
 
@@ -90,8 +128,17 @@ fn leader_event_rates_are_near_the_papers() {
     let dir = tempfile::tempdir().unwrap();
     simulate("case1-state.toml", dir.path());
     for row in CASE1 {
-        for a in report(dir.path(), row).agents.iter().filter(|a| a.role == common::config::Role::Leader) {
-            assert!((0.01..0.05).contains(&a.event_rate), "case 1 {row}: leader {} rate {}", a.id, a.event_rate);
+        for a in report(dir.path(), row)
+            .agents
+            .iter()
+            .filter(|a| a.role == common::config::Role::Leader)
+        {
+            assert!(
+                (0.01..0.05).contains(&a.event_rate),
+                "case 1 {row}: leader {} rate {}",
+                a.id,
+                a.event_rate
+            );
         }
     }
 }
@@ -125,7 +172,11 @@ fn a_maneuver_switches_targets_and_converges_to_the_last() {
         .arg(repo().join("configs/case1-state.toml"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r = report(dir.path(), "tour");
     assert_eq!(r.steps, 3000);
     assert!(r.final_leader_error < 5e-3, "{}", r.final_leader_error);
@@ -134,7 +185,12 @@ fn a_maneuver_switches_targets_and_converges_to_the_last() {
     let events = std::fs::read_to_string(dir.path().join("tour/events.csv")).unwrap();
     for leader in 1..=4 {
         for k in [1000, 2000] {
-            assert!(events.lines().any(|l| l.starts_with(&format!("{leader},{k},"))), "leader {leader} at {k}");
+            assert!(
+                events
+                    .lines()
+                    .any(|l| l.starts_with(&format!("{leader},{k},"))),
+                "leader {leader} at {k}"
+            );
         }
     }
 }
@@ -143,13 +199,29 @@ fn a_maneuver_switches_targets_and_converges_to_the_last() {
 fn the_control_core_depends_on_neither_zenoh_nor_tokio() {
     // ARCHITECTURE.md's first invariant, checked on the real dependency graph.
     let out = Command::new(env!("CARGO"))
-        .args(["tree", "-p", "common", "-e", "normal", "--prefix", "none", "--offline"])
+        .args([
+            "tree",
+            "-p",
+            "common",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "--offline",
+        ])
         .current_dir(repo())
         .output()
         .expect("cargo tree");
     let tree = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(tree.contains("nalgebra"), "the tree lists common's dependencies:\n{tree}");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        tree.contains("nalgebra"),
+        "the tree lists common's dependencies:\n{tree}"
+    );
     for banned in ["zenoh", "tokio", "async-std", "mio"] {
         assert!(
             !tree.lines().any(|l| l.starts_with(&format!("{banned} "))),

@@ -36,9 +36,19 @@ fn main() {
     let big = Swarm::from_toml(&text, "generic-100").expect("100 agents");
     let load_s = t.elapsed().as_secs_f64();
     println!("generated the 100-agent formation and its stress in {gen_s:.2} s; validating it took {load_s:.3} s");
-    println!("{:<28} {:>8} {:>16} {:>16} {:>16}", "swarm", "agents", "median agent-steps/s", "min", "max");
-    for (name, swarm, reps) in [("case 1 (state, nominal)", &case1, 21), ("case 2 (output, nominal)", &case2, 11), ("generic-100 (state)", &big, 7)] {
+    println!(
+        "{:<28} {:>8} {:>16} {:>16} {:>16}",
+        "swarm", "agents", "median agent-steps/s", "min", "max"
+    );
+    for (name, swarm, reps) in [
+        ("case 1 (state, nominal)", &case1, 21),
+        ("case 2 (output, nominal)", &case2, 11),
+        ("generic-100 (state)", &big, 7),
+    ] {
         let (med, lo, hi) = agent_steps_per_s(swarm, reps);
-        println!("{name:<28} {:>8} {med:>16.3e} {lo:>16.3e} {hi:>16.3e}", swarm.n);
+        println!(
+            "{name:<28} {:>8} {med:>16.3e} {lo:>16.3e} {hi:>16.3e}",
+            swarm.n
+        );
     }
 }

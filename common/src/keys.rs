@@ -31,7 +31,9 @@ impl RunKeys {
                 "run id {run:?} must be non-empty and contain no '/', '*', '$', '?', '#' or spaces"
             ));
         }
-        Ok(RunKeys { run: run.to_owned() })
+        Ok(RunKeys {
+            run: run.to_owned(),
+        })
     }
 
     pub fn run(&self) -> &str {

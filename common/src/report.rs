@@ -226,7 +226,11 @@ pub fn event_table(report: &Report) -> String {
     );
     let _ = write!(s, "{:<10}", "agent");
     for a in &report.agents {
-        let _ = write!(s, "{:>7}", format!("{}{}", a.id, if a.role == Role::Leader { "L" } else { "" }));
+        let _ = write!(
+            s,
+            "{:>7}",
+            format!("{}{}", a.id, if a.role == Role::Leader { "L" } else { "" })
+        );
     }
     let _ = writeln!(s);
     let _ = write!(s, "{:<10}", "events");

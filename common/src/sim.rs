@@ -37,12 +37,10 @@ pub fn apply_targets(
     for i in swarm.leaders() {
         let target = &swarm.scenarios[scenario].targets[i];
         if agents[i].target() != Some(target) {
-            agents[i]
-                .set_target(target)
-                .map_err(|source| TargetError {
-                    leader: i + 1,
-                    source,
-                })?;
+            agents[i].set_target(target).map_err(|source| TargetError {
+                leader: i + 1,
+                source,
+            })?;
             changed.push(i);
         }
     }
@@ -146,7 +144,10 @@ impl<'a> Reference<'a> {
 
 /// Agent i's neighbours' last samples, in ascending neighbour id.
 pub fn neighbour_samples<'s>(swarm: &Swarm, last: &'s [Sample], i: usize) -> Vec<&'s Sample> {
-    swarm.neighbours[i].iter().map(|nb| &last[nb.index]).collect()
+    swarm.neighbours[i]
+        .iter()
+        .map(|nb| &last[nb.index])
+        .collect()
 }
 
 /// Initial true states p(0) of all agents.

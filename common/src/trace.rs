@@ -128,7 +128,11 @@ impl AgentTrace {
         }
         if self.role == Role::Follower {
             c.extend((0..self.m).map(|j| format!("{prefix}y{j}")));
-            c.extend(["varphi", "phi", "d"].iter().map(|n| format!("{prefix}{n}")));
+            c.extend(
+                ["varphi", "phi", "d"]
+                    .iter()
+                    .map(|n| format!("{prefix}{n}")),
+            );
         } else {
             c.push(format!("{prefix}gamma"));
         }

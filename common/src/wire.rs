@@ -219,17 +219,26 @@ pub struct FinalStatus {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Status {
     /// A leader holds the targets of `epoch`.
-    TargetAck { epoch: u32 },
+    TargetAck {
+        epoch: u32,
+    },
     /// The initial sample is out and every neighbour's initial sample is held.
     Initialized,
     /// Lockstep: instant k decided (steps (a) and (b)); `triggered` says whether this
     /// agent broadcast at k.
-    StepDone { k: u64, triggered: bool },
+    StepDone {
+        k: u64,
+        triggered: bool,
+    },
     /// Real-time: alive at tick k.
-    Heartbeat { k: u64 },
+    Heartbeat {
+        k: u64,
+    },
     Final(Box<FinalStatus>),
     /// The agent gives up; the message says why.
-    Failed { message: String },
+    Failed {
+        message: String,
+    },
 }
 
 pub fn decode_status(bytes: &[u8]) -> Result<Status, WireError> {
@@ -266,7 +275,10 @@ mod tests {
     fn rejects_trailing_bytes() {
         let mut bytes = encode(&sample());
         bytes.push(0);
-        assert_eq!(decode_sample(&bytes, 3, 3), Err(WireError::TrailingBytes(1)));
+        assert_eq!(
+            decode_sample(&bytes, 3, 3),
+            Err(WireError::TrailingBytes(1))
+        );
     }
 
     #[test]
@@ -274,7 +286,11 @@ mod tests {
         let bytes = encode(&sample());
         assert!(matches!(
             decode_sample(&bytes, 4, 3),
-            Err(WireError::Length { field: "state", found: 3, expected: 4 })
+            Err(WireError::Length {
+                field: "state",
+                found: 3,
+                expected: 4
+            })
         ));
     }
 
@@ -315,7 +331,10 @@ mod tests {
             target_epoch: 0,
         };
         assert_eq!(decode_control(&encode(&c)).unwrap(), c);
-        let s = Status::StepDone { k: 5, triggered: true };
+        let s = Status::StepDone {
+            k: 5,
+            triggered: true,
+        };
         assert_eq!(decode_status(&encode(&s)).unwrap(), s);
     }
 }

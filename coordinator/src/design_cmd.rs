@@ -81,7 +81,11 @@ pub fn design_text(swarm: &Swarm) -> String {
         s.push_str(&matrix("F = −QCᵀ", f));
         let _ = writeln!(s, "λ(A+FC) = {}", complex_eigs(&(&sys.a + f * c)));
     }
-    let comps: Vec<String> = swarm.position_components.iter().map(|c| c.to_string()).collect();
+    let comps: Vec<String> = swarm
+        .position_components
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
     let _ = writeln!(
         s,
         "stress computed on state components [{}]; {} edges",
@@ -89,7 +93,11 @@ pub fn design_text(swarm: &Swarm) -> String {
         swarm.edges.len()
     );
     s.push_str(&matrix("Ω", &swarm.stress.omega));
-    let _ = writeln!(s, "λ(Ω) = {}", list(swarm.stress.eigenvalues.iter().copied()));
+    let _ = writeln!(
+        s,
+        "λ(Ω) = {}",
+        list(swarm.stress.eigenvalues.iter().copied())
+    );
     let _ = writeln!(
         s,
         "λ(Ω_ff) = {}",
@@ -109,9 +117,22 @@ pub fn design_text(swarm: &Swarm) -> String {
     let _ = writeln!(
         s,
         "  Ω_ff is nonsingular (λ_min = {:.4}): the formation is affinely localizable",
-        swarm.stress.omega_ff_eigenvalues.first().copied().unwrap_or(f64::NAN)
+        swarm
+            .stress
+            .omega_ff_eigenvalues
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN)
     );
-    let _ = writeln!(s, "  (A, B) stabilizable{}", if swarm.scheme == Scheme::Output { ", (A, C) detectable" } else { "" });
+    let _ = writeln!(
+        s,
+        "  (A, B) stabilizable{}",
+        if swarm.scheme == Scheme::Output {
+            ", (A, C) detectable"
+        } else {
+            ""
+        }
+    );
     let form = sys.compensation.form();
     let _ = writeln!(s, "compensation (Remark 3, {form:?}):");
     if let (Some(u1), Some(u2)) = (sys.compensation.u1(), sys.compensation.u2()) {

@@ -4,6 +4,7 @@
 //! design (`design`) and attaches to a running swarm (`monitor`).
 
 pub mod design_cmd;
+pub mod figures;
 pub mod output;
 pub mod run;
 pub mod simulate;

@@ -248,13 +248,15 @@ impl Swarm {
         }
         let mut seq = Vec::new();
         for name in selector.split(',').map(str::trim) {
-            let idx = self.scenario_index(name).ok_or_else(|| ConfigError::Invalid {
-                field: "--scenario".to_owned(),
-                message: format!(
-                    "no scenario or maneuver named {name:?} (known: {})",
-                    self.known_names().join(", ")
-                ),
-            })?;
+            let idx = self
+                .scenario_index(name)
+                .ok_or_else(|| ConfigError::Invalid {
+                    field: "--scenario".to_owned(),
+                    message: format!(
+                        "no scenario or maneuver named {name:?} (known: {})",
+                        self.known_names().join(", ")
+                    ),
+                })?;
             seq.push(idx);
         }
         let name = seq

@@ -320,7 +320,10 @@ fn resolve_edges(raw: &[Vec<i64>], n: usize) -> Result<Vec<(usize, usize)>> {
         edges.push((i, j));
     }
     if edges.is_empty() {
-        return Err(ConfigError::invalid("formation.edges", "the graph has no edges"));
+        return Err(ConfigError::invalid(
+            "formation.edges",
+            "the graph has no edges",
+        ));
     }
     Ok(edges)
 }
@@ -339,7 +342,10 @@ fn resolve_position_components(raw: &RawConfig, nominal: &DMatrix<f64>) -> Resul
                     ));
                 }
                 if out.contains(&(c as usize)) {
-                    return Err(ConfigError::invalid(field, format!("component {c} is listed twice")));
+                    return Err(ConfigError::invalid(
+                        field,
+                        format!("component {c} is listed twice"),
+                    ));
                 }
                 out.push(c as usize);
             }
@@ -360,7 +366,11 @@ fn resolve_position_components(raw: &RawConfig, nominal: &DMatrix<f64>) -> Resul
 }
 
 /// Neighbour lists in ascending index with wᵢⱼ = −Ωᵢⱼ (the paper's Section II-A).
-fn neighbours_of(omega: &DMatrix<f64>, edges: &[(usize, usize)], roles: &[Role]) -> Vec<Vec<Neighbour>> {
+fn neighbours_of(
+    omega: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    roles: &[Role],
+) -> Vec<Vec<Neighbour>> {
     let n = roles.len();
     let mut lists: Vec<Vec<Neighbour>> = vec![Vec::new(); n];
     for &(i, j) in edges {
@@ -477,7 +487,10 @@ fn resolve_scenarios(
         if s.name.trim().is_empty() || s.name.contains(',') || s.name == "all" {
             return Err(ConfigError::invalid(
                 format!("{owner}.name"),
-                format!("{:?} is not a usable name (non-empty, no commas, not \"all\")", s.name),
+                format!(
+                    "{:?} is not a usable name (non-empty, no commas, not \"all\")",
+                    s.name
+                ),
             ));
         }
         if !names.insert(s.name.clone()) {
@@ -567,12 +580,15 @@ fn resolve_maneuvers(raw: &RawConfig, scenarios: &[Scenario]) -> Result<Vec<Mane
         }
         let mut seq = Vec::with_capacity(m.sequence.len());
         for (j, name) in m.sequence.iter().enumerate() {
-            let idx = scenarios.iter().position(|s| &s.name == name).ok_or_else(|| {
-                ConfigError::invalid(
-                    format!("{owner}.sequence[{j}]"),
-                    format!("no scenario named {name:?}"),
-                )
-            })?;
+            let idx = scenarios
+                .iter()
+                .position(|s| &s.name == name)
+                .ok_or_else(|| {
+                    ConfigError::invalid(
+                        format!("{owner}.sequence[{j}]"),
+                        format!("no scenario named {name:?}"),
+                    )
+                })?;
             seq.push(idx);
         }
         out.push(Maneuver {

@@ -25,7 +25,11 @@ pub struct FollowerState {
 
 /// θ̂ᵢ = Σⱼ wᵢⱼ(ŷᵢ − ĉⱼ), ĉⱼ = ŷⱼ for followers and vⱼ for leaders (3), and
 /// ξ̂ᵢ = Σⱼ wᵢⱼ(p̂ᵢ − p̂ⱼ) (6.2) (η̂ᵢ with ẑ in (42.2)); neighbours in ascending id.
-fn combined(spec: &AgentSpec, own: &Sample, neighbours: &[&Sample]) -> (DVector<f64>, DVector<f64>) {
+fn combined(
+    spec: &AgentSpec,
+    own: &Sample,
+    neighbours: &[&Sample],
+) -> (DVector<f64>, DVector<f64>) {
     let mut theta = DVector::zeros(own.comp.len());
     let mut xi = DVector::zeros(own.state.len());
     for (nb, s) in spec.neighbours.iter().zip(neighbours) {
@@ -76,7 +80,13 @@ impl FollowerState {
             - spec.trigger.mu * (-spec.trigger.varpi * t).exp()
     }
 
-    pub(crate) fn advance(&mut self, spec: &AgentSpec, dt: f64, own: &Sample, neighbours: &[&Sample]) {
+    pub(crate) fn advance(
+        &mut self,
+        spec: &AgentSpec,
+        dt: f64,
+        own: &Sample,
+        neighbours: &[&Sample],
+    ) {
         let (theta, _) = combined(spec, own, neighbours);
         // uᵢ = K p̂ᵢ + ŷᵢ (3), or K ẑᵢ + ŷᵢ (40).
         let mut u = matvec(&spec.k_gain, &own.state);
