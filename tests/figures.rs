@@ -13,7 +13,9 @@ use coordinator::figures::{write_scenario_figures, write_summary, SummaryEntry, 
 use coordinator::simulate::simulate_plan;
 
 fn config(name: &str) -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/..")).join("configs").join(name)
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .join("configs")
+        .join(name)
 }
 
 // ---------------------------------------------------------------------------
@@ -136,8 +138,9 @@ fn inflate(zlib: &[u8]) -> Result<Vec<u8>, String> {
                     let nlen = bits.need(5)? as usize + 257;
                     let ndist = bits.need(5)? as usize + 1;
                     let ncode = bits.need(4)? as usize + 4;
-                    const ORDER: [usize; 19] =
-                        [16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15];
+                    const ORDER: [usize; 19] = [
+                        16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15,
+                    ];
                     let mut cl = [0u8; 19];
                     for &o in ORDER.iter().take(ncode) {
                         cl[o] = bits.need(3)? as u8;
@@ -150,19 +153,16 @@ fn inflate(zlib: &[u8]) -> Result<Vec<u8>, String> {
                             0..=15 => lengths.push(sym as u8),
                             16 => {
                                 let prev = *lengths.last().ok_or("repeat without length")?;
-                                for _ in 0..3 + bits.need(2)? {
-                                    lengths.push(prev);
-                                }
+                                let n = 3 + bits.need(2)? as usize;
+                                lengths.resize(lengths.len() + n, prev);
                             }
                             17 => {
-                                for _ in 0..3 + bits.need(3)? {
-                                    lengths.push(0);
-                                }
+                                let n = 3 + bits.need(3)? as usize;
+                                lengths.resize(lengths.len() + n, 0);
                             }
                             _ => {
-                                for _ in 0..11 + bits.need(7)? {
-                                    lengths.push(0);
-                                }
+                                let n = 11 + bits.need(7)? as usize;
+                                lengths.resize(lengths.len() + n, 0);
                             }
                         }
                     }
@@ -219,7 +219,9 @@ fn read_png(bytes: &[u8]) -> Result<Image, String> {
     while pos + 8 <= bytes.len() {
         let len = u32::from_be_bytes(bytes[pos..pos + 4].try_into().unwrap()) as usize;
         let kind = &bytes[pos + 4..pos + 8];
-        let data = bytes.get(pos + 8..pos + 8 + len).ok_or("chunk past the end")?;
+        let data = bytes
+            .get(pos + 8..pos + 8 + len)
+            .ok_or("chunk past the end")?;
         match kind {
             b"IHDR" => {
                 width = u32::from_be_bytes(data[0..4].try_into().unwrap()) as usize;
@@ -245,14 +247,22 @@ fn read_png(bytes: &[u8]) -> Result<Image, String> {
     let raw = inflate(&idat)?;
     let stride = width * channels;
     if raw.len() < height * (stride + 1) {
-        return Err(format!("{} bytes of pixels, expected {}", raw.len(), height * (stride + 1)));
+        return Err(format!(
+            "{} bytes of pixels, expected {}",
+            raw.len(),
+            height * (stride + 1)
+        ));
     }
     let mut img = vec![0u8; height * stride];
     for y in 0..height {
         let filter = raw[y * (stride + 1)];
         let line = &raw[y * (stride + 1) + 1..(y + 1) * (stride + 1)];
         for x in 0..stride {
-            let a = if x >= channels { img[y * stride + x - channels] } else { 0 };
+            let a = if x >= channels {
+                img[y * stride + x - channels]
+            } else {
+                0
+            };
             let b = if y > 0 { img[(y - 1) * stride + x] } else { 0 };
             let c = if y > 0 && x >= channels {
                 img[(y - 1) * stride + x - channels]
@@ -267,7 +277,11 @@ fn read_png(bytes: &[u8]) -> Result<Image, String> {
                 3 => v.wrapping_add(((u16::from(a) + u16::from(b)) / 2) as u8),
                 4 => {
                     let p = i16::from(a) + i16::from(b) - i16::from(c);
-                    let (pa, pb, pc) = ((p - i16::from(a)).abs(), (p - i16::from(b)).abs(), (p - i16::from(c)).abs());
+                    let (pa, pb, pc) = (
+                        (p - i16::from(a)).abs(),
+                        (p - i16::from(b)).abs(),
+                        (p - i16::from(c)).abs(),
+                    );
                     let pred = if pa <= pb && pa <= pc {
                         a
                     } else if pb <= pc {
@@ -296,11 +310,21 @@ const FOLLOWER_BLUE: [u8; 3] = [31, 119, 180];
 /// Checks one PNG: signature, 1200×800, > 10 KB, many colours, ink in every quarter.
 fn check_png(path: &Path) -> Image {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(bytes.len() > 10_000, "{}: only {} bytes", path.display(), bytes.len());
+    assert!(
+        bytes.len() > 10_000,
+        "{}: only {} bytes",
+        path.display(),
+        bytes.len()
+    );
     let img = read_png(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert_eq!((img.width, img.height), (1200, 800), "{}", path.display());
     let colours: HashSet<[u8; 3]> = img.rgb.iter().copied().collect();
-    assert!(colours.len() >= 8, "{}: only {} colours", path.display(), colours.len());
+    assert!(
+        colours.len() >= 8,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
     // Something is drawn in each quarter of the figure (no blank half, no empty axes).
     for (qx, qy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
         let mut ink = 0usize;
@@ -314,7 +338,11 @@ fn check_png(path: &Path) -> Image {
             }
         }
         let frac = ink as f64 / all as f64;
-        assert!(frac > 0.005, "{}: quarter ({qx}, {qy}) is blank ({frac:.4})", path.display());
+        assert!(
+            frac > 0.005,
+            "{}: quarter ({qx}, {qy}) is blank ({frac:.4})",
+            path.display()
+        );
     }
     img
 }
@@ -326,11 +354,28 @@ fn has_colour(img: &Image, c: [u8; 3]) -> bool {
 /// Checks one SVG: XML-ish, > 5 KB, holds every text of `texts`.
 fn check_svg(path: &Path, texts: &[&str]) {
     let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(s.len() > 5_000, "{}: only {} bytes", path.display(), s.len());
+    assert!(
+        s.len() > 5_000,
+        "{}: only {} bytes",
+        path.display(),
+        s.len()
+    );
     let head = s.trim_start();
-    assert!(head.starts_with("<svg") || head.starts_with("<?xml"), "{}: not an SVG", path.display());
-    assert!(s.trim_end().ends_with("</svg>"), "{}: no </svg>", path.display());
-    assert!(s.contains("width=\"1200\"") && s.contains("height=\"800\""), "{}: size", path.display());
+    assert!(
+        head.starts_with("<svg") || head.starts_with("<?xml"),
+        "{}: not an SVG",
+        path.display()
+    );
+    assert!(
+        s.trim_end().ends_with("</svg>"),
+        "{}: no </svg>",
+        path.display()
+    );
+    assert!(
+        s.contains("width=\"1200\"") && s.contains("height=\"800\""),
+        "{}: size",
+        path.display()
+    );
     for t in texts {
         assert!(s.contains(t), "{}: no text {t:?}", path.display());
     }
@@ -346,9 +391,14 @@ fn nominal_case(cfg: &str, observer: bool) {
     let dir = out.path().join(&plan.name);
 
     let started = Instant::now();
-    let figures = write_scenario_figures(&dir, &swarm, &plan, &sim.report, &sim.traces).expect("figures");
+    let figures =
+        write_scenario_figures(&dir, &swarm, &plan, &sim.report, &sim.traces).expect("figures");
     let took = started.elapsed();
-    eprintln!("{cfg}: {} figure files in {:.2} s", figures.len(), took.as_secs_f64());
+    eprintln!(
+        "{cfg}: {} figure files in {:.2} s",
+        figures.len(),
+        took.as_secs_f64()
+    );
 
     // Every stem as PNG and SVG, in `dir`, nothing else.
     assert_eq!(figures.len(), 2 * FIGURES.len());
@@ -364,7 +414,10 @@ fn nominal_case(cfg: &str, observer: bool) {
         let img = check_png(&dir.join(format!("{stem}.png")));
         if stem == "trajectories" || stem == "events" || stem == "event-counts" {
             assert!(has_colour(&img, LEADER_RED), "{stem}.png: no leader colour");
-            assert!(has_colour(&img, FOLLOWER_BLUE), "{stem}.png: no follower colour");
+            assert!(
+                has_colour(&img, FOLLOWER_BLUE),
+                "{stem}.png: no follower colour"
+            );
         }
     }
     let mut error_texts = vec!["time (s)", "leaders", "‖pᵢ − p*ᵢ‖"];
@@ -374,13 +427,40 @@ fn nominal_case(cfg: &str, observer: bool) {
         error_texts.push("‖ξᵢ‖");
     }
     check_svg(&dir.join("errors.svg"), &error_texts);
-    check_svg(&dir.join("trajectories.svg"), &["x (m)", "y (m)", "x–y plane", "nominal formation", "target = nominal formation", "agent 1 (leader)"]);
+    check_svg(
+        &dir.join("trajectories.svg"),
+        &[
+            "x (m)",
+            "y (m)",
+            "x–y plane",
+            "nominal formation",
+            "target = nominal formation",
+            "agent 1 (leader)",
+        ],
+    );
     if !observer {
-        check_svg(&dir.join("trajectories.svg"), &["z (m)", "x–z plane", "y–z plane"]);
+        check_svg(
+            &dir.join("trajectories.svg"),
+            &["z (m)", "x–z plane", "y–z plane"],
+        );
     }
-    check_svg(&dir.join("events.svg"), &["time (s)", "agent", "1 leader", &format!("{}", sim.report.agents[0].events)]);
-    check_svg(&dir.join("adaptive.svg"), &["time (s)", "γᵢ", "φᵢ", "ϕᵢ", "dᵢ"]);
-    check_svg(&dir.join("event-counts.svg"), &["events (count)", "agent", "paper (Table", "event rate (%)"]);
+    check_svg(
+        &dir.join("events.svg"),
+        &[
+            "time (s)",
+            "agent",
+            "1 leader",
+            &format!("{}", sim.report.agents[0].events),
+        ],
+    );
+    check_svg(
+        &dir.join("adaptive.svg"),
+        &["time (s)", "γᵢ", "φᵢ", "ϕᵢ", "dᵢ"],
+    );
+    check_svg(
+        &dir.join("event-counts.svg"),
+        &["events (count)", "agent", "paper (Table", "event rate (%)"],
+    );
 
     // summary.md: the table beside the paper's counts, the errors, working links.
     let summary = write_summary(
@@ -396,17 +476,34 @@ fn nominal_case(cfg: &str, observer: bool) {
     let md = std::fs::read_to_string(&summary).expect("read summary");
     assert!(md.starts_with("# "), "no title:\n{md}");
     assert!(md.contains("## nominal"), "no section:\n{md}");
-    assert!(md.contains("| agent | role | events | paper | rate % |"), "no table header:\n{md}");
+    assert!(
+        md.contains("| agent | role | events | paper | rate % |"),
+        "no table header:\n{md}"
+    );
     let paper = swarm.scenarios[plan.segments[0].scenario]
         .paper_events
         .clone()
         .expect("paper counts");
     for (a, p) in sim.report.agents.iter().zip(&paper) {
-        let role = if a.id <= swarm.leaders().count() { "leader" } else { "follower" };
-        let row = format!("| {} | {} | {} | {} | {:.1} |", a.id, role, a.events, p, 100.0 * a.event_rate);
+        let role = if a.id <= swarm.leaders().count() {
+            "leader"
+        } else {
+            "follower"
+        };
+        let row = format!(
+            "| {} | {} | {} | {} | {:.1} |",
+            a.id,
+            role,
+            a.events,
+            p,
+            100.0 * a.event_rate
+        );
         assert!(md.contains(&row), "no row {row:?}:\n{md}");
     }
-    assert!(md.contains(&format!("{:.2e}", sim.report.final_leader_error)), "no final error:\n{md}");
+    assert!(
+        md.contains(&format!("{:.2e}", sim.report.final_leader_error)),
+        "no final error:\n{md}"
+    );
     for stem in FIGURES {
         let link = format!("[{stem}](nominal/{stem}.png)");
         assert!(md.contains(&link), "no link {link}:\n{md}");
@@ -466,7 +563,10 @@ fn odd_data_still_gives_figures() {
     let empty = out.path().join("empty");
     let figs = write_scenario_figures(&empty, &swarm, &plan, &report, &[]).expect("empty traces");
     keep("empty", &figs);
-    for f in figs.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
+    for f in figs
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
         let img = read_png(&std::fs::read(f).unwrap()).unwrap();
         assert_eq!((img.width, img.height), (1200, 800));
     }
@@ -502,7 +602,10 @@ fn odd_data_still_gives_figures() {
     let summary = write_summary(
         out.path(),
         &swarm,
-        &[SummaryEntry { report, figures: figs }],
+        &[SummaryEntry {
+            report,
+            figures: figs,
+        }],
     )
     .expect("summary");
     let md = std::fs::read_to_string(summary).unwrap();
@@ -520,18 +623,96 @@ fn maneuver_figures_mark_the_switches() {
     let sim = simulate_plan(&swarm, &plan).expect("simulate");
     let out = tempfile::tempdir().expect("tempdir");
     let dir = out.path().join(&plan.name);
-    let figures = write_scenario_figures(&dir, &swarm, &plan, &sim.report, &sim.traces).expect("figures");
+    let figures =
+        write_scenario_figures(&dir, &swarm, &plan, &sim.report, &sim.traces).expect("figures");
     for stem in FIGURES {
         check_png(&dir.join(format!("{stem}.png")));
     }
     check_svg(&dir.join("errors.svg"), &["target switch", "time (s)"]);
-    check_svg(&dir.join("trajectories.svg"), &["target: scale-up", "nominal formation"]);
+    check_svg(
+        &dir.join("trajectories.svg"),
+        &["target: scale-up", "nominal formation"],
+    );
     let md = std::fs::read_to_string(
-        write_summary(out.path(), &swarm, &[SummaryEntry { report: sim.report.clone(), figures: figures.clone() }])
-            .expect("summary"),
+        write_summary(
+            out.path(),
+            &swarm,
+            &[SummaryEntry {
+                report: sim.report.clone(),
+                figures: figures.clone(),
+            }],
+        )
+        .expect("summary"),
     )
     .unwrap();
     assert!(md.contains("## tour"), "{md}");
-    assert!(md.contains(&format!("| 1 | leader | {} | – |", sim.report.agents[0].events)), "{md}");
+    assert!(
+        md.contains(&format!(
+            "| 1 | leader | {} | – |",
+            sim.report.agents[0].events
+        )),
+        "{md}"
+    );
     keep("tour", &figures);
+}
+
+/// The checks above can fail: a flat white PNG of the right size (written here with
+/// stored deflate blocks) decodes, and is rejected as blank.
+#[test]
+fn a_blank_png_is_rejected() {
+    fn crc32(data: &[u8]) -> u32 {
+        let mut c = 0xFFFF_FFFFu32;
+        for &b in data {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend_from_slice(&crc32(&body).to_be_bytes());
+    }
+    let (w, h) = (1200usize, 800usize);
+    let mut raw = Vec::with_capacity(h * (3 * w + 1));
+    for _ in 0..h {
+        raw.push(0);
+        raw.extend(std::iter::repeat_n(255u8, 3 * w));
+    }
+    let mut z = vec![0x78, 0x01];
+    let blocks: Vec<&[u8]> = raw.chunks(65_535).collect();
+    for (k, b) in blocks.iter().enumerate() {
+        z.push(u8::from(k + 1 == blocks.len()));
+        z.extend_from_slice(&(b.len() as u16).to_le_bytes());
+        z.extend_from_slice(&(!(b.len() as u16)).to_le_bytes());
+        z.extend_from_slice(b);
+    }
+    z.extend_from_slice(&[0, 0, 0, 0]); // Adler-32, not checked by the reader.
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend_from_slice(&(w as u32).to_be_bytes());
+    ihdr.extend_from_slice(&(h as u32).to_be_bytes());
+    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
+    chunk(&mut png, b"IHDR", &ihdr);
+    chunk(&mut png, b"IDAT", &z);
+    chunk(&mut png, b"IEND", &[]);
+
+    let img = read_png(&png).expect("decodes");
+    assert_eq!((img.width, img.height), (w, h));
+    assert!(img.rgb.iter().all(|p| *p == [255, 255, 255]));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("blank.png");
+    std::fs::write(&path, &png).unwrap();
+    let caught = std::panic::catch_unwind(|| {
+        check_png(&path);
+    });
+    assert!(caught.is_err(), "a blank PNG passed the checks");
 }

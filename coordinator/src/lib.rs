@@ -6,5 +6,6 @@
 pub mod design_cmd;
 pub mod figures;
 pub mod output;
+pub mod progress;
 pub mod run;
 pub mod simulate;

@@ -37,6 +37,15 @@ pub struct Simulated {
 
 /// Runs one plan on the reference simulator, recording every agent's trace.
 pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
+    simulate_plan_with(swarm, plan, &indicatif::ProgressBar::hidden())
+}
+
+/// [`simulate_plan`], advancing `progress` by one per instant.
+pub fn simulate_plan_with(
+    swarm: &Swarm,
+    plan: &Plan,
+    progress: &indicatif::ProgressBar,
+) -> Result<Simulated> {
     let started = Instant::now();
     let mut sim = Reference::new(swarm, plan).context("setting the leader targets")?;
     let mut traces: Vec<AgentTrace> = (0..swarm.n)
@@ -49,7 +58,11 @@ pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
             t.record(&sim.agents[i], triggered[i]);
         }
         sim.advance();
+        if sim.k % 64 == 0 {
+            progress.set_position(sim.k as u64);
+        }
     }
+    progress.finish_and_clear();
     for (i, t) in traces.iter_mut().enumerate() {
         t.record(&sim.agents[i], false);
     }
@@ -76,19 +89,32 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
     let plans = swarm.plans(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| default_out(&swarm.name));
     let mut reports = Vec::new();
+    let mut entries = Vec::new();
     for plan in &plans {
-        let sim = simulate_plan(&swarm, plan)?;
+        let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
+        let sim = simulate_plan_with(&swarm, plan, &bar)?;
         let dir = output::scenario_dir(&out, &plan.name)?;
         output::write_report(&dir, &sim.report)?;
         output::write_trace(&dir, &sim.traces, swarm.dt)?;
         output::write_events(&dir, &sim.events, swarm.dt)?;
+        let figures =
+            crate::figures::write_scenario_figures(&dir, &swarm, plan, &sim.report, &sim.traces)?;
+        entries.push(crate::figures::SummaryEntry {
+            report: sim.report.clone(),
+            figures,
+        });
         if !args.quiet {
             println!("{}", event_table(&sim.report));
         }
         reports.push(sim.report);
     }
+    let summary = crate::figures::write_summary(&out, &swarm, &entries)?;
     if !args.quiet {
-        println!("results in {}", out.display());
+        println!(
+            "results in {} (summary: {})",
+            out.display(),
+            summary.display()
+        );
     }
     Ok(reports)
 }

@@ -1,0 +1,111 @@
+//! Results people can look at: the figures of every scenario of a run, as PNG and
+//! SVG, and `summary.md` for the whole run.
+//!
+//! Per scenario directory, after the paper's Section IV:
+//!
+//! * `trajectories` (Figs. 2 and 6): the agents' true positions over the run, the
+//!   nominal formation and the target formation Γaᵢ + b with the graph's edges;
+//! * `events` (Figs. 3 and 7): the triggering instants of every agent;
+//! * `errors` (Figs. 4 and 8): leaders' ‖pᵢ − p*ᵢ‖, followers' ‖ξᵢ‖ (state
+//!   scheme) or ‖ηᵢ‖ (output scheme), and the observer errors ‖δᵢ‖, log scale;
+//! * `adaptive` (Figs. 5 and 9): γᵢ of the leaders, φᵢ, ϕᵢ, dᵢ of the followers;
+//! * `event-counts` (Tables 2 and 3): events per agent beside the paper's.
+//!
+//! `extract` turns a run into plain data (`model`); one module per figure draws it
+//! through `canvas` onto both backends; `summary` writes the page.
+
+mod canvas;
+mod counts;
+mod events;
+mod extract;
+mod legend;
+mod model;
+mod scale;
+mod style;
+mod summary;
+mod timeseries;
+mod trajectories;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use common::config::{Plan, Swarm};
+use common::report::Report;
+use common::trace::AgentTrace;
+
+pub use summary::{write_summary, SummaryEntry};
+
+use canvas::render;
+use counts::CountsFigure;
+use events::EventsFigure;
+use timeseries::TimeSeries;
+use trajectories::TrajectoriesFigure;
+
+/// The file stems of the figures of one scenario, in the order they are written.
+pub const FIGURES: [&str; 5] = [
+    "trajectories",
+    "events",
+    "errors",
+    "adaptive",
+    "event-counts",
+];
+
+/// Writes every figure of one scenario into `dir` (PNG and SVG of each) and returns their paths.
+pub fn write_scenario_figures(
+    dir: &Path,
+    swarm: &Swarm,
+    plan: &Plan,
+    report: &Report,
+    traces: &[AgentTrace],
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let data = extract::extract(swarm, plan, report, traces);
+    let meta = &data.meta;
+    let mut paths = Vec::with_capacity(2 * FIGURES.len());
+    paths.extend(render(
+        dir,
+        &TrajectoriesFigure {
+            meta,
+            positions: &data.positions,
+        },
+    )?);
+    paths.extend(render(
+        dir,
+        &EventsFigure {
+            meta,
+            events: &data.events,
+        },
+    )?);
+    let errors_title = match swarm.scheme {
+        common::config::Scheme::State => "formation errors",
+        common::config::Scheme::Output => "formation and observer errors",
+    };
+    paths.extend(render(
+        dir,
+        &TimeSeries {
+            stem: "errors",
+            title: format!("{}: {}", meta.title, errors_title),
+            meta,
+            panels: data.errors.clone(),
+            cols: 1,
+        },
+    )?);
+    paths.extend(render(
+        dir,
+        &TimeSeries {
+            stem: "adaptive",
+            title: format!("{}: adaptive parameters", meta.title),
+            meta,
+            panels: data.adaptive.clone(),
+            cols: 2,
+        },
+    )?);
+    paths.extend(render(
+        dir,
+        &CountsFigure {
+            meta,
+            counts: &data.counts,
+        },
+    )?);
+    Ok(paths)
+}
