@@ -1,1 +1,16 @@
-//! placeholder
+//! `net`: how the agent and the coordinator meet on Zenoh.
+//!
+//! One place for the session configuration of both ends (agents are clients of the
+//! coordinator, which is a router on loopback; multicast scouting and gossip off), for
+//! opening a session and reading back the port the router bound, and for the
+//! publication settings every sample and status uses (reliable `Block`, express, one
+//! priority so an agent's samples and status stay in order). The protocol itself lives
+//! in `common::wire` and `common::keys`; this crate only moves bytes.
+
+mod config;
+mod error;
+mod session;
+
+pub use config::{client_config, router_config, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS};
+pub use error::NetError;
+pub use session::{bound_endpoint, declare_publisher, open, unix_ns, PRIORITY};

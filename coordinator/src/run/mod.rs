@@ -1,9 +1,198 @@
-//! `coordinator run`: the swarm over Zenoh (placeholder until the runtime lands).
+//! `coordinator run`: the swarm over Zenoh, one OS process per agent.
+//!
+//! The coordinator opens a router session on loopback, and for each plan of the
+//! selector spawns a fresh swarm of agent processes as its direct children, waits for
+//! every liveliness token, supplies the leaders' targets, starts the run (lockstep:
+//! paced instants, bit-identical to `simulate`; real time: every agent on its own
+//! clock), counts every sample it sees on the wire, and writes the same `report.json`
+//! as `simulate` plus the wire figures. Every child is killed and reaped on every exit
+//! path (see [`children`]); config errors fail before any process exists.
+
+mod children;
+mod control;
+mod failure;
+mod inbox;
+mod lockstep;
+mod plan;
+mod realtime;
+mod results;
+mod router;
+mod sequence;
+mod setup;
+
+use std::future::Future;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use common::config::{Plan, Swarm};
+use common::keys::RunKeys;
+use common::report::Report;
+use common::wire::Mode;
+
+pub use failure::RunFailure;
+
+/// How the run is paced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Virtual time paced by the coordinator: deterministic, equal to `simulate`.
+    Lockstep,
+    /// Every agent on its own wall clock (zero-order hold on samples).
+    Realtime,
+}
 
 /// Arguments of `coordinator run`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct RunArgs {}
+pub struct RunArgs {
+    /// Scenario file (TOML), e.g. configs/case1-state.toml.
+    pub config: PathBuf,
+    /// Which scenario: a name, `all`, a maneuver name, or a comma-separated chain.
+    #[arg(long, default_value = "all")]
+    pub scenario: String,
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// Output directory (default: out/<config name>, as `simulate`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Zenoh endpoint the router listens on (port 0: chosen by the system).
+    #[arg(long, default_value = "tcp/127.0.0.1:0")]
+    pub listen: String,
+    /// Run the agents from this standalone `agent` binary instead of this executable.
+    #[arg(long)]
+    pub agent_bin: Option<PathBuf>,
+    /// Real-time mode: wall-clock speed-up factor (one tick per dt / X).
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// An agent silent this long is hung (lockstep: no StepDone; real time: no heartbeat).
+    #[arg(long, default_value_t = 1000)]
+    pub hang_timeout_ms: u64,
+    /// How long to wait for every agent's liveliness token after spawning.
+    #[arg(long, default_value_t = 60_000)]
+    pub ready_timeout_ms: u64,
+    /// Run id (default: a short unique string from the pid and the time).
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub async fn run_command(_args: RunArgs) -> anyhow::Result<()> {
-    anyhow::bail!("not yet")
+/// A validated `run` command: everything checked before any process or socket.
+pub struct Prepared {
+    pub swarm: Swarm,
+    pub plans: Vec<Plan>,
+    pub out: PathBuf,
+    pub base_run_id: String,
+    pub mode: Mode,
+    pub quiet: bool,
+    options: plan::Options,
+}
+
+impl Prepared {
+    pub fn mode_name(&self) -> &'static str {
+        match self.mode {
+            Mode::Lockstep => "lockstep",
+            Mode::Realtime => "realtime",
+        }
+    }
+}
+
+/// Loads and checks everything the command needs; a config error fails here,
+/// before any process exists.
+pub fn prepare(args: &RunArgs) -> Result<Prepared> {
+    let swarm = Swarm::load(&args.config)?;
+    let plans = swarm.plans(&args.scenario)?;
+    if !(args.speedup.is_finite() && args.speedup > 0.0) {
+        bail!("--speedup must be a positive number, not {}", args.speedup);
+    }
+    if args.hang_timeout_ms == 0 {
+        bail!("--hang-timeout-ms must be positive");
+    }
+    let base_run_id = args.run_id.clone().unwrap_or_else(router::default_run_id);
+    RunKeys::new(&base_run_id).map_err(anyhow::Error::msg)?;
+    let mode = match args.mode {
+        ModeArg::Lockstep => Mode::Lockstep,
+        ModeArg::Realtime => Mode::Realtime,
+    };
+    let (program, subcommand) = match &args.agent_bin {
+        Some(p) => (p.clone(), false),
+        None => (
+            std::env::current_exe().context("locating this executable")?,
+            true,
+        ),
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::simulate::default_out(&swarm.name));
+    let config = std::fs::canonicalize(&args.config)
+        .with_context(|| format!("locating {}", args.config.display()))?;
+    Ok(Prepared {
+        swarm,
+        plans,
+        out,
+        base_run_id,
+        mode,
+        quiet: args.quiet,
+        options: plan::Options {
+            program,
+            subcommand,
+            config,
+            endpoint: String::new(),
+            mode,
+            speedup: args.speedup,
+            hang: Duration::from_millis(args.hang_timeout_ms),
+            ready_timeout: Duration::from_millis(args.ready_timeout_ms),
+        },
+    })
+}
+
+/// `coordinator run`: prepare, open the router, run every plan until done or until
+/// SIGINT/SIGTERM.
+pub async fn run_command(args: RunArgs) -> Result<()> {
+    let prepared = prepare(&args)?;
+    if std::env::var_os("ZENOH_RUNTIME").is_some() {
+        // The agents' one-worker layout starves a router under load (zenoh closes
+        // links it cannot push to); it is meant for the agents only.
+        eprintln!("coordinator: warning: ZENOH_RUNTIME is set and applies to the router too");
+    }
+    let (session, endpoint) = router::open(&args.listen, prepared.swarm.n).await?;
+    eprintln!(
+        "coordinator: run {} listening on {endpoint}",
+        prepared.base_run_id
+    );
+    let result = run_on(&prepared, &session, &endpoint, shutdown_signal()).await;
+    let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
+    result.map(|_| ())
+}
+
+/// Runs every plan of `prepared` on the router `session` listening on `endpoint`,
+/// one fresh swarm after the other, until done or until `shutdown` resolves (with
+/// the signal's name): then every agent is killed and reaped and the run fails.
+pub async fn run_on(
+    prepared: &Prepared,
+    session: &zenoh::Session,
+    endpoint: &str,
+    shutdown: impl Future<Output = &'static str>,
+) -> Result<Vec<Report>> {
+    tokio::select! {
+        biased;
+        name = shutdown => Err(anyhow::anyhow!("interrupted by {name}; every agent was stopped")),
+        r = sequence::run_plans(prepared, session, endpoint) => r,
+    }
+}
+
+/// Resolves at the first SIGINT or SIGTERM (never if the handlers cannot be set up).
+pub async fn shutdown_signal() -> &'static str {
+    use tokio::signal::unix::{signal, SignalKind};
+    let (Ok(mut int), Ok(mut term)) = (
+        signal(SignalKind::interrupt()),
+        signal(SignalKind::terminate()),
+    ) else {
+        return std::future::pending().await;
+    };
+    tokio::select! {
+        _ = int.recv() => "SIGINT",
+        _ = term.recv() => "SIGTERM",
+    }
 }

@@ -1,0 +1,50 @@
+//! Why an agent process stops before the end of its run, and its exit code.
+
+use common::config::ConfigError;
+use net::NetError;
+
+/// What ended an agent early. Each message says what the agent was doing.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    #[error("loading the config: {0}")]
+    Config(#[from] ConfigError),
+    #[error("agent id {id} does not exist (the swarm has {n} agents, ids 1..={n})")]
+    BadId { id: usize, n: usize },
+    #[error("{0}")]
+    BadRun(String),
+    #[error("{0}")]
+    Net(#[from] NetError),
+    #[error("zenoh: {what}: {message}")]
+    Zenoh { what: String, message: String },
+    #[error("the coordinator is gone ({phase})")]
+    CoordinatorGone { phase: &'static str },
+    #[error("interrupted by {name}")]
+    Interrupted { name: &'static str, signo: i32 },
+    #[error("the parent process is gone")]
+    ParentGone,
+    #[error("deadline: {what} not received within {ms} ms")]
+    Deadline { what: String, ms: u64 },
+    #[error("protocol: {0}")]
+    Protocol(String),
+    #[error("target: {0}")]
+    Target(String),
+    #[error("writing the trace {path}: {message}")]
+    Trace { path: String, message: String },
+}
+
+impl AgentError {
+    /// Process exit code: 128 + signal for a signal, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            AgentError::Interrupted { signo, .. } => u8::try_from(128 + signo).unwrap_or(1),
+            _ => 1,
+        }
+    }
+
+    pub(crate) fn zenoh(what: impl Into<String>, e: impl std::fmt::Display) -> AgentError {
+        AgentError::Zenoh {
+            what: what.into(),
+            message: e.to_string(),
+        }
+    }
+}

@@ -1,0 +1,357 @@
+//! Everything that reaches an agent, in one queue: neighbours' samples, the
+//! coordinator's control messages and liveliness, and the shutdown signal.
+//!
+//! Zenoh callbacks only push raw bytes into an unbounded channel; this module decodes
+//! them on the agent's own task. Samples are validated (`wire::decode_sample`: length,
+//! version, finiteness; sender id matching the key) and filed by instant, because
+//! nothing orders a neighbour's sample against the coordinator's messages: a sample of
+//! instant k may arrive before the agent has even decided k. A malformed sample is
+//! dropped with a warning and counted, never acted on.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::time::Duration;
+
+use common::control::Sample;
+use common::wire::{self, Control};
+use tokio::sync::mpsc;
+use tokio::time::Instant;
+
+use crate::AgentError;
+
+/// Why the process was asked to stop (from outside the protocol).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shutdown {
+    Signal { name: &'static str, signo: i32 },
+    ParentGone,
+}
+
+impl From<Shutdown> for AgentError {
+    fn from(s: Shutdown) -> AgentError {
+        match s {
+            Shutdown::Signal { name, signo } => AgentError::Interrupted { name, signo },
+            Shutdown::ParentGone => AgentError::ParentGone,
+        }
+    }
+}
+
+/// One input of the agent.
+#[derive(Debug)]
+pub(crate) enum Input {
+    /// Raw bytes on neighbour `pos`'s sample key (position in neighbour order).
+    Sample {
+        pos: usize,
+        bytes: Vec<u8>,
+        recv_ns: u64,
+    },
+    /// Raw bytes on a control key.
+    Control(Vec<u8>),
+    /// The coordinator's liveliness token appeared (true) or vanished (false).
+    Coordinator(bool),
+    Shutdown(Shutdown),
+}
+
+/// A filed sample's slot: the initial broadcast sorts before an event at instant 0.
+type Slot = (u64, bool);
+
+/// The agent's inbox.
+pub(crate) struct Mailbox {
+    rx: mpsc::UnboundedReceiver<Input>,
+    /// 1-based ids of the neighbours, in neighbour order.
+    ids: Vec<usize>,
+    d: usize,
+    m: usize,
+    /// Samples received and not yet used, per neighbour, by (instant, is_event).
+    pending: Vec<BTreeMap<Slot, Sample>>,
+    /// Control messages received while waiting for something else.
+    deferred: VecDeque<Control>,
+    pub dropped: u64,
+    /// Publish-to-receive latency of every valid sample, ns.
+    pub latencies_ns: Vec<u64>,
+    /// Phase name for error messages.
+    pub phase: &'static str,
+}
+
+/// What one input amounted to.
+enum Got {
+    Control(Control),
+    Nothing,
+}
+
+impl Mailbox {
+    pub fn new(rx: mpsc::UnboundedReceiver<Input>, ids: Vec<usize>, d: usize, m: usize) -> Self {
+        let k = ids.len();
+        Mailbox {
+            rx,
+            ids,
+            d,
+            m,
+            pending: vec![BTreeMap::new(); k],
+            deferred: VecDeque::new(),
+            dropped: 0,
+            latencies_ns: Vec::new(),
+            phase: "starting",
+        }
+    }
+
+    fn file_sample(&mut self, pos: usize, bytes: &[u8], recv_ns: u64) {
+        let Some(&expected) = self.ids.get(pos) else {
+            return;
+        };
+        let msg = match wire::decode_sample(bytes, self.d, self.m) {
+            Ok(msg) => msg,
+            Err(e) => {
+                self.dropped += 1;
+                tracing::warn!(neighbour = expected, "dropped a malformed sample: {e}");
+                return;
+            }
+        };
+        if msg.agent as usize != expected {
+            self.dropped += 1;
+            tracing::warn!(
+                neighbour = expected,
+                "dropped a sample claiming to be from agent {}",
+                msg.agent
+            );
+            return;
+        }
+        if msg.initial && msg.instant != 0 {
+            self.dropped += 1;
+            tracing::warn!(
+                neighbour = expected,
+                "dropped an initial sample at instant {}",
+                msg.instant
+            );
+            return;
+        }
+        self.latencies_ns
+            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
+        let slot = (msg.instant, !msg.initial);
+        let sample = msg.to_sample();
+        if let Some(p) = self.pending.get_mut(pos) {
+            match p.entry(slot) {
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(sample);
+                }
+                std::collections::btree_map::Entry::Occupied(_) => {
+                    self.dropped += 1;
+                    tracing::warn!(
+                        neighbour = expected,
+                        "dropped a duplicate sample of instant {}",
+                        slot.0
+                    );
+                }
+            }
+        }
+    }
+
+    fn handle(&mut self, input: Input) -> Result<Got, AgentError> {
+        match input {
+            Input::Sample {
+                pos,
+                bytes,
+                recv_ns,
+            } => {
+                self.file_sample(pos, &bytes, recv_ns);
+                Ok(Got::Nothing)
+            }
+            Input::Control(bytes) => match wire::decode_control(&bytes) {
+                Ok(c) => Ok(Got::Control(c)),
+                Err(e) => {
+                    tracing::warn!("ignored a malformed control message: {e}");
+                    Ok(Got::Nothing)
+                }
+            },
+            Input::Coordinator(true) => Ok(Got::Nothing),
+            Input::Coordinator(false) => Err(AgentError::CoordinatorGone { phase: self.phase }),
+            Input::Shutdown(s) => Err(s.into()),
+        }
+    }
+
+    /// Waits for one input until `deadline`; `Ok(None)` when it passed.
+    async fn recv_until(&mut self, deadline: Instant) -> Result<Option<Got>, AgentError> {
+        match tokio::time::timeout_at(deadline, self.rx.recv()).await {
+            Err(_) => Ok(None),
+            Ok(None) => Err(AgentError::Protocol("input channel closed".into())),
+            Ok(Some(input)) => self.handle(input).map(Some),
+        }
+    }
+
+    /// The next control message, filing samples meanwhile.
+    pub async fn next_control(
+        &mut self,
+        wait: Duration,
+        what: &str,
+    ) -> Result<Control, AgentError> {
+        if let Some(c) = self.deferred.pop_front() {
+            return Ok(c);
+        }
+        let deadline = Instant::now() + wait;
+        loop {
+            match self.recv_until(deadline).await? {
+                Some(Got::Control(c)) => return Ok(c),
+                Some(Got::Nothing) => {}
+                None => {
+                    return Err(AgentError::Deadline {
+                        what: what.to_owned(),
+                        ms: wait.as_millis() as u64,
+                    })
+                }
+            }
+        }
+    }
+
+    fn has(&self, pos: usize, slot: Slot) -> bool {
+        self.pending.get(pos).is_some_and(|p| p.contains_key(&slot))
+    }
+
+    /// Waits until every `(pos, instant, is_event)` in `need` is filed. A `Stop`
+    /// arriving meanwhile ends the wait with `Ok(false)`; other control messages are
+    /// kept for later.
+    pub async fn wait_samples(
+        &mut self,
+        need: &[(usize, Slot)],
+        wait: Duration,
+    ) -> Result<bool, AgentError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            if need.iter().all(|&(pos, slot)| self.has(pos, slot)) {
+                return Ok(true);
+            }
+            match self.recv_until(deadline).await? {
+                Some(Got::Control(Control::Stop)) => return Ok(false),
+                Some(Got::Control(c)) => self.deferred.push_back(c),
+                Some(Got::Nothing) => {}
+                None => {
+                    let missing: Vec<String> = need
+                        .iter()
+                        .filter(|&&(pos, slot)| !self.has(pos, slot))
+                        .map(|&(pos, (k, ev))| {
+                            let id = self.ids.get(pos).copied().unwrap_or(0);
+                            if ev {
+                                format!("agent {id}'s sample of instant {k}")
+                            } else {
+                                format!("agent {id}'s initial sample")
+                            }
+                        })
+                        .collect();
+                    return Err(AgentError::Deadline {
+                        what: missing.join(", "),
+                        ms: wait.as_millis() as u64,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Takes neighbour `pos`'s sample of `slot`, dropping older ones.
+    pub fn take(&mut self, pos: usize, slot: Slot) -> Option<Sample> {
+        let p = self.pending.get_mut(pos)?;
+        let s = p.remove(&slot);
+        p.retain(|k, _| *k > slot);
+        s
+    }
+
+    /// Takes neighbour `pos`'s newest sample, dropping older ones (zero-order hold).
+    pub fn take_latest(&mut self, pos: usize) -> Option<Sample> {
+        let p = self.pending.get_mut(pos)?;
+        let newest = p.pop_last().map(|(_, s)| s);
+        p.clear();
+        newest
+    }
+
+    /// Files everything already queued, without waiting. Returns whether a `Stop`
+    /// was among it; other control messages are kept for later.
+    pub fn drain(&mut self) -> Result<bool, AgentError> {
+        let mut stop = false;
+        while let Ok(input) = self.rx.try_recv() {
+            match self.handle(input)? {
+                Got::Control(Control::Stop) => stop = true,
+                Got::Control(c) => self.deferred.push_back(c),
+                Got::Nothing => {}
+            }
+        }
+        Ok(stop)
+    }
+
+    /// Takes a control message kept for later, if any.
+    pub fn take_deferred(&mut self) -> Option<Control> {
+        self.deferred.pop_front()
+    }
+}
+
+/// p50 and p99 of `xs` (ns) in µs; None when empty.
+pub(crate) fn percentiles_us(xs: &mut [u64]) -> (Option<f64>, Option<f64>) {
+    if xs.is_empty() {
+        return (None, None);
+    }
+    xs.sort_unstable();
+    let at = |q: f64| {
+        let i = ((xs.len() - 1) as f64 * q).round() as usize;
+        xs[i.min(xs.len() - 1)] as f64 / 1000.0
+    };
+    (Some(at(0.5)), Some(at(0.99)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use common::wire::{encode, SampleMsg};
+
+    fn msg(agent: u32, instant: u64, initial: bool) -> Vec<u8> {
+        encode(&SampleMsg {
+            agent,
+            instant,
+            initial,
+            sent_unix_ns: 0,
+            state: vec![1.0, 2.0],
+            comp: vec![3.0],
+        })
+    }
+
+    #[tokio::test]
+    async fn files_good_samples_and_counts_bad_ones() {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let mut mb = Mailbox::new(rx, vec![4, 7], 2, 1);
+        let send = |pos, bytes| {
+            tx.send(Input::Sample {
+                pos,
+                bytes,
+                recv_ns: 10,
+            })
+            .unwrap()
+        };
+        send(0, msg(4, 0, true));
+        send(1, msg(7, 0, true));
+        send(0, msg(4, 3, false));
+        send(0, b"garbage".to_vec()); // malformed
+        send(1, msg(4, 3, false)); // wrong sender for that key
+        let mut bad = msg(7, 3, false);
+        bad.push(0); // trailing byte
+        send(1, bad);
+        assert!(!mb.drain().unwrap());
+        assert_eq!(mb.dropped, 3);
+        let ok = mb
+            .wait_samples(
+                &[(0, (0, false)), (1, (0, false)), (0, (3, true))],
+                Duration::from_millis(10),
+            )
+            .await
+            .unwrap();
+        assert!(ok);
+        assert!(mb.take(0, (0, false)).is_some());
+        assert!(mb.take(0, (3, true)).is_some());
+        let missing = mb
+            .wait_samples(&[(1, (5, true))], Duration::from_millis(10))
+            .await;
+        assert!(matches!(missing, Err(AgentError::Deadline { .. })));
+    }
+
+    #[test]
+    fn percentiles() {
+        let mut xs: Vec<u64> = (1..=100).map(|x| x * 1000).collect();
+        let (p50, p99) = percentiles_us(&mut xs);
+        assert_eq!(p50, Some(51.0));
+        assert_eq!(p99, Some(99.0));
+        assert_eq!(percentiles_us(&mut []), (None, None));
+    }
+}

@@ -1,0 +1,110 @@
+//! One run of one agent from its first message to its last: set-up, the lockstep or
+//! real-time instants, then the trace file, the `Final` status and the wait for the
+//! coordinator's `Stop`.
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::wire::{Control, Mode, Status};
+
+use crate::core::{Core, WireFigures};
+use crate::links::Outbox;
+use crate::mailbox::{percentiles_us, Mailbox};
+use crate::{lockstep, realtime, setup, AgentArgs, AgentError};
+
+/// How the instants ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ended {
+    /// Every instant ran.
+    Completed,
+    /// The coordinator sent `Stop` first.
+    Stopped,
+}
+
+/// What an agent did, returned by [`crate::run`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Summary {
+    pub events: usize,
+    pub steps_done: u64,
+    /// Whether the run was stopped by the coordinator before its end.
+    pub stopped: bool,
+}
+
+pub(crate) async fn drive(
+    core: &mut Core,
+    mb: &mut Mailbox,
+    out: &mut Outbox,
+    args: &AgentArgs,
+) -> Result<Summary, AgentError> {
+    let idle = Duration::from_millis(args.idle_timeout_ms);
+    let sample_wait = Duration::from_millis(args.sample_timeout_ms);
+    let start = setup::prepare(core, mb, out, idle, sample_wait).await?;
+    let (ended, overruns) = match start {
+        None => (Ended::Stopped, None),
+        Some(s) if s.mode == Mode::Lockstep => (
+            lockstep::run(core, mb, out, s.steps, idle, sample_wait).await?,
+            None,
+        ),
+        Some(s) => {
+            let (ended, overruns) = realtime::run(core, mb, out, s).await?;
+            (ended, Some(overruns))
+        }
+    };
+    core.record_final();
+    if let Some(dir) = &args.out {
+        write_trace(dir, core)?;
+    }
+    let realtime = overruns.is_some();
+    let (p50, p99) = if realtime {
+        percentiles_us(&mut mb.latencies_ns)
+    } else {
+        (None, None)
+    };
+    let status = core.final_status(WireFigures {
+        bytes_sent: out.bytes_sent,
+        dropped_samples: mb.dropped,
+        tick_overruns: overruns,
+        latency_p50_us: p50,
+        latency_p99_us: p99,
+    });
+    out.status(&Status::Final(Box::new(status))).await?;
+    if ended == Ended::Completed {
+        wait_for_stop(mb, idle).await?;
+    }
+    Ok(Summary {
+        events: core.events.len(),
+        steps_done: core.steps_done,
+        stopped: ended == Ended::Stopped,
+    })
+}
+
+/// After `Final`: the coordinator sends `Stop` (or goes away) once it has every
+/// agent's final status.
+async fn wait_for_stop(mb: &mut Mailbox, idle: Duration) -> Result<(), AgentError> {
+    mb.phase = "finished";
+    loop {
+        match mb.next_control(idle, "the coordinator's Stop").await {
+            Ok(Control::Stop) | Err(AgentError::CoordinatorGone { .. }) => return Ok(()),
+            Ok(other) => tracing::debug!("ignored {other:?} after the run"),
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// `DIR/trace/agent-<id>.csv`.
+fn write_trace(dir: &Path, core: &Core) -> Result<(), AgentError> {
+    let Some(trace) = core.trace() else {
+        return Ok(());
+    };
+    let tdir = dir.join("trace");
+    let path = tdir.join(format!("agent-{}.csv", core.id()));
+    let err = |e: &dyn std::fmt::Display| AgentError::Trace {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    std::fs::create_dir_all(&tdir).map_err(|e| err(&e))?;
+    let file = std::fs::File::create(&path).map_err(|e| err(&e))?;
+    trace
+        .write_csv(std::io::BufWriter::new(file))
+        .map_err(|e| err(&e))
+}

@@ -1,0 +1,269 @@
+//! The agent processes of one plan, as direct children of the coordinator, and the
+//! guarantee that none outlives it: [`Children`] kills (SIGKILL) and reaps every child
+//! still running when it is dropped — on success, on error, on Ctrl-C (the run future
+//! is dropped) and on panic (unwinding drops it).
+//!
+//! A poller task notices a child's exit within [`POLL`] and reports it with its exit
+//! status, so the run can stop with a message naming the agent.
+
+use std::fs;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use tokio::sync::mpsc;
+
+use super::inbox::Raw;
+
+/// How often the children are polled for an exit.
+const POLL: Duration = Duration::from_millis(20);
+
+/// How to start one agent process.
+#[derive(Debug, Clone)]
+pub struct SpawnSpec {
+    /// The program: the coordinator itself (then `agent` is the first argument) or a
+    /// standalone `agent` binary.
+    pub program: PathBuf,
+    /// Whether `program` needs the `agent` subcommand.
+    pub subcommand: bool,
+    pub config: PathBuf,
+    pub run_id: String,
+    pub endpoint: String,
+    /// The scenario directory: traces go to `DIR/trace`, logs to `DIR/logs`.
+    pub dir: PathBuf,
+}
+
+struct Slot {
+    id: usize,
+    pid: u32,
+    child: Child,
+    /// Set once the child has been reaped.
+    exit: Option<ExitStatus>,
+    reported: bool,
+}
+
+/// Every agent process of a plan.
+pub struct Children {
+    slots: Arc<Mutex<Vec<Slot>>>,
+    poller: Option<tokio::task::JoinHandle<()>>,
+}
+
+fn lock(slots: &Mutex<Vec<Slot>>) -> MutexGuard<'_, Vec<Slot>> {
+    // A panic while holding the lock must not stop the reaping.
+    slots.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Children {
+    /// Spawns agents 1..=n. On a failure the ones already started are killed.
+    pub fn spawn(
+        spec: &SpawnSpec,
+        n: usize,
+        events: mpsc::UnboundedSender<Raw>,
+    ) -> Result<Children> {
+        let logs = spec.dir.join("logs");
+        fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
+        let mut children = Children {
+            slots: Arc::new(Mutex::new(Vec::with_capacity(n))),
+            poller: None,
+        };
+        for id in 1..=n {
+            let child = spawn_one(spec, id, &logs)
+                .with_context(|| format!("starting agent {id} ({})", spec.program.display()))?;
+            let pid = child.id();
+            lock(&children.slots).push(Slot {
+                id,
+                pid,
+                child,
+                exit: None,
+                reported: false,
+            });
+        }
+        let slots = Arc::clone(&children.slots);
+        children.poller = Some(tokio::spawn(async move {
+            loop {
+                tokio::time::sleep(POLL).await;
+                for (id, status) in poll(&slots) {
+                    if events.send(Raw::Exited { id, status }).is_err() {
+                        return;
+                    }
+                }
+            }
+        }));
+        Ok(children)
+    }
+
+    /// Pid of agent `id` (1-based); 0 if unknown.
+    pub fn pid(&self, id: usize) -> u32 {
+        lock(&self.slots)
+            .iter()
+            .find(|s| s.id == id)
+            .map_or(0, |s| s.pid)
+    }
+
+    pub fn pids(&self) -> Vec<u32> {
+        lock(&self.slots).iter().map(|s| s.pid).collect()
+    }
+
+    /// Agent `id`'s exit status if it has exited (reaping it now if needed).
+    pub fn exit_status(&self, id: usize) -> Option<ExitStatus> {
+        let mut slots = lock(&self.slots);
+        let slot = slots.iter_mut().find(|s| s.id == id)?;
+        if slot.exit.is_none() {
+            if let Ok(Some(status)) = slot.child.try_wait() {
+                slot.exit = Some(status);
+            }
+        }
+        slot.exit
+    }
+
+    /// Waits up to `wait` for every child to exit by itself; true if they all did.
+    pub async fn wait_all(&self, wait: Duration) -> bool {
+        let deadline = tokio::time::Instant::now() + wait;
+        loop {
+            let _ = poll(&self.slots);
+            if lock(&self.slots).iter().all(|s| s.exit.is_some()) {
+                return true;
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(POLL).await;
+        }
+    }
+
+    /// Agents that exited with a failure status, with it.
+    pub fn failures(&self) -> Vec<(usize, u32, ExitStatus)> {
+        lock(&self.slots)
+            .iter()
+            .filter_map(|s| s.exit.filter(|e| !e.success()).map(|e| (s.id, s.pid, e)))
+            .collect()
+    }
+
+    /// SIGKILLs and reaps every child still running.
+    pub fn kill_all(&self) {
+        let mut slots = lock(&self.slots);
+        for s in slots.iter_mut().filter(|s| s.exit.is_none()) {
+            let _ = s.child.kill();
+        }
+        for s in slots.iter_mut().filter(|s| s.exit.is_none()) {
+            match s.child.wait() {
+                Ok(status) => s.exit = Some(status),
+                Err(e) => tracing::error!("reaping agent {} (pid {}): {e}", s.id, s.pid),
+            }
+        }
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        if let Some(p) = self.poller.take() {
+            p.abort();
+        }
+        self.kill_all();
+    }
+}
+
+/// Reaps the children that exited; returns those not reported yet.
+fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, ExitStatus)> {
+    let mut out = Vec::new();
+    for s in lock(slots).iter_mut() {
+        if s.exit.is_none() {
+            if let Ok(Some(status)) = s.child.try_wait() {
+                s.exit = Some(status);
+            }
+        }
+        if let (Some(status), false) = (s.exit, s.reported) {
+            s.reported = true;
+            out.push((s.id, status));
+        }
+    }
+    out
+}
+
+fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Child> {
+    let log_path = logs.join(format!("agent-{id}.log"));
+    let log =
+        fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
+    let mut cmd = Command::new(&spec.program);
+    cmd.arg0("agent");
+    if spec.subcommand {
+        cmd.arg("agent");
+    }
+    cmd.arg("--config")
+        .arg(&spec.config)
+        .arg("--id")
+        .arg(id.to_string())
+        .arg("--run")
+        .arg(&spec.run_id)
+        .arg("--connect")
+        .arg(&spec.endpoint)
+        .arg("--out")
+        .arg(&spec.dir)
+        .arg("--exit-with-parent")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::from(log))
+        // Its own process group: a terminal's Ctrl-C reaches the coordinator only,
+        // which then stops its agents in order.
+        .process_group(0);
+    if std::env::var_os("ZENOH_RUNTIME").is_none() {
+        cmd.env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME);
+    }
+    Ok(cmd.spawn()?)
+}
+
+/// "exited with status 1", "killed by signal 9 (SIGKILL)".
+pub fn describe(status: ExitStatus) -> String {
+    if let Some(sig) = status.signal() {
+        let core = if status.core_dumped() {
+            ", core dumped"
+        } else {
+            ""
+        };
+        format!("killed by signal {sig} ({}{core})", signal_name(sig))
+    } else if let Some(code) = status.code() {
+        format!("exited with status {code}")
+    } else {
+        "exited".to_owned()
+    }
+}
+
+fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGHUP => "SIGHUP",
+        libc::SIGINT => "SIGINT",
+        libc::SIGQUIT => "SIGQUIT",
+        libc::SIGILL => "SIGILL",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGPIPE => "SIGPIPE",
+        libc::SIGALRM => "SIGALRM",
+        libc::SIGTERM => "SIGTERM",
+        libc::SIGUSR1 => "SIGUSR1",
+        libc::SIGUSR2 => "SIGUSR2",
+        _ => "signal",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn describes_exit_statuses() {
+        assert_eq!(
+            describe(ExitStatus::from_raw(9)),
+            "killed by signal 9 (SIGKILL)"
+        );
+        assert_eq!(
+            describe(ExitStatus::from_raw(1 << 8)),
+            "exited with status 1"
+        );
+    }
+}

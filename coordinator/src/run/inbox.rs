@@ -1,0 +1,218 @@
+//! Everything the coordinator hears during a plan, in one queue: what the agents
+//! publish (samples and status, one subscriber on `keys.all_agents()`, so an agent's
+//! samples are seen before its later status), their liveliness, and child exits.
+//!
+//! Samples are counted here, per agent, apart from control traffic, and never acted
+//! on: the coordinator does not relay or compute state. A malformed sample is counted
+//! and dropped.
+
+use std::process::ExitStatus;
+use std::time::Duration;
+
+use anyhow::{anyhow, Result};
+use common::keys::{parse_agent_key, parse_alive_agent, RunKeys};
+use common::wire::{self, Status};
+use tokio::sync::mpsc;
+use tokio::time::Instant;
+use zenoh::pubsub::Subscriber;
+use zenoh::sample::SampleKind;
+
+/// Raw inputs, as pushed by the zenoh callbacks and the child poller.
+#[derive(Debug)]
+pub enum Raw {
+    Agent {
+        id: usize,
+        sample: bool,
+        bytes: Vec<u8>,
+        recv_ns: u64,
+    },
+    /// A message on an agent key that is neither a sample nor a status.
+    Stray {
+        key: String,
+    },
+    Alive {
+        id: usize,
+        up: bool,
+    },
+    Exited {
+        id: usize,
+        status: ExitStatus,
+    },
+}
+
+/// What the run logic sees (samples are consumed by the counters).
+#[derive(Debug)]
+pub enum Event {
+    Status { id: usize, status: Status },
+    Alive { id: usize, up: bool },
+    Exited { id: usize, status: ExitStatus },
+}
+
+/// Samples seen on the wire, per agent (index = id − 1).
+#[derive(Debug, Clone)]
+pub struct WireCounts {
+    /// Instants of the event samples seen (initial broadcasts excluded).
+    pub events: Vec<Vec<u64>>,
+    /// Whether the initial broadcast was seen.
+    pub initial: Vec<bool>,
+    /// Payload bytes seen on each sample key.
+    pub sample_bytes: Vec<u64>,
+    pub malformed_samples: u64,
+    pub status_received: u64,
+    pub status_bytes: u64,
+    /// Publish-to-receive latency at the coordinator of every valid sample, ns.
+    pub latencies_ns: Vec<u64>,
+}
+
+/// The coordinator's inbox for one plan.
+pub struct Inbox {
+    rx: mpsc::UnboundedReceiver<Raw>,
+    _subs: Vec<Subscriber<()>>,
+    d: usize,
+    m: usize,
+    n: usize,
+    pub wire: WireCounts,
+}
+
+impl Inbox {
+    /// Declares the subscribers (before any agent is spawned). `tx`/`rx` is the queue,
+    /// which the child poller shares.
+    pub async fn open(
+        session: &zenoh::Session,
+        keys: &RunKeys,
+        n: usize,
+        d: usize,
+        m: usize,
+        tx: mpsc::UnboundedSender<Raw>,
+        rx: mpsc::UnboundedReceiver<Raw>,
+    ) -> Result<Inbox> {
+        let agents = keys.all_agents();
+        let t = tx.clone();
+        let sub = session
+            .declare_subscriber(agents.clone())
+            .callback(move |s| {
+                let key = s.key_expr().as_str();
+                let raw = match parse_agent_key(key) {
+                    Some((_, id, kind)) if kind == "sample" || kind == "status" => Raw::Agent {
+                        id,
+                        sample: kind == "sample",
+                        bytes: s.payload().to_bytes().into_owned(),
+                        recv_ns: net::unix_ns(),
+                    },
+                    _ => Raw::Stray {
+                        key: key.to_owned(),
+                    },
+                };
+                let _ = t.send(raw);
+            })
+            .await
+            .map_err(|e| anyhow!("subscribing to {agents}: {e}"))?;
+        let alive = keys.alive_agents();
+        let t = tx;
+        let live = session
+            .liveliness()
+            .declare_subscriber(alive.clone())
+            .history(true)
+            .callback(move |s| {
+                if let Some(id) = parse_alive_agent(s.key_expr().as_str()) {
+                    let _ = t.send(Raw::Alive {
+                        id,
+                        up: s.kind() == SampleKind::Put,
+                    });
+                }
+            })
+            .await
+            .map_err(|e| anyhow!("watching the liveliness of {alive}: {e}"))?;
+        Ok(Inbox {
+            rx,
+            _subs: vec![sub, live],
+            d,
+            m,
+            n,
+            wire: WireCounts {
+                events: vec![Vec::new(); n],
+                initial: vec![false; n],
+                sample_bytes: vec![0; n],
+                malformed_samples: 0,
+                status_received: 0,
+                status_bytes: 0,
+                latencies_ns: Vec::new(),
+            },
+        })
+    }
+
+    fn count_sample(&mut self, id: usize, bytes: &[u8], recv_ns: u64) {
+        let msg = match wire::decode_sample(bytes, self.d, self.m) {
+            Ok(msg) if msg.agent as usize == id && id <= self.n => msg,
+            Ok(msg) => {
+                self.wire.malformed_samples += 1;
+                tracing::warn!(
+                    "dropped a sample from agent {} on agent {id}'s key",
+                    msg.agent
+                );
+                return;
+            }
+            Err(e) => {
+                self.wire.malformed_samples += 1;
+                tracing::warn!("dropped a malformed sample on agent {id}'s key: {e}");
+                return;
+            }
+        };
+        let i = id - 1;
+        self.wire.sample_bytes[i] += bytes.len() as u64;
+        self.wire
+            .latencies_ns
+            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
+        if msg.initial {
+            self.wire.initial[i] = true;
+        } else {
+            self.wire.events[i].push(msg.instant);
+        }
+    }
+
+    /// The next event before `deadline` (`None` when it passed). Samples are counted
+    /// on the way.
+    pub async fn next(&mut self, deadline: Instant) -> Option<Event> {
+        loop {
+            let raw = match tokio::time::timeout_at(deadline, self.rx.recv()).await {
+                Ok(Some(raw)) => raw,
+                // The queue cannot close while `self` holds a sender's subscriber;
+                // treat it like a deadline.
+                Ok(None) | Err(_) => return None,
+            };
+            match raw {
+                Raw::Agent {
+                    id,
+                    sample: true,
+                    bytes,
+                    recv_ns,
+                } => self.count_sample(id, &bytes, recv_ns),
+                Raw::Agent {
+                    id,
+                    sample: false,
+                    bytes,
+                    ..
+                } => {
+                    self.wire.status_received += 1;
+                    self.wire.status_bytes += bytes.len() as u64;
+                    match wire::decode_status(&bytes) {
+                        Ok(status) if id <= self.n => return Some(Event::Status { id, status }),
+                        Ok(_) => {
+                            tracing::warn!("status on the key of agent {id}, which does not exist")
+                        }
+                        Err(e) => tracing::warn!("ignored a malformed status from agent {id}: {e}"),
+                    }
+                }
+                Raw::Stray { key } => tracing::debug!("ignored a message on {key}"),
+                Raw::Alive { id, up } if id <= self.n => return Some(Event::Alive { id, up }),
+                Raw::Alive { .. } => {}
+                Raw::Exited { id, status } => return Some(Event::Exited { id, status }),
+            }
+        }
+    }
+
+    /// Like [`Inbox::next`] with a timeout.
+    pub async fn next_within(&mut self, wait: Duration) -> Option<Event> {
+        self.next(Instant::now() + wait).await
+    }
+}

@@ -1,0 +1,282 @@
+//! One plan (a scenario or a maneuver) on a fresh swarm of agent processes: declare
+//! the subscribers and the coordinator's liveliness token, spawn the agents, wait for
+//! every token, hand the leaders their targets, initialize, run (lockstep or real
+//! time), collect every final status, stop the agents and write the results.
+//!
+//! [`PlanRun::next`] is the one place where the swarm's failures are noticed, in every
+//! phase: a child exit, a vanished liveliness token, an agent's `Failed` status.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use common::config::{Plan, Swarm};
+use common::keys::RunKeys;
+use common::report::Report;
+use common::wire::{Control, FinalStatus, Mode, Status};
+use tokio::sync::mpsc;
+use tokio::time::Instant;
+
+use super::children::{describe, Children, SpawnSpec};
+use super::control::ControlOut;
+use super::failure::RunFailure;
+use super::inbox::{Event, Inbox};
+use super::router::{write_run_json, RunInfo};
+use super::{lockstep, realtime, results, setup};
+
+/// What every plan of a run shares.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub program: PathBuf,
+    pub subcommand: bool,
+    pub config: PathBuf,
+    pub endpoint: String,
+    pub mode: Mode,
+    pub speedup: f64,
+    pub hang: Duration,
+    pub ready_timeout: Duration,
+}
+
+/// What the run logic hears from the swarm, failures aside.
+#[derive(Debug)]
+pub enum Heard {
+    Status(usize, Status),
+    Ready,
+}
+
+/// A plan in progress.
+pub struct PlanRun<'a> {
+    pub swarm: &'a Swarm,
+    pub plan: &'a Plan,
+    pub opts: &'a Options,
+    pub inbox: Inbox,
+    pub control: ControlOut,
+    pub children: Children,
+    pub ready: Vec<bool>,
+    /// Agents whose final status arrived (their exit is expected from then on).
+    pub finished: Vec<bool>,
+    pub finals: Vec<Option<FinalStatus>>,
+}
+
+impl PlanRun<'_> {
+    pub fn pid(&self, id: usize) -> u32 {
+        self.children.pid(id)
+    }
+
+    /// The next status or readiness before `deadline` (`Ok(None)`: it passed); a dead,
+    /// lost or failed agent is an error.
+    pub async fn next(&mut self, deadline: Instant) -> Result<Option<Heard>, RunFailure> {
+        loop {
+            let Some(ev) = self.inbox.next(deadline).await else {
+                return Ok(None);
+            };
+            match ev {
+                Event::Status {
+                    id,
+                    status: Status::Failed { message },
+                } => {
+                    return Err(RunFailure::Failed {
+                        id,
+                        pid: self.pid(id),
+                        message,
+                    })
+                }
+                Event::Status { id, status } => return Ok(Some(Heard::Status(id, status))),
+                Event::Alive { id, up: true } => {
+                    self.ready[id - 1] = true;
+                    return Ok(Some(Heard::Ready));
+                }
+                Event::Alive { id, up: false } if !self.finished[id - 1] => {
+                    return Err(self.explain_loss(id).await)
+                }
+                Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
+                    return Err(self.explain_loss(id).await)
+                }
+                Event::Alive { .. } | Event::Exited { .. } => {}
+            }
+        }
+    }
+
+    /// Why agent `id` vanished: its `Failed` message if one is on its way, else its
+    /// exit status once the process is reaped, else a lost session.
+    async fn explain_loss(&mut self, id: usize) -> RunFailure {
+        let pid = self.pid(id);
+        let deadline = Instant::now() + Duration::from_millis(300);
+        loop {
+            if let Some(status) = self.children.exit_status(id) {
+                // Give a `Failed` status already in the queue a chance to be read.
+                while let Some(ev) = self.inbox.next_within(Duration::from_millis(20)).await {
+                    if let Event::Status {
+                        id: from,
+                        status: Status::Failed { message },
+                    } = ev
+                    {
+                        if from == id {
+                            return RunFailure::Failed { id, pid, message };
+                        }
+                    }
+                }
+                return RunFailure::Died {
+                    id,
+                    pid,
+                    how: describe(status),
+                };
+            }
+            match self.inbox.next(deadline).await {
+                Some(Event::Status {
+                    id: from,
+                    status: Status::Failed { message },
+                }) if from == id => return RunFailure::Failed { id, pid, message },
+                Some(_) => {}
+                None => return RunFailure::Lost { id, pid },
+            }
+        }
+    }
+
+    /// Records a final status.
+    pub fn take_final(&mut self, id: usize, f: FinalStatus) {
+        self.finished[id - 1] = true;
+        self.finals[id - 1] = Some(f);
+    }
+
+    /// Waits for the final status of every agent.
+    pub async fn collect_finals(&mut self, wait: Duration) -> Result<(), RunFailure> {
+        let deadline = Instant::now() + wait;
+        while self.finished.iter().any(|f| !f) {
+            match self.next(deadline).await? {
+                Some(Heard::Status(id, Status::Final(f))) => self.take_final(id, *f),
+                Some(_) => {}
+                None => {
+                    let missing: Vec<usize> = (1..=self.swarm.n)
+                        .filter(|&id| !self.finished[id - 1])
+                        .collect();
+                    return Err(RunFailure::Deadline {
+                        what: format!(
+                            "final status of agents {}",
+                            super::failure::id_list(&missing, 10)
+                        ),
+                        ms: wait.as_millis() as u64,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Timings of one plan.
+#[derive(Debug, Clone, Copy)]
+pub struct Timings {
+    /// From the first spawn to every liveliness token seen.
+    pub ready: Duration,
+    /// From `Start` to every final status.
+    pub run: Duration,
+    pub wall: Duration,
+    /// Publish-to-receive latency of the samples at the coordinator (p50, p99), µs.
+    pub latency_us: Option<(f64, f64)>,
+}
+
+/// p50 and p99 of `xs` (ns) in µs.
+fn percentiles_us(xs: &mut [u64]) -> Option<(f64, f64)> {
+    if xs.is_empty() {
+        return None;
+    }
+    xs.sort_unstable();
+    let at = |q: f64| xs[((xs.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
+    Some((at(0.5), at(0.99)))
+}
+
+/// Runs `plan` with the keys of `info.run_id`, writing its results under `info.dir`
+/// and its progress to `out/run.json`.
+pub async fn execute(
+    session: &zenoh::Session,
+    opts: &Options,
+    swarm: &Swarm,
+    plan: &Plan,
+    info: &mut RunInfo,
+    out: &Path,
+) -> Result<(Report, Timings)> {
+    let started = Instant::now();
+    let dir = info.dir.clone();
+    let dir = dir.as_path();
+    let run_id = info.run_id.clone();
+    let run_id = run_id.as_str();
+    write_run_json(out, info)?;
+    let keys = RunKeys::new(run_id).map_err(anyhow::Error::msg)?;
+    let trace_dir = dir.join("trace");
+    if trace_dir.exists() {
+        std::fs::remove_dir_all(&trace_dir)
+            .with_context(|| format!("removing the old {}", trace_dir.display()))?;
+    }
+    let (tx, rx) = mpsc::unbounded_channel();
+    let (d, m) = (swarm.system.dim(), swarm.system.inputs());
+    // Subscribers and our own token before any agent exists.
+    let inbox = Inbox::open(session, &keys, swarm.n, d, m, tx.clone(), rx).await?;
+    let control = ControlOut::declare(session, &keys, swarm).await?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_coordinator())
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring the coordinator's liveliness token: {e}"))?;
+
+    let spec = SpawnSpec {
+        program: opts.program.clone(),
+        subcommand: opts.subcommand,
+        config: opts.config.clone(),
+        run_id: run_id.to_owned(),
+        endpoint: opts.endpoint.clone(),
+        dir: dir.to_path_buf(),
+    };
+    let spawned = Instant::now();
+    let children = Children::spawn(&spec, swarm.n, tx)?;
+    info.state = "spawned";
+    info.agent_pids = children.pids();
+    write_run_json(out, info)?;
+    let mut run = PlanRun {
+        swarm,
+        plan,
+        opts,
+        inbox,
+        control,
+        children,
+        ready: vec![false; swarm.n],
+        finished: vec![false; swarm.n],
+        finals: vec![None; swarm.n],
+    };
+    setup::wait_ready(&mut run).await?;
+    let ready = spawned.elapsed();
+    setup::send_targets(&mut run).await?;
+    setup::initialize(&mut run).await?;
+    info.state = "running";
+    write_run_json(out, info)?;
+    let run_started = Instant::now();
+    match opts.mode {
+        Mode::Lockstep => lockstep::run(&mut run).await?,
+        Mode::Realtime => realtime::run(&mut run).await?,
+    }
+    let run_time = run_started.elapsed();
+    info.state = "finished";
+    write_run_json(out, info)?;
+    run.control.broadcast(&Control::Stop).await?;
+    if !run.children.wait_all(Duration::from_secs(2)).await {
+        tracing::warn!("some agents did not exit within 2 s of Stop; killing them");
+    }
+    for (id, pid, status) in run.children.failures() {
+        tracing::warn!("agent {id} (pid {pid}) {} after the run", describe(status));
+    }
+    let pids = run.children.pids();
+    let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
+    let wall = started.elapsed();
+    let report = results::assemble(&run, &pids, wall.as_secs_f64())?;
+    results::write(dir, swarm, &report, &run.inbox.wire)?;
+    drop(run);
+    Ok((
+        report,
+        Timings {
+            ready,
+            run: run_time,
+            wall,
+            latency_us,
+        },
+    ))
+}

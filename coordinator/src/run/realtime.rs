@@ -1,0 +1,74 @@
+//! Real-time run: every agent on its own clock from one common start instant, one
+//! tick per `dt / speedup` of wall time, zero-order hold on the samples it received.
+//! The coordinator only watches: heartbeats (an agent silent for the hang timeout is
+//! hung), exits, and the final statuses once the duration is over.
+
+use std::time::Duration;
+
+use anyhow::Result;
+use common::wire::{Control, Mode, Status};
+use tokio::time::Instant;
+
+use super::failure::RunFailure;
+use super::plan::{Heard, PlanRun};
+
+/// Lead time between `Start` and the first tick, so every agent has it in time.
+fn lead(n: usize) -> Duration {
+    Duration::from_millis(200 + 2 * n as u64)
+}
+
+pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
+    let n = run.swarm.n;
+    let steps = run.plan.steps as u64;
+    let period_ns = ((run.swarm.dt * 1e9 / run.opts.speedup).round() as u64).max(1);
+    let lead = lead(n);
+    let start_unix_ns = net::unix_ns() + lead.as_nanos() as u64;
+    let start = Instant::now() + lead;
+    run.control
+        .broadcast(&Control::Start {
+            mode: Mode::Realtime,
+            steps,
+            start_unix_ns,
+            period_ns,
+        })
+        .await?;
+    let duration = Duration::from_nanos(period_ns.saturating_mul(steps));
+    // Past this the run is late as a whole.
+    let end = start + duration + Duration::from_secs(5) + duration / 4;
+    let hang = run.opts.hang;
+    let mut last_seen = vec![start; n];
+    let tick = Duration::from_millis(50);
+    while run.finished.iter().any(|f| !f) {
+        let now = Instant::now();
+        if now > end {
+            let id = (1..=n).find(|&id| !run.finished[id - 1]).unwrap_or(1);
+            return Err(RunFailure::Hung {
+                id,
+                pid: run.pid(id),
+                what: format!(
+                    "no final status {} ms after the end of the run",
+                    (now - start).saturating_sub(duration).as_millis()
+                ),
+            }
+            .into());
+        }
+        match run.next((now + tick).min(end)).await? {
+            Some(Heard::Status(id, Status::Final(f))) => run.take_final(id, *f),
+            Some(Heard::Status(id, Status::Heartbeat { .. })) => last_seen[id - 1] = Instant::now(),
+            Some(Heard::Status(id, s)) => tracing::warn!("agent {id} sent {s:?} during the run"),
+            Some(Heard::Ready) | None => {}
+        }
+        let now = Instant::now();
+        if let Some(id) = (1..=n).find(|&id| {
+            !run.finished[id - 1] && now.saturating_duration_since(last_seen[id - 1]) > hang
+        }) {
+            return Err(RunFailure::Hung {
+                id,
+                pid: run.pid(id),
+                what: format!("no heartbeat for {} ms", hang.as_millis()),
+            }
+            .into());
+        }
+    }
+    Ok(())
+}

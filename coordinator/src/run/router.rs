@@ -1,0 +1,88 @@
+//! The coordinator's Zenoh router session (listening on loopback, port chosen at run
+//! time unless `--listen` says otherwise), the run id, and `DIR/run.json`, which tells
+//! other tools (`monitor`, tests) where to find the running swarm.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+/// Opens the router and reads back the endpoint it actually listens on.
+pub async fn open(listen: &str, n: usize) -> Result<(zenoh::Session, String)> {
+    let config = net::router_config(&net::RouterOptions {
+        listen: listen.to_owned(),
+        max_sessions: n,
+    })
+    .with_context(|| format!("configuring the router to listen on {listen}"))?;
+    let session = net::open(config)
+        .await
+        .with_context(|| format!("listening on {listen}"))?;
+    let endpoint = net::bound_endpoint(&session).await?;
+    Ok((session, endpoint))
+}
+
+/// A short id unique enough on one host: the pid and the time.
+pub fn default_run_id() -> String {
+    let ms = net::unix_ns() / 1_000_000;
+    format!("{}-{}", std::process::id(), base36(ms % 36u64.pow(6)))
+}
+
+fn base36(mut x: u64) -> String {
+    const DIGITS: &[u8] = b"0123456789abcdefghijklmnopqrstuvwxyz";
+    let mut s = Vec::new();
+    loop {
+        s.push(DIGITS[(x % 36) as usize]);
+        x /= 36;
+        if x == 0 {
+            break;
+        }
+    }
+    s.reverse();
+    String::from_utf8_lossy(&s).into_owned()
+}
+
+/// The contents of `run.json`, rewritten as a plan goes (`state`, `agent_pids`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunInfo {
+    /// The run id in the keys of the current plan (`affine/<run_id>/…`).
+    pub run_id: String,
+    /// The id given to (or chosen for) the whole command.
+    pub base_run_id: String,
+    pub endpoint: String,
+    /// The coordinator's pid.
+    pub pid: u32,
+    pub config: PathBuf,
+    /// The plan now running.
+    pub scenario: String,
+    pub mode: &'static str,
+    pub plan_index: usize,
+    pub plans: Vec<String>,
+    /// The scenario directory of the current plan (logs, traces, report).
+    pub dir: PathBuf,
+    /// "starting", "spawned", "running", "finished".
+    pub state: &'static str,
+    /// Pids of agents 1..=n once spawned.
+    pub agent_pids: Vec<u32>,
+}
+
+/// Writes `out/run.json` (write then rename: a reader never sees half a file).
+pub fn write_run_json(out: &Path, info: &RunInfo) -> Result<()> {
+    let path = out.join("run.json");
+    let text = serde_json::to_string_pretty(info).context("serializing run.json")?;
+    let tmp = out.join("run.json.tmp");
+    std::fs::write(&tmp, text + "\n").with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_ids_are_valid_key_chunks() {
+        let id = default_run_id();
+        assert!(common::keys::RunKeys::new(&id).is_ok(), "{id}");
+        assert_eq!(base36(0), "0");
+        assert_eq!(base36(36), "10");
+    }
+}

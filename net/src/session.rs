@@ -1,0 +1,66 @@
+//! Opening a session, reading back the router's bound locator, and the one way this
+//! project publishes (reliable, express, one priority for an agent's samples and
+//! status so that their order holds on the link).
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use zenoh::qos::{CongestionControl, Priority};
+
+use crate::NetError;
+
+/// The priority of every sample, status and control message. One priority keeps an
+/// agent's samples and its status in publication order at the coordinator (zenoh
+/// keeps FIFO per link and priority only).
+pub const PRIORITY: Priority = Priority::Data;
+
+/// Opens a session with `config`.
+pub async fn open(config: zenoh::Config) -> Result<zenoh::Session, NetError> {
+    zenoh::open(config)
+        .await
+        .map_err(|e| NetError::Open(e.to_string()))
+}
+
+/// The endpoint a router session listens on, e.g. `tcp/127.0.0.1:40123` (the actual
+/// port when it was asked to listen on port 0); TCP first, else the first locator.
+pub async fn bound_endpoint(session: &zenoh::Session) -> Result<String, NetError> {
+    let locators: Vec<String> = session
+        .info()
+        .locators()
+        .await
+        .iter()
+        .map(|l| l.to_string())
+        .collect();
+    locators
+        .iter()
+        .find(|l| l.starts_with("tcp/"))
+        .or_else(|| locators.first())
+        .cloned()
+        .ok_or(NetError::NoLocator)
+}
+
+/// A publisher on `key` with the project's settings: `Block` (never drop a sample),
+/// express (no batching delay), [`PRIORITY`].
+pub async fn declare_publisher(
+    session: &zenoh::Session,
+    key: String,
+) -> Result<zenoh::pubsub::Publisher<'static>, NetError> {
+    session
+        .declare_publisher(key.clone())
+        .congestion_control(CongestionControl::Block)
+        .express(true)
+        .priority(PRIORITY)
+        .await
+        .map_err(|e| NetError::Declare {
+            what: "a publisher",
+            key,
+            message: e.to_string(),
+        })
+}
+
+/// Wall clock in ns since the Unix epoch (0 if the clock is before 1970).
+pub fn unix_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+        .unwrap_or(0)
+}

@@ -1,0 +1,524 @@
+//! The swarm runtime with real processes on loopback (issue 3): `coordinator run`
+//! spawns one agent process per agent, talking over Zenoh.
+//!
+//! - lockstep equals `simulate` bit for bit (events, instants, final states, adaptive
+//!   parameters, events.csv, trace.csv), for every scenario of both cases, and for a
+//!   maneuver whose targets switch mid-run;
+//! - every sample an agent reports was seen on the wire by the coordinator;
+//! - real time converges like the reference, with event rates within 1.5× of it;
+//! - a killed or stopped agent stops the run within 2 s with a message naming it, and
+//!   leaves no process; a killed coordinator leaves no agent after 2 s;
+//! - a malformed sample is dropped and counted, and changes nothing.
+//!
+//! Ports are chosen at run time, multicast scouting is off, every wait has a deadline,
+//! and the swarms run one at a time (a global mutex: these are 2-core machines).
+
+mod runtime_support;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use common::config::Swarm;
+use common::report::Report;
+use common::wire::{self, SampleMsg};
+use runtime_support::*;
+
+const CASE1: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "coplanar",
+    "combination",
+];
+const CASE2: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "colinear",
+    "combination",
+];
+
+fn bits(xs: &[f64]) -> Vec<u64> {
+    xs.iter().map(|x| x.to_bits()).collect()
+}
+
+fn opt_bits(x: Option<f64>) -> Option<u64> {
+    x.map(f64::to_bits)
+}
+
+/// Every agent's wire figures agree with its own report: each event it counted was
+/// seen on the wire by the coordinator.
+fn assert_wire_consistent(r: &Report) {
+    let control = r.control.as_ref().expect("a run report has control totals");
+    assert!(control.sent > 0 && control.received > 0, "{control:?}");
+    for a in &r.agents {
+        let w = a.wire.as_ref().expect("a run report has wire figures");
+        assert_eq!(
+            w.events_counted, w.events_reported,
+            "{}: agent {} events on the wire vs reported",
+            r.scenario, a.id
+        );
+        assert_eq!(
+            w.events_reported, a.events,
+            "{}: agent {}",
+            r.scenario, a.id
+        );
+        assert!(w.pid > 0);
+        assert!(w.bytes_sent > 0, "agent {} sent nothing", a.id);
+    }
+    let mut pids: Vec<u32> = r
+        .agents
+        .iter()
+        .filter_map(|a| a.wire.as_ref().map(|w| w.pid))
+        .collect();
+    pids.sort_unstable();
+    pids.dedup();
+    assert_eq!(pids.len(), r.agents.len(), "one process per agent");
+}
+
+/// Lockstep result of `scenario` under `run` equals the reference under `sim`.
+/// `malformed`: how many malformed samples the coordinator must have counted.
+fn assert_same_as_simulate(sim: &Path, run: &Path, scenario: &str, malformed: u64) {
+    let a = report(sim, scenario);
+    let b = report(run, scenario);
+    assert_eq!(b.mode, "lockstep");
+    assert_eq!(a.steps, b.steps);
+    assert_eq!(a.agents.len(), b.agents.len());
+    for (x, y) in a.agents.iter().zip(&b.agents) {
+        assert_eq!(x.events, y.events, "{scenario}: agent {} event count", x.id);
+        assert_eq!(
+            bits(&x.final_state),
+            bits(&y.final_state),
+            "{scenario}: agent {} final state {:?} vs {:?}",
+            x.id,
+            x.final_state,
+            y.final_state
+        );
+        for (p, q) in [
+            (x.adaptive.gamma, y.adaptive.gamma),
+            (x.adaptive.varphi, y.adaptive.varphi),
+            (x.adaptive.phi, y.adaptive.phi),
+            (x.adaptive.d, y.adaptive.d),
+        ] {
+            assert_eq!(
+                opt_bits(p),
+                opt_bits(q),
+                "{scenario}: agent {} adaptive",
+                x.id
+            );
+        }
+        assert_eq!(x.min_inter_event_s, y.min_inter_event_s);
+    }
+    assert_eq!(
+        a.final_follower_error.to_bits(),
+        b.final_follower_error.to_bits()
+    );
+    // The same events at the same instants (events.csv comes from the wire), and
+    // the same states at every instant.
+    for file in ["events.csv", "trace.csv"] {
+        let (p, q) = (sim.join(scenario).join(file), run.join(scenario).join(file));
+        assert!(
+            read(&p) == read(&q) && !read(&p).is_empty(),
+            "{scenario}: {file} differs between {} and {}",
+            p.display(),
+            q.display()
+        );
+    }
+    assert_wire_consistent(&b);
+    assert_eq!(
+        b.control.as_ref().map(|c| c.malformed_samples),
+        Some(malformed)
+    );
+}
+
+#[test]
+fn lockstep_equals_simulate_case1_full_length() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = config("case1-state.toml");
+    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
+    simulate(&cfg, "all", &sim);
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let f = run_ok(&["run", &cfg_s], &run, Duration::from_secs(90));
+    assert!(
+        f.stderr.contains("listening on tcp/127.0.0.1:"),
+        "{}",
+        f.stderr
+    );
+    for row in CASE1 {
+        assert_same_as_simulate(&sim, &run, row, 0);
+        assert!(
+            f.stdout.contains(&format!("scenario {row} (lockstep")),
+            "{}",
+            f.stdout
+        );
+    }
+    assert!(
+        f.stdout.contains("paper"),
+        "the table against the paper:\n{}",
+        f.stdout
+    );
+    eprintln!("case 1, 6 scenarios, lockstep: {:?}", f.elapsed);
+}
+
+#[test]
+fn lockstep_equals_simulate_case2_every_scenario() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = with_duration("case2-output.toml", 6.0, tmp.path());
+    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
+    simulate(&cfg, "all", &sim);
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let f = run_ok(
+        &["run", &cfg_s, "--scenario", "all"],
+        &run,
+        Duration::from_secs(60),
+    );
+    for row in CASE2 {
+        assert_same_as_simulate(&sim, &run, row, 0);
+    }
+    eprintln!("case 2, 6 scenarios of 6 s, lockstep: {:?}", f.elapsed);
+}
+
+#[test]
+fn lockstep_maneuvers_equal_simulate() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    for (name, selector, plan) in [
+        ("case1-state.toml", "tour", "tour"),
+        ("case2-output.toml", "nominal,scale-up", "nominal+scale-up"),
+    ] {
+        let cfg = with_duration(name, 2.0, tmp.path());
+        let (sim, run) = (
+            tmp.path().join(format!("sim-{plan}")),
+            tmp.path().join(format!("run-{plan}")),
+        );
+        simulate(&cfg, selector, &sim);
+        let cfg_s = cfg.to_string_lossy().into_owned();
+        run_ok(
+            &["run", &cfg_s, "--scenario", selector],
+            &run,
+            Duration::from_secs(60),
+        );
+        assert_same_as_simulate(&sim, &run, plan, 0);
+        // The targets switched mid-run: every leader broadcast at the switch.
+        let swarm = Swarm::load(&cfg).expect("config");
+        let events = read(&run.join(plan).join("events.csv"));
+        for l in swarm.leaders() {
+            assert!(
+                events.contains(&format!("\n{},{},", l + 1, swarm.steps)),
+                "{plan}: leader {} has no event at the switch (instant {})",
+                l + 1,
+                swarm.steps
+            );
+        }
+    }
+}
+
+/// Runs `config` in real time with `--speedup 5` and checks convergence and rates.
+fn realtime_converges(name: &str, leader_tol: f64, follower_tol: f64) {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = config(name);
+    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
+    simulate(&cfg, "nominal", &sim);
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let f = run_ok(
+        &[
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "5",
+        ],
+        &run,
+        Duration::from_secs(60),
+    );
+    let reference = report(&sim, "nominal");
+    let rt = report(&run, "nominal");
+    assert_eq!(rt.mode, "realtime");
+    assert!(
+        rt.final_leader_error < leader_tol && rt.final_follower_error < follower_tol,
+        "{name}: real-time errors {} / {}",
+        rt.final_leader_error,
+        rt.final_follower_error
+    );
+    assert_wire_consistent(&rt);
+    for (x, y) in reference.agents.iter().zip(&rt.agents) {
+        let ratio = y.events as f64 / x.events as f64;
+        assert!(
+            (1.0 / 1.5..=1.5).contains(&ratio),
+            "{name}: agent {} has {} events in real time vs {} in lockstep",
+            x.id,
+            y.events,
+            x.events
+        );
+        let w = y.wire.as_ref().expect("wire figures");
+        assert!(w.tick_overruns.is_some(), "real time reports tick overruns");
+        let (p50, p99) = (
+            w.latency_p50_us.expect("p50"),
+            w.latency_p99_us.expect("p99"),
+        );
+        assert!(
+            p50 > 0.0 && p99 >= p50,
+            "agent {}: latency {p50} / {p99} µs",
+            y.id
+        );
+    }
+    eprintln!(
+        "{name} real time ×5: {:?}, errors {:.2e} / {:.2e}",
+        f.elapsed, rt.final_leader_error, rt.final_follower_error
+    );
+}
+
+#[test]
+fn realtime_case1_converges_like_the_reference() {
+    realtime_converges("case1-state.toml", 1e-2, 1e-2);
+}
+
+#[test]
+fn realtime_case2_converges_like_the_reference() {
+    realtime_converges("case2-output.toml", 1e-2, 0.1);
+}
+
+/// Starts a long run and waits until it is under way.
+fn long_run(tmp: &Path, mode: &str) -> (Coordinator, Vec<u32>) {
+    let cfg = with_duration("case2-output.toml", 100.0, tmp);
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let mut c = Coordinator::start(
+        &[
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--mode",
+            mode,
+            "--speedup",
+            "5",
+        ],
+        &tmp.join("run"),
+    );
+    let info = c.wait_state("running", Duration::from_secs(20));
+    let pids = agent_pids(&info);
+    assert_eq!(pids.len(), 7);
+    assert!(pids.iter().all(|&p| alive(p)));
+    (c, pids)
+}
+
+fn kill_agent_mid_run(mode: &str) {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (mut c, pids) = long_run(tmp.path(), mode);
+    let victim = pids[4];
+    let t = Instant::now();
+    send_signal(victim, libc::SIGKILL);
+    let f = c.wait(Duration::from_secs(10));
+    let took = t.elapsed();
+    assert!(!f.status.success(), "the coordinator must fail");
+    let want = format!("agent 5 (pid {victim}) died mid-run: killed by signal 9 (SIGKILL)");
+    assert!(
+        f.stderr.contains(&want),
+        "stderr lacks {want:?}:\n{}",
+        f.stderr
+    );
+    assert!(
+        took < Duration::from_secs(2),
+        "{mode}: the coordinator took {took:?}"
+    );
+    let left: Vec<u32> = pids.iter().copied().filter(|&p| alive(p)).collect();
+    assert!(left.is_empty(), "agents left behind: {left:?}");
+    eprintln!("{mode}: agent 5 killed, coordinator out in {took:?}");
+}
+
+#[test]
+fn sigkill_of_an_agent_stops_a_lockstep_run() {
+    kill_agent_mid_run("lockstep");
+}
+
+#[test]
+fn sigkill_of_an_agent_stops_a_realtime_run() {
+    kill_agent_mid_run("realtime");
+}
+
+#[test]
+fn a_stopped_agent_is_reported_hung() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (mut c, pids) = long_run(tmp.path(), "lockstep");
+    let victim = pids[2];
+    let t = Instant::now();
+    send_signal(victim, libc::SIGSTOP);
+    let f = c.wait(Duration::from_secs(10));
+    let took = t.elapsed();
+    assert!(!f.status.success());
+    let want = format!("agent 3 (pid {victim}) hung: no StepDone");
+    assert!(
+        f.stderr.contains(&want),
+        "stderr lacks {want:?}:\n{}",
+        f.stderr
+    );
+    assert!(took < Duration::from_secs(2), "took {took:?}");
+    let left: Vec<u32> = pids.iter().copied().filter(|&p| alive(p)).collect();
+    assert!(left.is_empty(), "agents left behind: {left:?}");
+}
+
+#[test]
+fn sigkill_of_the_coordinator_ends_every_agent() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    for mode in ["lockstep", "realtime"] {
+        let dir = tmp.path().join(mode);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let (mut c, pids) = long_run(&dir, mode);
+        send_signal(c.pid(), libc::SIGKILL);
+        let f = c.wait(Duration::from_secs(5));
+        assert!(!f.status.success());
+        let took = wait_gone(&pids, Duration::from_secs(2));
+        eprintln!("{mode}: every agent gone {took:?} after the coordinator's SIGKILL");
+    }
+}
+
+#[test]
+fn sigterm_of_the_coordinator_stops_in_order() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (mut c, pids) = long_run(tmp.path(), "lockstep");
+    send_signal(c.pid(), libc::SIGTERM);
+    let f = c.wait(Duration::from_secs(5));
+    assert!(!f.status.success());
+    assert!(f.stderr.contains("interrupted by SIGTERM"), "{}", f.stderr);
+    let left: Vec<u32> = pids.iter().copied().filter(|&p| alive(p)).collect();
+    assert!(left.is_empty(), "agents left behind: {left:?}");
+}
+
+/// Publishes malformed samples on agent 1's key from a zenoh client of our own.
+fn publish_malformed(endpoint: &str, run_id: &str) -> u64 {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let config = net::client_config(endpoint, 5000).expect("client config");
+        let session = net::open(config).await.expect("opening a test session");
+        let key = common::keys::RunKeys::new(run_id)
+            .expect("run id")
+            .sample(1);
+        let publisher = net::declare_publisher(&session, key)
+            .await
+            .expect("publisher");
+        // Poll until the agents' subscriptions are known here (else a put may be lost).
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            let matching = publisher
+                .matching_status()
+                .await
+                .map(|m| m.matching())
+                .unwrap_or(false);
+            if matching {
+                break;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "no subscriber matched agent 1's sample key"
+            );
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+        let good = SampleMsg {
+            agent: 1,
+            instant: 1,
+            initial: false,
+            sent_unix_ns: 0,
+            state: vec![0.0; 4],
+            comp: vec![0.0; 2],
+        };
+        let mut trailing = wire::encode(&good);
+        trailing.push(0);
+        let mut version = wire::encode(&good);
+        version[0] = 99;
+        let nan = wire::encode(&SampleMsg {
+            state: vec![f64::NAN, 0.0, 0.0, 0.0],
+            ..good.clone()
+        });
+        let short = wire::encode(&SampleMsg {
+            state: vec![0.0; 3],
+            ..good
+        });
+        let bad: Vec<Vec<u8>> = vec![b"not a sample".to_vec(), trailing, version, nan, short];
+        for b in &bad {
+            publisher.put(b.clone()).await.expect("put");
+        }
+        let _ = session.close().await;
+        bad.len() as u64
+    })
+}
+
+#[test]
+fn a_malformed_sample_is_dropped_and_counted() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = with_duration("case2-output.toml", 40.0, tmp.path());
+    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
+    simulate(&cfg, "nominal", &sim);
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let mut c = Coordinator::start(&["run", &cfg_s, "--scenario", "nominal"], &run);
+    let info = c.wait_state("running", Duration::from_secs(20));
+    let endpoint = info["endpoint"].as_str().expect("endpoint").to_owned();
+    let run_id = info["run_id"].as_str().expect("run_id").to_owned();
+    assert!(endpoint.starts_with("tcp/127.0.0.1:"), "{endpoint}");
+    let sent = publish_malformed(&endpoint, &run_id);
+    let f = c.wait(Duration::from_secs(60));
+    assert!(
+        f.status.success(),
+        "the run must survive malformed samples:\n{}",
+        f.stderr
+    );
+    let r = report(&run, "nominal");
+    let swarm = Swarm::load(&cfg).expect("config");
+    for a in &r.agents {
+        let i = a.id - 1;
+        let listens = swarm.neighbours[i].iter().any(|nb| nb.index == 0);
+        let dropped = a.wire.as_ref().map(|w| w.dropped_samples);
+        assert_eq!(
+            dropped,
+            Some(if listens { sent } else { 0 }),
+            "agent {}",
+            a.id
+        );
+    }
+    // Dropped, never acted on: the run is still the reference.
+    assert_same_as_simulate(&sim, &run, "nominal", sent);
+}
+
+#[test]
+fn config_errors_fail_before_any_process() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = config("case1-state.toml");
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    for (args, needle) in [
+        (vec!["run", &cfg_s, "--scenario", "no-such"], "no-such"),
+        (
+            vec!["run", "/nonexistent/swarm.toml"],
+            "/nonexistent/swarm.toml",
+        ),
+        (vec!["run", &cfg_s, "--speedup", "0"], "--speedup"),
+    ] {
+        let out = tmp.path().join("out");
+        let mut c = Coordinator::start(&args, &out);
+        let f = c.wait(Duration::from_secs(10));
+        assert!(!f.status.success(), "{args:?} must fail");
+        assert!(f.stderr.contains(needle), "{args:?}: {}", f.stderr);
+        assert!(
+            !f.stderr.contains("listening"),
+            "{args:?} opened the router: {}",
+            f.stderr
+        );
+        assert!(!out.join("run.json").exists(), "{args:?} started a run");
+    }
+}
