@@ -433,6 +433,7 @@ fn publish_malformed(endpoint: &str, run_id: &str) -> u64 {
             agent: 1,
             instant: 1,
             initial: false,
+            events: 1,
             sent_unix_ns: 0,
             state: vec![0.0; 4],
             comp: vec![0.0; 2],

@@ -81,6 +81,8 @@ pub(crate) struct Outbox {
     status: Publisher<'static>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
+    /// Events published so far (the initial broadcast excluded).
+    events: u64,
 }
 
 impl Outbox {
@@ -94,6 +96,7 @@ impl Outbox {
             sample: net::declare_publisher(session, keys.sample(id)).await?,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
+            events: 0,
         })
     }
 
@@ -103,12 +106,14 @@ impl Outbox {
             agent: u32::try_from(self.id).unwrap_or(u32::MAX),
             instant: k,
             initial,
+            events: self.events + u64::from(!initial),
             sent_unix_ns: net::unix_ns(),
             state: s.state.iter().copied().collect(),
             comp: s.comp.iter().copied().collect(),
         };
         let bytes = wire::encode(&msg);
         self.bytes_sent += bytes.len() as u64;
+        self.events = msg.events;
         self.sample
             .put(bytes)
             .await

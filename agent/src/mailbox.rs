@@ -302,6 +302,7 @@ mod tests {
             agent,
             instant,
             initial,
+            events: 0,
             sent_unix_ns: 0,
             state: vec![1.0, 2.0],
             comp: vec![3.0],

@@ -110,6 +110,9 @@ pub struct SampleMsg {
     pub instant: u64,
     /// The initial broadcast at t₀ (not an event).
     pub initial: bool,
+    /// The sender's event count including this sample (0 for the initial broadcast):
+    /// lets an observer that attached mid-run (`monitor`) show the total.
+    pub events: u64,
     /// Sender's wall clock at publication, ns since the Unix epoch (latency figures).
     pub sent_unix_ns: u64,
     /// p̂ᵢ or ẑᵢ (length d).
@@ -132,6 +135,18 @@ pub fn decode_sample(bytes: &[u8], d: usize, m: usize) -> Result<SampleMsg, Wire
     let s: SampleMsg = decode(bytes)?;
     length("state", &s.state, d)?;
     length("comp", &s.comp, m)?;
+    finite("state", &s.state)?;
+    finite("comp", &s.comp)?;
+    if s.agent == 0 {
+        return Err(WireError::Invalid("agent id 0".into()));
+    }
+    Ok(s)
+}
+
+/// Decodes a sample without knowing the swarm's dimensions (for observers such as
+/// `monitor`): the version, trailing bytes and finiteness are still checked.
+pub fn decode_sample_any(bytes: &[u8]) -> Result<SampleMsg, WireError> {
+    let s: SampleMsg = decode(bytes)?;
     finite("state", &s.state)?;
     finite("comp", &s.comp)?;
     if s.agent == 0 {
@@ -258,6 +273,7 @@ mod tests {
             agent: 3,
             instant: 17,
             initial: false,
+            events: 4,
             sent_unix_ns: 1,
             state: vec![1.0, -2.5, 3.0],
             comp: vec![0.1, 0.2, 0.3],

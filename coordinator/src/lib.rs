@@ -5,6 +5,7 @@
 
 pub mod design_cmd;
 pub mod figures;
+pub mod monitor;
 pub mod output;
 pub mod progress;
 pub mod run;

@@ -28,6 +28,8 @@ enum Command {
     Design(coordinator::design_cmd::DesignArgs),
     /// Spawn one agent process per agent and run the swarm over Zenoh.
     Run(coordinator::run::RunArgs),
+    /// Attach to a running swarm and show each agent's events, rate, last sample, liveness.
+    Monitor(coordinator::monitor::MonitorArgs),
     /// Run one agent in this process (how `run` starts its agents).
     #[command(hide = true)]
     Agent(agent::AgentArgs),
@@ -60,6 +62,13 @@ fn run(command: Command) -> anyhow::Result<()> {
                 .enable_all()
                 .build()?;
             rt.block_on(coordinator::run::run_command(args))
+        }
+        Command::Monitor(args) => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(1)
+                .enable_all()
+                .build()?;
+            rt.block_on(coordinator::monitor::monitor_command(args))
         }
         Command::Agent(_) => unreachable!("handled in main"),
     }

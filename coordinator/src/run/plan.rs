@@ -195,7 +195,7 @@ pub async fn execute(
     plan: &Plan,
     info: &mut RunInfo,
     out: &Path,
-) -> Result<(Report, Timings)> {
+) -> Result<(Report, Vec<PathBuf>, Timings)> {
     let started = Instant::now();
     let dir = info.dir.clone();
     let dir = dir.as_path();
@@ -268,10 +268,11 @@ pub async fn execute(
     let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let report = results::assemble(&run, &pids, wall.as_secs_f64())?;
-    results::write(dir, swarm, &report, &run.inbox.wire)?;
+    let figures = results::write(dir, swarm, run.plan, &report, &run.inbox.wire)?;
     drop(run);
     Ok((
         report,
+        figures,
         Timings {
             ready,
             run: run_time,

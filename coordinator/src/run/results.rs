@@ -3,10 +3,10 @@
 //! coordinator counted on the wire, `events.csv` from the instants seen on the wire,
 //! and `trace.csv` merged from the agents' own trace files.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use common::config::Swarm;
+use common::config::{Plan, Swarm};
 use common::report::{build_report, AgentOutcome, AgentWire, ControlTotals, Report};
 use common::trace::AgentTrace;
 use common::wire::Mode;
@@ -75,8 +75,15 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
     ))
 }
 
-/// Writes `report.json`, `events.csv` (as seen on the wire) and `trace.csv`.
-pub fn write(dir: &Path, swarm: &Swarm, report: &Report, wire: &WireCounts) -> Result<()> {
+/// Writes `report.json`, `events.csv` (as seen on the wire), `trace.csv` and the
+/// figures; returns the figures' paths.
+pub fn write(
+    dir: &Path,
+    swarm: &Swarm,
+    plan: &Plan,
+    report: &Report,
+    wire: &WireCounts,
+) -> Result<Vec<PathBuf>> {
     output::write_report(dir, report)?;
     output::write_events(dir, &wire.events, swarm.dt)?;
     let mut traces = Vec::with_capacity(swarm.n);
@@ -89,5 +96,5 @@ pub fn write(dir: &Path, swarm: &Swarm, report: &Report, wire: &WireCounts) -> R
         traces.push(trace);
     }
     output::write_trace(dir, &traces, swarm.dt)?;
-    Ok(())
+    crate::figures::write_scenario_figures(dir, swarm, plan, report, &traces)
 }

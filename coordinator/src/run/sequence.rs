@@ -24,6 +24,7 @@ pub async fn run_plans(
     let plans = &prepared.plans;
     let names: Vec<String> = plans.iter().map(|p| p.name.clone()).collect();
     let mut reports = Vec::with_capacity(plans.len());
+    let mut entries = Vec::with_capacity(plans.len());
     for (idx, p) in plans.iter().enumerate() {
         let run_id = if plans.len() == 1 {
             prepared.base_run_id.clone()
@@ -45,18 +46,28 @@ pub async fn run_plans(
             state: "starting",
             agent_pids: Vec::new(),
         };
-        let (report, t) = plan::execute(session, &opts, &prepared.swarm, p, &mut info, out)
-            .await
-            .with_context(|| format!("scenario {}", p.name))?;
+        let (report, figures, t) =
+            plan::execute(session, &opts, &prepared.swarm, p, &mut info, out)
+                .await
+                .with_context(|| format!("scenario {}", p.name))?;
         write_timings(&dir, &t)?;
         if !prepared.quiet {
             println!("{}", event_table(&report));
             println!("{}\n", summary(&report, &t));
         }
+        entries.push(crate::figures::SummaryEntry {
+            report: report.clone(),
+            figures,
+        });
         reports.push(report);
     }
+    let summary = crate::figures::write_summary(out, &prepared.swarm, &entries)?;
     if !prepared.quiet {
-        println!("results in {}", out.display());
+        println!(
+            "results in {} (summary: {})",
+            out.display(),
+            summary.display()
+        );
     }
     Ok(reports)
 }

@@ -1,0 +1,194 @@
+//! `coordinator monitor`: attaches to a running swarm over Zenoh and shows, refreshed
+//! in the terminal, every agent's event count, its rate over the last second, the
+//! age of its last sample and whether it is alive — this project's `ros2 topic hz`.
+//!
+//! It only subscribes (samples and liveliness); it publishes nothing and declares no
+//! token, so it never disturbs the run. It exits when the coordinators it saw are
+//! gone (printing the final table), or on Ctrl-C.
+
+mod state;
+mod view;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use common::keys::{self, RunKeys};
+use zenoh::sample::SampleKind;
+
+use state::MonitorState;
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct MonitorArgs {
+    /// The run id to watch (default: any run on the endpoint; the most active is shown).
+    #[arg(long)]
+    pub run: Option<String>,
+    /// The coordinator's endpoint, e.g. tcp/127.0.0.1:40123 (default: read from the
+    /// newest live `run.json` under --out).
+    #[arg(long)]
+    pub connect: Option<String>,
+    /// Where to look for `run.json` when --connect is not given.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Refresh period of the table, in milliseconds.
+    #[arg(long, default_value_t = 500)]
+    pub interval_ms: u64,
+    /// Print the final counts as one JSON line instead of the final table.
+    #[arg(long)]
+    pub json: bool,
+    /// Give up if no coordinator is seen within this many seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub attach_timeout_s: f64,
+}
+
+pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
+    let (endpoint, run) = match (&args.connect, &args.run) {
+        (Some(e), r) => (e.clone(), r.clone()),
+        (None, r) => {
+            let (e, id) = discover(&args.out)?;
+            (e, r.clone().or(Some(id)))
+        }
+    };
+    let config = net::client_config(&endpoint, 2000)?;
+    let session = net::open(config)
+        .await
+        .with_context(|| format!("connecting to {endpoint}"))?;
+    let pattern = match &run {
+        Some(id) => RunKeys::new(id).map_err(anyhow::Error::msg)?.all_samples(),
+        None => format!("{}/*/agent/*/sample", keys::ROOT),
+    };
+    let state = Arc::new(Mutex::new(MonitorState::default()));
+
+    let st = state.clone();
+    let _samples = session
+        .declare_subscriber(pattern)
+        .callback(move |sample| {
+            let key = sample.key_expr().as_str().to_owned();
+            let Some((run, id, _)) = keys::parse_agent_key(&key) else {
+                return;
+            };
+            let bytes = sample.payload().to_bytes();
+            let now = Instant::now();
+            let mut st = st.lock().unwrap_or_else(|e| e.into_inner());
+            match common::wire::decode_sample_any(&bytes) {
+                Ok(m) if m.agent as usize == id => {
+                    st.on_sample(&run, id, m.events, m.instant, m.initial, now)
+                }
+                _ => st.on_malformed(&run),
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to samples: {e}"))?;
+
+    let alive_pattern = match &run {
+        Some(id) => format!("{}/{id}/alive/**", keys::ROOT),
+        None => format!("{}/*/alive/**", keys::ROOT),
+    };
+    let st = state.clone();
+    let _alive = session
+        .liveliness()
+        .declare_subscriber(alive_pattern)
+        .history(true)
+        .callback(move |sample| {
+            let key = sample.key_expr().as_str();
+            let alive = sample.kind() == SampleKind::Put;
+            let run = key.split('/').nth(1).unwrap_or_default().to_owned();
+            let now = Instant::now();
+            let mut st = st.lock().unwrap_or_else(|e| e.into_inner());
+            if key.ends_with("/alive/coordinator") {
+                st.on_coordinator_alive(&run, alive, now);
+            } else if let Some(id) = keys::parse_alive_agent(key) {
+                st.on_agent_alive(&run, id, alive, now);
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("subscribing to liveliness: {e}"))?;
+
+    let tty = std::io::stdout().is_terminal();
+    let started = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_millis(args.interval_ms.max(50)));
+    let ctrl_c = tokio::signal::ctrl_c();
+    tokio::pin!(ctrl_c);
+    loop {
+        tokio::select! {
+            _ = &mut ctrl_c => break,
+            _ = tick.tick() => {}
+        }
+        let st = state.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        if st.all_done() {
+            break;
+        }
+        if !st.runs.values().any(|r| r.coordinator_seen)
+            && started.elapsed().as_secs_f64() > args.attach_timeout_s
+        {
+            bail!(
+                "no coordinator seen on {endpoint} within {} s{}",
+                args.attach_timeout_s,
+                run.as_deref()
+                    .map(|r| format!(" for run {r}"))
+                    .unwrap_or_default()
+            );
+        }
+        if tty {
+            if let Some((id, view)) = st.current() {
+                print!("\x1b[2J\x1b[H{}", view::table(id, view, Instant::now()));
+            }
+        }
+    }
+    // Let samples already on the link arrive before the final count.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let st = state.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    match st.current() {
+        Some((id, view)) if args.json => println!("{}", view::final_json(id, view)),
+        Some((id, view)) => print!("{}", view::table(id, view, Instant::now())),
+        None => println!("no agents seen"),
+    }
+    let _ = session.close().await;
+    Ok(())
+}
+
+/// The endpoint and run id of the newest `run.json` under `out` whose coordinator is
+/// still alive.
+fn discover(out: &Path) -> Result<(String, String)> {
+    let mut best: Option<(std::time::SystemTime, String, String)> = None;
+    let mut stack = vec![out.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.file_name().is_some_and(|n| n == "run.json") {
+                let Ok(text) = std::fs::read_to_string(&path) else {
+                    continue;
+                };
+                let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+                    continue;
+                };
+                let pid = v["pid"].as_u64().unwrap_or(0);
+                let live = pid > 0 && Path::new(&format!("/proc/{pid}")).exists();
+                let (Some(ep), Some(id)) = (v["endpoint"].as_str(), v["run_id"].as_str()) else {
+                    continue;
+                };
+                let mtime = e
+                    .metadata()
+                    .and_then(|m| m.modified())
+                    .unwrap_or(std::time::UNIX_EPOCH);
+                if live && best.as_ref().is_none_or(|b| mtime > b.0) {
+                    best = Some((mtime, ep.to_owned(), id.to_owned()));
+                }
+            }
+        }
+    }
+    match best {
+        Some((_, ep, id)) => Ok((ep, id)),
+        None => bail!(
+            "no running swarm found under {} (no run.json of a live coordinator); pass --connect ENDPOINT",
+            out.display()
+        ),
+    }
+}
