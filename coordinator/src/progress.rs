@@ -5,10 +5,27 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+/// A progress bar that clears itself from the terminal when dropped, on every exit
+/// path (success or error).
+pub struct Bar(ProgressBar);
+
+impl std::ops::Deref for Bar {
+    type Target = ProgressBar;
+    fn deref(&self) -> &ProgressBar {
+        &self.0
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
 /// A progress bar over `total` units (instants), or a hidden one.
-pub fn bar(total: u64, label: &str, quiet: bool) -> ProgressBar {
+pub fn bar(total: u64, label: &str, quiet: bool) -> Bar {
     if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
+        return Bar(ProgressBar::hidden());
     }
     let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr_with_hz(10));
     let style = ProgressStyle::with_template(
@@ -18,5 +35,5 @@ pub fn bar(total: u64, label: &str, quiet: bool) -> ProgressBar {
     .progress_chars("=> ");
     pb.set_style(style);
     pb.set_prefix(label.to_owned());
-    pb
+    Bar(pb)
 }

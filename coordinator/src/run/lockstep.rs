@@ -26,7 +26,11 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     let hang = run.opts.hang;
     let mut done = vec![false; n];
     let mut triggered: Vec<u32> = Vec::new();
+    let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
     for k in 0..steps {
+        if k % 16 == 0 {
+            bar.set_position(k);
+        }
         done.iter_mut().for_each(|d| *d = false);
         triggered.clear();
         let mut count = 0;

@@ -143,6 +143,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             speedup: args.speedup,
             hang: Duration::from_millis(args.hang_timeout_ms),
             ready_timeout: Duration::from_millis(args.ready_timeout_ms),
+            quiet: args.quiet,
         },
     })
 }

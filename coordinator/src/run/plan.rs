@@ -35,6 +35,8 @@ pub struct Options {
     pub speedup: f64,
     pub hang: Duration,
     pub ready_timeout: Duration,
+    /// No progress bar (and nothing printed but errors).
+    pub quiet: bool,
 }
 
 /// What the run logic hears from the swarm, failures aside.

@@ -38,8 +38,11 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     let hang = run.opts.hang;
     let mut last_seen = vec![start; n];
     let tick = Duration::from_millis(50);
+    let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
     while run.finished.iter().any(|f| !f) {
         let now = Instant::now();
+        let due = now.saturating_duration_since(start).as_nanos() / u128::from(period_ns);
+        bar.set_position((due as u64).min(steps));
         if now > end {
             let id = (1..=n).find(|&id| !run.finished[id - 1]).unwrap_or(1);
             return Err(RunFailure::Hung {
