@@ -154,7 +154,26 @@ fn lockstep_equals_simulate_case1_full_length() {
             "{}",
             f.stdout
         );
+        // The README's main command leaves every figure of every scenario.
+        for stem in coordinator::figures::FIGURES {
+            let png = std::fs::read(run.join(row).join(format!("{stem}.png"))).unwrap_or_default();
+            assert!(
+                png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000,
+                "{row}/{stem}.png is missing or trivial ({} bytes)",
+                png.len()
+            );
+            let svg = read(&run.join(row).join(format!("{stem}.svg")));
+            assert!(
+                svg.contains("</svg>") && svg.len() > 5_000,
+                "{row}/{stem}.svg"
+            );
+        }
     }
+    let summary = read(&run.join("summary.md"));
+    assert!(
+        summary.contains("| 1 | leader | 26 | 26 | 26 | 2.6 |"),
+        "summary.md lists the events beside Table 2:\n{summary}"
+    );
     assert!(
         f.stdout.contains("paper"),
         "the table against the paper:\n{}",
