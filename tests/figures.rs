@@ -18,288 +18,33 @@ fn config(name: &str) -> PathBuf {
         .join(name)
 }
 
-// ---------------------------------------------------------------------------
-// A small PNG reader (zlib inflate + scanline filters), enough for 8-bit RGB(A).
-
-struct Bits<'a> {
-    data: &'a [u8],
-    pos: usize,
-    buf: u64,
-    cnt: u32,
-}
-
-impl Bits<'_> {
-    fn need(&mut self, n: u32) -> Result<u32, String> {
-        while self.cnt < n {
-            let b = *self.data.get(self.pos).ok_or("inflate: out of data")?;
-            self.pos += 1;
-            self.buf |= u64::from(b) << self.cnt;
-            self.cnt += 8;
-        }
-        let v = (self.buf & ((1u64 << n) - 1)) as u32;
-        self.buf >>= n;
-        self.cnt -= n;
-        Ok(v)
-    }
-}
-
-struct Huffman {
-    count: [u16; 16],
-    symbol: Vec<u16>,
-}
-
-impl Huffman {
-    fn new(lengths: &[u8]) -> Huffman {
-        let mut count = [0u16; 16];
-        for &l in lengths {
-            count[l as usize] += 1;
-        }
-        count[0] = 0;
-        let mut offs = [0u16; 16];
-        for l in 1..16 {
-            offs[l] = offs[l - 1] + count[l - 1];
-        }
-        let mut symbol = vec![0u16; lengths.len()];
-        for (s, &l) in lengths.iter().enumerate() {
-            if l != 0 {
-                symbol[offs[l as usize] as usize] = s as u16;
-                offs[l as usize] += 1;
-            }
-        }
-        Huffman { count, symbol }
-    }
-
-    fn decode(&self, bits: &mut Bits) -> Result<u16, String> {
-        let (mut code, mut first, mut index) = (0i32, 0i32, 0i32);
-        for len in 1..16 {
-            code |= bits.need(1)? as i32;
-            let count = i32::from(self.count[len]);
-            if code - count < first {
-                return Ok(self.symbol[(index + (code - first)) as usize]);
-            }
-            index += count;
-            first += count;
-            first <<= 1;
-            code <<= 1;
-        }
-        Err("inflate: bad code".into())
-    }
-}
-
-const LBASE: [u16; 29] = [
-    3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115, 131,
-    163, 195, 227, 258,
-];
-const LEXT: [u32; 29] = [
-    0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0,
-];
-const DBASE: [u32; 30] = [
-    1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769, 1025, 1537,
-    2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577,
-];
-const DEXT: [u32; 30] = [
-    0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13,
-    13,
-];
-
-fn inflate(zlib: &[u8]) -> Result<Vec<u8>, String> {
-    let mut bits = Bits {
-        data: zlib.get(2..).ok_or("zlib: short")?,
-        pos: 0,
-        buf: 0,
-        cnt: 0,
-    };
-    let mut out = Vec::new();
-    loop {
-        let last = bits.need(1)?;
-        match bits.need(2)? {
-            0 => {
-                bits.buf = 0;
-                bits.cnt = 0;
-                let d = bits.data;
-                let p = bits.pos;
-                let len = u16::from_le_bytes([d[p], d[p + 1]]) as usize;
-                out.extend_from_slice(d.get(p + 4..p + 4 + len).ok_or("stored: short")?);
-                bits.pos = p + 4 + len;
-            }
-            t @ (1 | 2) => {
-                let (lit, dist) = if t == 1 {
-                    let mut l = [0u8; 288];
-                    for (i, v) in l.iter_mut().enumerate() {
-                        *v = match i {
-                            0..=143 => 8,
-                            144..=255 => 9,
-                            256..=279 => 7,
-                            _ => 8,
-                        };
-                    }
-                    (Huffman::new(&l), Huffman::new(&[5u8; 30]))
-                } else {
-                    let nlen = bits.need(5)? as usize + 257;
-                    let ndist = bits.need(5)? as usize + 1;
-                    let ncode = bits.need(4)? as usize + 4;
-                    const ORDER: [usize; 19] = [
-                        16, 17, 18, 0, 8, 7, 9, 6, 10, 5, 11, 4, 12, 3, 13, 2, 14, 1, 15,
-                    ];
-                    let mut cl = [0u8; 19];
-                    for &o in ORDER.iter().take(ncode) {
-                        cl[o] = bits.need(3)? as u8;
-                    }
-                    let ch = Huffman::new(&cl);
-                    let mut lengths = Vec::with_capacity(nlen + ndist);
-                    while lengths.len() < nlen + ndist {
-                        let sym = ch.decode(&mut bits)?;
-                        match sym {
-                            0..=15 => lengths.push(sym as u8),
-                            16 => {
-                                let prev = *lengths.last().ok_or("repeat without length")?;
-                                let n = 3 + bits.need(2)? as usize;
-                                lengths.resize(lengths.len() + n, prev);
-                            }
-                            17 => {
-                                let n = 3 + bits.need(3)? as usize;
-                                lengths.resize(lengths.len() + n, 0);
-                            }
-                            _ => {
-                                let n = 11 + bits.need(7)? as usize;
-                                lengths.resize(lengths.len() + n, 0);
-                            }
-                        }
-                    }
-                    (
-                        Huffman::new(&lengths[..nlen]),
-                        Huffman::new(&lengths[nlen..nlen + ndist]),
-                    )
-                };
-                loop {
-                    let sym = lit.decode(&mut bits)? as usize;
-                    if sym < 256 {
-                        out.push(sym as u8);
-                    } else if sym == 256 {
-                        break;
-                    } else {
-                        let s = sym - 257;
-                        let len = *LBASE.get(s).ok_or("bad length")? as usize
-                            + bits.need(LEXT[s])? as usize;
-                        let ds = dist.decode(&mut bits)? as usize;
-                        let d = *DBASE.get(ds).ok_or("bad distance")? as usize
-                            + bits.need(DEXT[ds])? as usize;
-                        if d > out.len() {
-                            return Err("distance too far".into());
-                        }
-                        let start = out.len() - d;
-                        for k in 0..len {
-                            out.push(out[start + k]);
-                        }
-                    }
-                }
-            }
-            _ => return Err("inflate: bad block type".into()),
-        }
-        if last == 1 {
-            return Ok(out);
-        }
-    }
-}
-
+/// A decoded PNG, as RGB pixels.
 struct Image {
     width: usize,
     height: usize,
-    /// RGB per pixel.
     rgb: Vec<[u8; 3]>,
 }
 
 fn read_png(bytes: &[u8]) -> Result<Image, String> {
-    if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        return Err("no PNG signature".into());
-    }
-    let mut pos = 8;
-    let (mut width, mut height, mut channels) = (0usize, 0usize, 0usize);
-    let mut idat = Vec::new();
-    while pos + 8 <= bytes.len() {
-        let len = u32::from_be_bytes(bytes[pos..pos + 4].try_into().unwrap()) as usize;
-        let kind = &bytes[pos + 4..pos + 8];
-        let data = bytes
-            .get(pos + 8..pos + 8 + len)
-            .ok_or("chunk past the end")?;
-        match kind {
-            b"IHDR" => {
-                width = u32::from_be_bytes(data[0..4].try_into().unwrap()) as usize;
-                height = u32::from_be_bytes(data[4..8].try_into().unwrap()) as usize;
-                if data[8] != 8 {
-                    return Err(format!("bit depth {}", data[8]));
-                }
-                channels = match data[9] {
-                    2 => 3,
-                    6 => 4,
-                    c => return Err(format!("colour type {c}")),
-                };
-            }
-            b"IDAT" => idat.extend_from_slice(data),
-            b"IEND" => break,
-            _ => {}
-        }
-        pos += 12 + len;
-    }
-    if width == 0 || idat.is_empty() {
-        return Err("no IHDR or IDAT".into());
-    }
-    let raw = inflate(&idat)?;
-    let stride = width * channels;
-    if raw.len() < height * (stride + 1) {
-        return Err(format!(
-            "{} bytes of pixels, expected {}",
-            raw.len(),
-            height * (stride + 1)
-        ));
-    }
-    let mut img = vec![0u8; height * stride];
-    for y in 0..height {
-        let filter = raw[y * (stride + 1)];
-        let line = &raw[y * (stride + 1) + 1..(y + 1) * (stride + 1)];
-        for x in 0..stride {
-            let a = if x >= channels {
-                img[y * stride + x - channels]
-            } else {
-                0
-            };
-            let b = if y > 0 { img[(y - 1) * stride + x] } else { 0 };
-            let c = if y > 0 && x >= channels {
-                img[(y - 1) * stride + x - channels]
-            } else {
-                0
-            };
-            let v = line[x];
-            img[y * stride + x] = match filter {
-                0 => v,
-                1 => v.wrapping_add(a),
-                2 => v.wrapping_add(b),
-                3 => v.wrapping_add(((u16::from(a) + u16::from(b)) / 2) as u8),
-                4 => {
-                    let p = i16::from(a) + i16::from(b) - i16::from(c);
-                    let (pa, pb, pc) = (
-                        (p - i16::from(a)).abs(),
-                        (p - i16::from(b)).abs(),
-                        (p - i16::from(c)).abs(),
-                    );
-                    let pred = if pa <= pb && pa <= pc {
-                        a
-                    } else if pb <= pc {
-                        b
-                    } else {
-                        c
-                    };
-                    v.wrapping_add(pred)
-                }
-                f => return Err(format!("filter {f}")),
-            };
-        }
-    }
-    let rgb = img
+    let mut decoder = png::Decoder::new(bytes);
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    let channels = match info.color_type {
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        other => return Err(format!("colour type {other:?}")),
+    };
+    let rgb = buf[..info.buffer_size()]
         .chunks_exact(channels)
         .map(|p| [p[0], p[1], p[2]])
         .collect();
-    Ok(Image { width, height, rgb })
+    Ok(Image {
+        width: info.width as usize,
+        height: info.height as usize,
+        rgb,
+    })
 }
 
 // ---------------------------------------------------------------------------
@@ -656,61 +401,27 @@ fn maneuver_figures_mark_the_switches() {
     keep("tour", &figures);
 }
 
-/// The checks above can fail: a flat white PNG of the right size (written here with
-/// stored deflate blocks) decodes, and is rejected as blank.
+/// The checks above can fail: a flat white PNG of the right size decodes, and is
+/// rejected as blank.
 #[test]
 fn a_blank_png_is_rejected() {
-    fn crc32(data: &[u8]) -> u32 {
-        let mut c = 0xFFFF_FFFFu32;
-        for &b in data {
-            c ^= u32::from(b);
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        !c
+    let (w, h) = (1200u32, 800u32);
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().expect("PNG header");
+        writer
+            .write_image_data(&vec![255u8; (3 * w * h) as usize])
+            .expect("PNG data");
     }
-    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
-        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
-        let mut body = kind.to_vec();
-        body.extend_from_slice(data);
-        out.extend_from_slice(&body);
-        out.extend_from_slice(&crc32(&body).to_be_bytes());
-    }
-    let (w, h) = (1200usize, 800usize);
-    let mut raw = Vec::with_capacity(h * (3 * w + 1));
-    for _ in 0..h {
-        raw.push(0);
-        raw.extend(std::iter::repeat_n(255u8, 3 * w));
-    }
-    let mut z = vec![0x78, 0x01];
-    let blocks: Vec<&[u8]> = raw.chunks(65_535).collect();
-    for (k, b) in blocks.iter().enumerate() {
-        z.push(u8::from(k + 1 == blocks.len()));
-        z.extend_from_slice(&(b.len() as u16).to_le_bytes());
-        z.extend_from_slice(&(!(b.len() as u16)).to_le_bytes());
-        z.extend_from_slice(b);
-    }
-    z.extend_from_slice(&[0, 0, 0, 0]); // Adler-32, not checked by the reader.
-    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
-    let mut ihdr = Vec::new();
-    ihdr.extend_from_slice(&(w as u32).to_be_bytes());
-    ihdr.extend_from_slice(&(h as u32).to_be_bytes());
-    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
-    chunk(&mut png, b"IHDR", &ihdr);
-    chunk(&mut png, b"IDAT", &z);
-    chunk(&mut png, b"IEND", &[]);
-
-    let img = read_png(&png).expect("decodes");
-    assert_eq!((img.width, img.height), (w, h));
+    let img = read_png(&png_bytes).expect("decodes");
+    assert_eq!((img.width, img.height), (w as usize, h as usize));
     assert!(img.rgb.iter().all(|p| *p == [255, 255, 255]));
     let dir = tempfile::tempdir().expect("tempdir");
     let path = dir.path().join("blank.png");
-    std::fs::write(&path, &png).unwrap();
+    std::fs::write(&path, &png_bytes).unwrap();
     let caught = std::panic::catch_unwind(|| {
         check_png(&path);
     });
