@@ -71,12 +71,17 @@ pub fn main_with(args: AgentArgs) -> ExitCode {
     }
 }
 
-fn init_tracing() {
+/// Logs to stderr through `tracing`, filtered by `RUST_LOG` (default `warn`); colours
+/// only on a terminal, so that `logs/agent-<id>.log` stays plain text. Shared by the
+/// agent and the coordinator binaries.
+pub fn init_tracing() {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .try_init();
 }
 

@@ -40,7 +40,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Agent(args) => agent::main_with(args),
         command => {
-            init_tracing();
+            agent::init_tracing();
             match run(command) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
@@ -72,13 +72,4 @@ fn run(command: Command) -> anyhow::Result<()> {
         }
         Command::Agent(_) => unreachable!("handled in main"),
     }
-}
-
-fn init_tracing() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .try_init();
 }
