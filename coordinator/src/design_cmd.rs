@@ -21,12 +21,21 @@ pub fn design_command(args: &DesignArgs) -> Result<()> {
     Ok(())
 }
 
+/// Rounds away the sign of values that print as zero (no "-0.0000").
+fn clean(x: f64) -> f64 {
+    if x.abs() < 5e-5 {
+        0.0
+    } else {
+        x
+    }
+}
+
 fn matrix(name: &str, m: &DMatrix<f64>) -> String {
     let mut s = format!("{name} ({}×{}) =\n", m.nrows(), m.ncols());
     for r in 0..m.nrows() {
         s.push_str("  [");
         for c in 0..m.ncols() {
-            let _ = write!(s, "{:>8.4}", m[(r, c)]);
+            let _ = write!(s, "{:>8.4}", clean(m[(r, c)]));
         }
         s.push_str(" ]\n");
     }
@@ -34,7 +43,7 @@ fn matrix(name: &str, m: &DMatrix<f64>) -> String {
 }
 
 fn list(xs: impl IntoIterator<Item = f64>) -> String {
-    let parts: Vec<String> = xs.into_iter().map(|x| format!("{x:.4}")).collect();
+    let parts: Vec<String> = xs.into_iter().map(|x| format!("{:.4}", clean(x))).collect();
     format!("{{{}}}", parts.join(", "))
 }
 
@@ -45,9 +54,9 @@ fn complex_eigs(m: &DMatrix<f64>) -> String {
         .iter()
         .map(|z| {
             if z.im.abs() < 1e-12 {
-                format!("{:.4}", z.re)
+                format!("{:.4}", clean(z.re))
             } else {
-                format!("{:.4}{:+.4}i", z.re, z.im)
+                format!("{:.4}{:+.4}i", clean(z.re), z.im)
             }
         })
         .collect();
