@@ -1,14 +1,13 @@
 //! The in-process reference run of the paper's twelve rows (Tables 2 and 3),
 //! driven through the `coordinator simulate` binary as a user would.
 
-use std::path::{Path, PathBuf};
+#[path = "runtime_support/mod.rs"]
+mod support;
+
+use std::path::Path;
 use std::process::Command;
 
-use common::report::Report;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use support::{repo, report, CASE1, CASE2};
 
 fn simulate(config: &str, out: &Path) -> String {
     let output = Command::new(env!("CARGO_BIN_EXE_coordinator"))
@@ -25,29 +24,6 @@ fn simulate(config: &str, out: &Path) -> String {
     );
     stdout
 }
-
-fn report(out: &Path, scenario: &str) -> Report {
-    let text =
-        std::fs::read_to_string(out.join(scenario).join("report.json")).expect("report.json");
-    serde_json::from_str(&text).expect("report.json parses")
-}
-
-const CASE1: [&str; 6] = [
-    "nominal",
-    "rotation",
-    "scale-up",
-    "shear",
-    "coplanar",
-    "combination",
-];
-const CASE2: [&str; 6] = [
-    "nominal",
-    "rotation",
-    "scale-up",
-    "shear",
-    "colinear",
-    "combination",
-];
 
 fn check_rows(out: &Path, rows: &[&str], leader_tol: f64, follower_tol: f64, steps: usize) {
     for row in rows {

@@ -23,23 +23,6 @@ use common::report::Report;
 use common::wire::{self, SampleMsg};
 use runtime_support::*;
 
-const CASE1: [&str; 6] = [
-    "nominal",
-    "rotation",
-    "scale-up",
-    "shear",
-    "coplanar",
-    "combination",
-];
-const CASE2: [&str; 6] = [
-    "nominal",
-    "rotation",
-    "scale-up",
-    "shear",
-    "colinear",
-    "combination",
-];
-
 fn bits(xs: &[f64]) -> Vec<u64> {
     xs.iter().map(|x| x.to_bits()).collect()
 }

@@ -1,5 +1,6 @@
-//! Helpers of the runtime tests: running the `coordinator` binary with deadlines,
-//! polling `run.json` for the swarm's state, reading reports, and looking at /proc.
+//! Helpers of the integration tests (runtime, monitor, reference): running the
+//! `coordinator` binary with deadlines, polling `run.json` for the swarm's state,
+//! reading reports, and looking at /proc.
 //! Every wait here has a deadline; a child the test started is killed if the test
 //! fails (its guard's Drop).
 
@@ -12,6 +13,24 @@ use std::time::{Duration, Instant};
 
 use common::report::Report;
 use serde_json::Value;
+
+/// The rows of Table 2 (Case 1) and Table 3 (Case 2), as scenario names.
+pub const CASE1: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "coplanar",
+    "combination",
+];
+pub const CASE2: [&str; 6] = [
+    "nominal",
+    "rotation",
+    "scale-up",
+    "shear",
+    "colinear",
+    "combination",
+];
 
 /// Swarms must not run concurrently on a 2-core machine.
 static SWARM: Mutex<()> = Mutex::new(());
