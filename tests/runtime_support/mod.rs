@@ -32,6 +32,9 @@ pub const CASE2: [&str; 6] = [
     "combination",
 ];
 
+/// The states of `run.json`, in order.
+const STATES: [&str; 4] = ["starting", "spawned", "running", "finished"];
+
 /// Swarms must not run concurrently on a 2-core machine.
 static SWARM: Mutex<()> = Mutex::new(());
 
@@ -147,15 +150,20 @@ impl Coordinator {
         }
     }
 
-    /// Polls `run.json` until `state` is `want` (fails after `limit`, or if the
-    /// coordinator exits first).
+    /// Polls `run.json` until `state` is `want` or a later one (a short state may pass
+    /// between two polls); fails after `limit`, or if the coordinator exits first.
     pub fn wait_state(&mut self, want: &str, limit: Duration) -> Value {
         let deadline = Instant::now() + limit;
         loop {
             if let Ok(text) = std::fs::read_to_string(self.out.join("run.json")) {
                 if let Ok(v) = serde_json::from_str::<Value>(&text) {
-                    if v["state"] == want {
-                        return v;
+                    let reached = |s: &str| STATES.iter().position(|x| *x == s);
+                    if let (Some(now), Some(w)) =
+                        (v["state"].as_str().and_then(reached), reached(want))
+                    {
+                        if now >= w {
+                            return v;
+                        }
                     }
                 }
             }
