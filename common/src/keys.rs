@@ -78,10 +78,31 @@ impl RunKeys {
         format!("{ROOT}/{}/alive/coordinator", self.run)
     }
 
-    /// Liveliness of every run's coordinator (for `monitor` discovery).
-    pub fn any_coordinator() -> String {
-        format!("{ROOT}/*/alive/coordinator")
+    /// Every liveliness token of the run: the coordinator's and the agents'.
+    pub fn all_alive(&self) -> String {
+        format!("{ROOT}/{}/alive/**", self.run)
     }
+}
+
+/// The sample keys of every run (for an observer that does not know the run id).
+pub fn any_run_samples() -> String {
+    format!("{ROOT}/*/agent/*/sample")
+}
+
+/// The liveliness tokens of every run.
+pub fn any_run_alive() -> String {
+    format!("{ROOT}/*/alive/**")
+}
+
+/// The run id of any key of the project (`affine/<run>/...`).
+pub fn parse_run(key: &str) -> Option<&str> {
+    let mut parts = key.split('/');
+    (parts.next()? == ROOT).then(|| parts.next()).flatten()
+}
+
+/// Whether `key` is a coordinator's liveliness token.
+pub fn is_alive_coordinator(key: &str) -> bool {
+    key.ends_with("/alive/coordinator")
 }
 
 /// Parses `affine/<run>/agent/<id>/<kind>` into (id, kind).
@@ -124,6 +145,9 @@ mod tests {
         assert_eq!(parse_alive_agent(&k.alive_agent(12)), Some(12));
         assert_eq!(parse_agent_key("affine/r1/agent/0/sample"), None);
         assert_eq!(parse_agent_key("affine/r1/agent/x/sample"), None);
+        assert_eq!(parse_run(&k.alive_coordinator()), Some("r1"));
+        assert!(is_alive_coordinator(&k.alive_coordinator()));
+        assert_eq!(parse_run("other/r1/ctl"), None);
         assert!(RunKeys::new("a/b").is_err());
         assert!(RunKeys::new("").is_err());
     }

@@ -9,8 +9,6 @@
 //! (c) every agent takes one forward-Euler step with the samples including those of
 //! tₖ. The agent process does exactly the same with samples that came over Zenoh.
 
-use nalgebra::DVector;
-
 use crate::config::{Plan, Role, Swarm};
 use crate::control::{Agent, Sample};
 use crate::design::CompensationError;
@@ -148,11 +146,6 @@ pub fn neighbour_samples<'s>(swarm: &Swarm, last: &'s [Sample], i: usize) -> Vec
         .iter()
         .map(|nb| &last[nb.index])
         .collect()
-}
-
-/// Initial true states p(0) of all agents.
-pub fn initial_states(swarm: &Swarm) -> Vec<DVector<f64>> {
-    swarm.initial.iter().map(|s| s.p.clone()).collect()
 }
 
 /// Number of leaders and followers.

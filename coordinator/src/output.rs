@@ -24,11 +24,6 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<PathBuf> {
     Ok(path)
 }
 
-pub fn read_report(path: &Path) -> Result<Report> {
-    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
-}
-
 pub fn write_trace(dir: &Path, traces: &[AgentTrace], dt: f64) -> Result<PathBuf> {
     let path = dir.join("trace.csv");
     let file = fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;

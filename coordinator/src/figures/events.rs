@@ -9,7 +9,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 use super::canvas::{self, de, Figure};
 use super::model::{Events, Meta};
 use super::style::{self, LABEL, TICK};
-use super::timeseries::time_range;
+use super::timeseries::{draw_switches, time_range};
 
 pub struct EventsFigure<'a> {
     pub meta: &'a Meta,
@@ -92,18 +92,7 @@ impl Figure for EventsFigure<'_> {
                 ))
                 .map_err(de)?;
         }
-        for &t in &self.meta.switches {
-            if x_range.contains(&t) {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(t, y_range.start), (t, y_range.end)],
-                        8,
-                        6,
-                        style::SWITCH.stroke_width(2),
-                    ))
-                    .map_err(de)?;
-            }
-        }
+        draw_switches(&mut chart, &self.meta.switches, &x_range, &y_range)?;
 
         let (_, plot_h) = chart.plotting_area().dim_in_pixel();
         let half = ((f64::from(plot_h) / n as f64) * 0.36).clamp(2.0, 40.0) as i32;

@@ -4,6 +4,7 @@
 use std::ops::Range;
 
 use anyhow::Result;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -98,6 +99,26 @@ impl TimeSeries<'_> {
         }
         entries
     }
+}
+
+/// Dashed vertical lines at a maneuver's target switches (times in `x`).
+pub fn draw_switches<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    switches: &[f64],
+    x: &Range<f64>,
+    y: &Range<f64>,
+) -> Result<()> {
+    for &t in switches.iter().filter(|t| x.contains(t)) {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(t, y.start), (t, y.end)],
+                8,
+                6,
+                style::SWITCH.stroke_width(2),
+            ))
+            .map_err(de)?;
+    }
+    Ok(())
 }
 
 /// The time axis of a run: [0, duration], or the data's span if the duration is odd.
@@ -215,18 +236,7 @@ fn draw_panel<DB: DrawingBackend>(
     }
     mesh.draw().map_err(de)?;
 
-    for &t in &meta.switches {
-        if x_range.contains(&t) {
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(t, y_range.start), (t, y_range.end)],
-                    8,
-                    6,
-                    style::SWITCH.stroke_width(2),
-                ))
-                .map_err(de)?;
-        }
-    }
+    draw_switches(&mut chart, &meta.switches, &x_range, &y_range)?;
 
     let mut drawn = 0usize;
     for curve in &panel.curves {

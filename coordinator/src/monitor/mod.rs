@@ -57,7 +57,7 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
         .with_context(|| format!("connecting to {endpoint}"))?;
     let pattern = match &run {
         Some(id) => RunKeys::new(id).map_err(anyhow::Error::msg)?.all_samples(),
-        None => format!("{}/*/agent/*/sample", keys::ROOT),
+        None => keys::any_run_samples(),
     };
     let state = Arc::new(Mutex::new(MonitorState::default()));
 
@@ -83,8 +83,8 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("subscribing to samples: {e}"))?;
 
     let alive_pattern = match &run {
-        Some(id) => format!("{}/{id}/alive/**", keys::ROOT),
-        None => format!("{}/*/alive/**", keys::ROOT),
+        Some(id) => RunKeys::new(id).map_err(anyhow::Error::msg)?.all_alive(),
+        None => keys::any_run_alive(),
     };
     let st = state.clone();
     let _alive = session
@@ -94,10 +94,12 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
         .callback(move |sample| {
             let key = sample.key_expr().as_str();
             let alive = sample.kind() == SampleKind::Put;
-            let run = key.split('/').nth(1).unwrap_or_default().to_owned();
+            let Some(run) = keys::parse_run(key).map(str::to_owned) else {
+                return;
+            };
             let now = Instant::now();
             let mut st = st.lock().unwrap_or_else(|e| e.into_inner());
-            if key.ends_with("/alive/coordinator") {
+            if keys::is_alive_coordinator(key) {
                 st.on_coordinator_alive(&run, alive, now);
             } else if let Some(id) = keys::parse_alive_agent(key) {
                 st.on_agent_alive(&run, id, alive, now);
