@@ -3,12 +3,11 @@
 
 use std::path::PathBuf;
 
-/// Arguments of one agent process (the coordinator passes all of them).
+/// Arguments of one agent process (the coordinator passes all of them). The agent
+/// never reads the scenario file: it asks the coordinator for its own slice of it
+/// (gains, neighbour weights, initial state, trigger and adaptive parameters).
 #[derive(Debug, Clone, clap::Args)]
 pub struct AgentArgs {
-    /// Scenario file (TOML) of the swarm.
-    #[arg(long)]
-    pub config: PathBuf,
     /// This agent's id, 1-based as in the paper.
     #[arg(long)]
     pub id: usize,
@@ -21,6 +20,9 @@ pub struct AgentArgs {
     /// Directory for this run's results; the agent writes `DIR/trace/agent-<id>.csv`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write every K-th instant to the trace (the final state always).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub trace_every: u64,
     /// Exit as soon as the parent process changes (the coordinator died).
     #[arg(long)]
     pub exit_with_parent: bool,
@@ -30,7 +32,12 @@ pub struct AgentArgs {
     /// How long to wait for the coordinator's next message before giving up, in ms.
     #[arg(long, default_value_t = 120_000)]
     pub idle_timeout_ms: u64,
-    /// How long to keep trying to reach the router at start, in ms.
+    /// Real-time mode: the longest silence towards the coordinator, in ms; a
+    /// heartbeat goes out when nothing else was published for a third of it.
+    #[arg(long, default_value_t = 1000)]
+    pub hang_timeout_ms: u64,
+    /// How long to keep trying to reach the router (and get this agent's slice of
+    /// the scenario) at start, in ms.
     #[arg(long, default_value_t = 10_000)]
     pub connect_timeout_ms: u64,
 }

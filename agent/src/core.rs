@@ -1,101 +1,123 @@
-//! One agent's own computation, without any I/O: the control core's [`Agent`], the
-//! samples it holds (its own last broadcast and its neighbours'), the targets the
-//! coordinator gave it, its events and its trace.
+//! One agent's own computation, without network I/O: the [`Node`] of `common` (the
+//! very type the in-process reference steps), the targets the coordinator gave it
+//! by epoch, and its trace, streamed to disk as it goes.
 //!
-//! The step semantics are those of `common::sim::Reference`, restricted to one agent:
-//! at instant tₖ, [`Core::decide`] is steps (a) and (b) (evaluate the trigger with the
-//! samples broadcast before tₖ; on an event the new sample is the broadcast), and
-//! [`Core::advance`] is step (c) (one Euler step with the samples including those of
-//! tₖ). The lockstep and real-time loops only differ in which neighbour samples they
+//! The step semantics are those of `common::sim::Reference`, restricted to one node:
+//! at instant tₖ, [`Core::decide`] is steps (a) and (b) and [`Core::advance`] is step
+//! (c). The lockstep and real-time loops only differ in which neighbour samples they
 //! hand to [`Core::hold`] between the two.
 
 use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
 
-use common::config::{Role, Swarm};
-use common::control::{Agent, Sample};
-use common::trace::AgentTrace;
+use common::config::Role;
+use common::control::Sample;
+use common::node::Node;
+use common::slice::AgentSlice;
+use common::trace::{AgentCsv, TraceMeta};
 use common::wire::FinalStatus;
 use nalgebra::DVector;
 
 use crate::AgentError;
 
-/// A target p*ᵢ held from instant `from_instant` on.
+/// A target p*ᵢ and its compensation vᵢ, held from instant `from_instant` on.
 #[derive(Debug, Clone)]
 struct Target {
     from_instant: u64,
     p: DVector<f64>,
+    v: DVector<f64>,
+}
+
+/// The trace file being written, if any.
+struct TraceOut {
+    path: PathBuf,
+    csv: AgentCsv<BufWriter<File>>,
 }
 
 /// The state of one agent process's computation.
 pub(crate) struct Core {
-    pub swarm: Swarm,
-    pub index: usize,
-    agent: Agent,
-    /// The agent's own last broadcast.
-    own: Sample,
-    /// Neighbours' last samples, in the order of `swarm.neighbours[index]`.
-    nbr: Vec<Sample>,
-    /// Whether `nbr[j]` has been received at all (the initial sample).
-    held: Vec<bool>,
+    node: Node,
+    d: usize,
+    m: usize,
     /// Targets by epoch (leaders only).
     targets: BTreeMap<u32, Target>,
     epoch: Option<u32>,
-    /// Instants of this agent's events.
-    pub events: Vec<u64>,
-    trace: Option<AgentTrace>,
-    /// Instants completed (Euler steps taken).
-    pub steps_done: u64,
+    trace: Option<TraceOut>,
+    trace_error: Option<AgentError>,
 }
 
 impl Core {
-    /// Agent `index` (0-based) at its initial state; `trace` records every instant.
-    pub fn new(swarm: Swarm, index: usize, trace: bool) -> Core {
-        let agent = Agent::new(&swarm, index);
-        let (d, m) = (swarm.system.dim(), swarm.system.inputs());
-        let blank = Sample {
-            state: DVector::zeros(d),
-            comp: DVector::zeros(m),
+    /// The agent of `slice` at its initial state; with `out`, its trace goes to
+    /// `out/trace/agent-<id>.csv`, every `trace_every`-th instant.
+    pub fn new(
+        slice: &AgentSlice,
+        out: Option<&Path>,
+        trace_every: u64,
+    ) -> Result<Core, AgentError> {
+        let node = Node::new(slice);
+        let trace = match out {
+            None => None,
+            Some(dir) => {
+                let tdir = dir.join("trace");
+                let path = tdir.join(format!("agent-{}.csv", slice.id));
+                let err = |e: &dyn std::fmt::Display| AgentError::Trace {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                };
+                std::fs::create_dir_all(&tdir).map_err(|e| err(&e))?;
+                let file = File::create(&path).map_err(|e| err(&e))?;
+                let csv = AgentCsv::new(
+                    TraceMeta::of_slice(slice),
+                    trace_every,
+                    BufWriter::new(file),
+                )
+                .map_err(|e| err(&e))?;
+                Some(TraceOut { path, csv })
+            }
         };
-        let k = swarm.neighbours[index].len();
-        let trace = trace.then(|| AgentTrace::with_capacity(&swarm, index, swarm.steps + 1));
-        Core {
-            own: agent.sample(),
-            agent,
-            nbr: vec![blank; k],
-            held: vec![false; k],
+        Ok(Core {
+            node,
+            d: slice.dim(),
+            m: slice.inputs(),
             targets: BTreeMap::new(),
             epoch: None,
-            events: Vec::new(),
             trace,
-            steps_done: 0,
-            index,
-            swarm,
-        }
+            trace_error: None,
+        })
     }
 
     /// 1-based id.
     pub fn id(&self) -> usize {
-        self.index + 1
+        self.node.id()
     }
 
     pub fn role(&self) -> Role {
-        self.agent.role()
+        self.node.role()
     }
 
     /// 1-based ids of the neighbours, in neighbour order.
     pub fn neighbour_ids(&self) -> Vec<usize> {
-        self.swarm.neighbours[self.index]
-            .iter()
-            .map(|nb| nb.index + 1)
-            .collect()
+        self.node.neighbour_ids().to_vec()
     }
 
-    /// Stores the target of `epoch`, valid from `from_instant` on (leaders only).
+    pub fn events(&self) -> &[u64] {
+        self.node.events()
+    }
+
+    pub fn steps_done(&self) -> u64 {
+        self.node.steps_done()
+    }
+
+    /// Stores the target and compensation of `epoch`, valid from `from_instant` on
+    /// (leaders only).
     pub fn hold_target(
         &mut self,
         epoch: u32,
         from_instant: u64,
         target: &[f64],
+        v: &[f64],
     ) -> Result<(), AgentError> {
         if self.role() != Role::Leader {
             return Err(AgentError::Protocol(format!(
@@ -103,11 +125,13 @@ impl Core {
                 self.id()
             )));
         }
-        let d = self.swarm.system.dim();
-        if target.len() != d {
+        if target.len() != self.d || v.len() != self.m {
             return Err(AgentError::Target(format!(
-                "epoch {epoch}: {} components, expected {d}",
-                target.len()
+                "epoch {epoch}: {} target and {} compensation components, expected {} and {}",
+                target.len(),
+                v.len(),
+                self.d,
+                self.m
             )));
         }
         self.targets.insert(
@@ -115,6 +139,7 @@ impl Core {
             Target {
                 from_instant,
                 p: DVector::from_column_slice(target),
+                v: DVector::from_column_slice(v),
             },
         );
         Ok(())
@@ -127,20 +152,12 @@ impl Core {
         if self.role() != Role::Leader {
             return Ok(false);
         }
-        let target = self
+        let t = self
             .targets
             .get(&epoch)
-            .ok_or_else(|| AgentError::Target(format!("no target received for epoch {epoch}")))?
-            .p
-            .clone();
+            .ok_or_else(|| AgentError::Target(format!("no target received for epoch {epoch}")))?;
         self.epoch = Some(epoch);
-        if self.agent.target() == Some(&target) {
-            return Ok(false);
-        }
-        self.agent
-            .set_target(&target)
-            .map_err(|e| AgentError::Target(format!("epoch {epoch}: {e}")))?;
-        Ok(true)
+        Ok(self.node.set_target(&t.p, &t.v))
     }
 
     /// The epoch in force at instant k, by the targets' `from_instant` (leaders).
@@ -159,76 +176,93 @@ impl Core {
     /// The initial broadcast (instant 0, not an event); leaders hold their first
     /// target already.
     pub fn initial_sample(&mut self) -> Sample {
-        self.own = self.agent.sample();
-        self.own.clone()
+        self.node.initial_sample()
     }
 
     /// Stores neighbour `pos`'s newest sample.
     pub fn hold(&mut self, pos: usize, sample: Sample) {
-        if let (Some(slot), Some(h)) = (self.nbr.get_mut(pos), self.held.get_mut(pos)) {
-            *slot = sample;
-            *h = true;
-        }
+        self.node.hold(pos, sample);
     }
 
     /// Whether every neighbour's initial sample is held.
     pub fn holds_all(&self) -> bool {
-        self.held.iter().all(|&h| h)
+        self.node.holds_all()
     }
 
-    /// Steps (a) and (b) of instant k: evaluates the trigger with the samples
-    /// broadcast before tₖ; on an event (or when `forced`), the new sample is the
-    /// broadcast. Records the trace row of tₖ. Returns the sample to publish, if any.
+    fn record(&mut self, k: u64, event: bool, last: bool) {
+        if let Some(t) = &mut self.trace {
+            if let Err(e) = t.csv.record(k, self.node.agent(), event, last) {
+                self.trace_error.get_or_insert(AgentError::Trace {
+                    path: t.path.display().to_string(),
+                    message: e.to_string(),
+                });
+            }
+        }
+    }
+
+    /// Steps (a) and (b) of instant k (see [`Node::decide`]); records the trace row
+    /// of tₖ. Returns the sample to publish, if any.
     pub fn decide(&mut self, k: u64, forced: bool) -> Option<Sample> {
-        let t = k as f64 * self.swarm.dt;
-        let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        let f = self.agent.trigger_value(t, &self.own, &nbrs);
-        let triggered = f > 0.0 || forced;
-        if let Some(trace) = &mut self.trace {
-            trace.record(&self.agent, triggered);
-        }
-        if triggered {
-            self.own = self.agent.sample();
-            self.events.push(k);
-            Some(self.own.clone())
-        } else {
-            None
-        }
+        let s = self.node.decide(k, forced);
+        self.record(k, s.is_some(), false);
+        s
     }
 
     /// Step (c) of the current instant: one Euler step with the samples held now.
     pub fn advance(&mut self) {
-        let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        self.agent.advance(self.swarm.dt, &self.own, &nbrs);
-        self.steps_done += 1;
+        self.node.advance();
     }
 
-    /// Records the final row of the trace (the state after the last instant).
-    pub fn record_final(&mut self) {
-        if let Some(trace) = &mut self.trace {
-            trace.record(&self.agent, false);
+    /// Records the final row of the trace (the state after the last instant) and
+    /// closes the file.
+    pub fn finish_trace(&mut self) -> Result<(), AgentError> {
+        let k = self.node.steps_done();
+        self.record(k, false, true);
+        if let Some(e) = self.trace_error.take() {
+            return Err(e);
         }
-    }
-
-    pub fn trace(&self) -> Option<&AgentTrace> {
-        self.trace.as_ref()
+        if let Some(t) = self.trace.take() {
+            let path = t.path.display().to_string();
+            t.csv.finish().map_err(|e| AgentError::Trace {
+                path,
+                message: e.to_string(),
+            })?;
+        }
+        Ok(())
     }
 
     /// The final status sent to the coordinator; `wire` fills the wire figures.
     pub fn final_status(&self, wire: WireFigures) -> FinalStatus {
+        let usage = own_usage();
         FinalStatus {
             pid: std::process::id(),
-            event_steps: self.events.clone(),
+            event_steps: self.node.events().to_vec(),
             bytes_sent: wire.bytes_sent,
             dropped_samples: wire.dropped_samples,
-            p_final: self.agent.p().iter().copied().collect(),
-            adaptive: self.agent.adaptive(),
-            steps_done: self.steps_done,
+            p_final: self.node.agent().p().iter().copied().collect(),
+            adaptive: self.node.agent().adaptive(),
+            steps_done: self.node.steps_done(),
             tick_overruns: wire.tick_overruns,
             latency_p50_us: wire.latency_p50_us,
             latency_p99_us: wire.latency_p99_us,
+            cpu_s: usage.0,
+            max_rss_kib: usage.1,
         }
     }
+}
+
+/// CPU time (user + system, s) and peak resident memory (KiB) of this process.
+fn own_usage() -> (f64, u64) {
+    // SAFETY: getrusage only writes into the zeroed struct we pass.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) } != 0 {
+        return (0.0, 0);
+    }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    (
+        secs(ru.ru_utime) + secs(ru.ru_stime),
+        u64::try_from(ru.ru_maxrss).unwrap_or(0),
+    )
 }
 
 /// What the agent measured on the wire, for its final status.

@@ -1,15 +1,21 @@
 //! Why an agent process stops before the end of its run, and its exit code.
 
-use common::config::ConfigError;
+use common::wire::WireError;
 use net::NetError;
 
 /// What ended an agent early. Each message says what the agent was doing.
 #[derive(Debug, thiserror::Error)]
 pub enum AgentError {
-    #[error("loading the config: {0}")]
-    Config(#[from] ConfigError),
-    #[error("agent id {id} does not exist (the swarm has {n} agents, ids 1..={n})")]
-    BadId { id: usize, n: usize },
+    #[error("agent id {id} does not exist (ids are 1-based)")]
+    BadId { id: usize },
+    #[error("the coordinator's slice of the scenario for agent {id}: {message}")]
+    Slice { id: usize, message: String },
+    #[error("a bad slice of the scenario for agent {id}: {source}")]
+    BadSlice {
+        id: usize,
+        #[source]
+        source: WireError,
+    },
     #[error("{0}")]
     BadRun(String),
     #[error("{0}")]

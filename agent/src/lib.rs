@@ -1,14 +1,15 @@
 //! `agent`: one agent of the swarm as its own OS process.
 //!
 //! The coordinator starts one such process per agent (`coordinator agent …`, or the
-//! standalone `agent` binary) with the config, the agent's id, the run id and the
-//! router's endpoint. The process opens a Zenoh client session, subscribes to its
-//! neighbours' sample keys and to the coordinator's control keys, declares its
-//! liveliness token last (its "ready"), and runs its own dynamics, controller,
-//! adaptive laws and triggering function on `common::control`, publishing its sample
-//! only at its events (plus the initial broadcast). Leader targets come from the
-//! coordinator. It exits on SIGINT/SIGTERM, when the coordinator's liveliness token
-//! vanishes, and (with `--exit-with-parent`) when its parent process changes.
+//! standalone `agent` binary) with the agent's id, the run id and the router's
+//! endpoint. The process opens a Zenoh client session, asks the coordinator for its
+//! own slice of the scenario (`common::slice::AgentSlice`: it never reads the whole
+//! file), subscribes to its neighbours' sample keys and to the coordinator's control
+//! keys, declares its liveliness token last (its "ready"), and steps its own
+//! `common::node::Node`, publishing its sample only at its events (plus the initial
+//! broadcast). Leader targets come from the coordinator. It exits on SIGINT/SIGTERM,
+//! when the coordinator's liveliness token vanishes, and (with `--exit-with-parent`)
+//! when its parent process changes.
 
 mod args;
 mod core;
@@ -25,9 +26,9 @@ use std::future::Future;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use common::config::Swarm;
 use common::keys::RunKeys;
-use common::wire::Status;
+use common::slice::AgentSlice;
+use common::wire::{self, Status};
 use tokio::sync::mpsc;
 
 pub use args::AgentArgs;
@@ -86,40 +87,94 @@ pub fn init_tracing() {
 }
 
 async fn run_process(args: &AgentArgs) -> Result<Summary, AgentError> {
-    let swarm = Swarm::load(&args.config)?;
-    check_args(args, &swarm)?;
+    let keys = check_args(args)?;
     let shutdown = shutdown_signal(args.exit_with_parent)?;
     let config = net::client_config(&args.connect, args.connect_timeout_ms)?;
     let session = net::open(config).await?;
-    let result = run(args, swarm, &session, shutdown).await;
+    let result = match fetch_slice(&session, &keys, args).await {
+        Ok(slice) => run(args, slice, &session, shutdown).await,
+        Err(e) => Err(e),
+    };
     // Flush and close; never hang on a router that is gone.
     let _ = tokio::time::timeout(Duration::from_millis(500), session.close()).await;
     result
 }
 
-/// The id exists and the run id is a valid key chunk; returns the run's keys.
-fn check_args(args: &AgentArgs, swarm: &Swarm) -> Result<RunKeys, AgentError> {
-    if args.id == 0 || args.id > swarm.n {
-        return Err(AgentError::BadId {
-            id: args.id,
-            n: swarm.n,
-        });
+/// The id is valid and the run id is a valid key chunk; returns the run's keys.
+fn check_args(args: &AgentArgs) -> Result<RunKeys, AgentError> {
+    if args.id == 0 {
+        return Err(AgentError::BadId { id: args.id });
     }
     RunKeys::new(&args.run).map_err(AgentError::BadRun)
+}
+
+/// Asks the coordinator for this agent's slice of the scenario, retrying until
+/// `connect_timeout_ms` (the coordinator answers once its queryable is declared).
+pub async fn fetch_slice(
+    session: &zenoh::Session,
+    keys: &RunKeys,
+    args: &AgentArgs,
+) -> Result<AgentSlice, AgentError> {
+    let key = keys.slice(args.id);
+    let deadline = tokio::time::Instant::now() + Duration::from_millis(args.connect_timeout_ms);
+    let mut last = String::from("no reply");
+    loop {
+        let replies = session
+            .get(key.clone())
+            .timeout(Duration::from_millis(1000))
+            .await
+            .map_err(|e| AgentError::zenoh(format!("querying {key}"), e))?;
+        while let Ok(reply) = replies.recv_async().await {
+            match reply.result() {
+                Ok(sample) => {
+                    let bytes = sample.payload().to_bytes();
+                    let slice =
+                        wire::decode_slice(&bytes).map_err(|source| AgentError::BadSlice {
+                            id: args.id,
+                            source,
+                        })?;
+                    if slice.id as usize != args.id {
+                        return Err(AgentError::Slice {
+                            id: args.id,
+                            message: format!("the reply is agent {}'s", slice.id),
+                        });
+                    }
+                    return Ok(slice);
+                }
+                Err(e) => {
+                    last = String::from_utf8_lossy(&e.payload().to_bytes()).into_owned();
+                    // An explicit refusal (no such agent) is final.
+                    return Err(AgentError::Slice {
+                        id: args.id,
+                        message: last,
+                    });
+                }
+            }
+        }
+        if tokio::time::Instant::now() >= deadline {
+            return Err(AgentError::Slice {
+                id: args.id,
+                message: format!(
+                    "{last} within {} ms (is the coordinator at {} running run {:?}?)",
+                    args.connect_timeout_ms, args.connect, args.run
+                ),
+            });
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
 }
 
 /// One agent's run on an open `session`, until the run ends or `shutdown` resolves.
 pub async fn run<S>(
     args: &AgentArgs,
-    swarm: Swarm,
+    slice: AgentSlice,
     session: &zenoh::Session,
     shutdown: S,
 ) -> Result<Summary, AgentError>
 where
     S: Future<Output = Shutdown> + Send + 'static,
 {
-    let keys = check_args(args, &swarm)?;
-    let index = args.id - 1;
+    let keys = check_args(args)?;
     let (tx, rx) = mpsc::unbounded_channel();
     let stop_tx = tx.clone();
     let watcher = tokio::spawn(async move {
@@ -127,8 +182,9 @@ where
         let _ = stop_tx.send(mailbox::Input::Shutdown(s));
     });
 
-    let (d, m) = (swarm.system.dim(), swarm.system.inputs());
-    let mut core = core::Core::new(swarm, index, args.out.is_some());
+    let (d, m) = (slice.dim(), slice.inputs());
+    let mut core = core::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
+    drop(slice);
     let ids = core.neighbour_ids();
     let subs = links::subscribe(session, &keys, args.id, &ids, &tx).await?;
     let mut out = links::Outbox::declare(session, &keys, args.id).await?;

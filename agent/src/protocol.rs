@@ -2,7 +2,6 @@
 //! real-time instants, then the trace file, the `Final` status and the wait for the
 //! coordinator's `Stop`.
 
-use std::path::Path;
 use std::time::Duration;
 
 use common::wire::{Control, Mode, Status};
@@ -46,14 +45,12 @@ pub(crate) async fn drive(
             None,
         ),
         Some(s) => {
-            let (ended, overruns) = realtime::run(core, mb, out, s).await?;
+            let heartbeat = Duration::from_millis((args.hang_timeout_ms / 3).max(1));
+            let (ended, overruns) = realtime::run(core, mb, out, s, heartbeat).await?;
             (ended, Some(overruns))
         }
     };
-    core.record_final();
-    if let Some(dir) = &args.out {
-        write_trace(dir, core)?;
-    }
+    core.finish_trace()?;
     let realtime = overruns.is_some();
     let (p50, p99) = if realtime {
         percentiles_us(&mut mb.latencies_ns)
@@ -72,8 +69,8 @@ pub(crate) async fn drive(
         wait_for_stop(mb, idle).await?;
     }
     Ok(Summary {
-        events: core.events.len(),
-        steps_done: core.steps_done,
+        events: core.events().len(),
+        steps_done: core.steps_done(),
         stopped: ended == Ended::Stopped,
     })
 }
@@ -89,22 +86,4 @@ async fn wait_for_stop(mb: &mut Mailbox, idle: Duration) -> Result<(), AgentErro
             Err(e) => return Err(e),
         }
     }
-}
-
-/// `DIR/trace/agent-<id>.csv`.
-fn write_trace(dir: &Path, core: &Core) -> Result<(), AgentError> {
-    let Some(trace) = core.trace() else {
-        return Ok(());
-    };
-    let tdir = dir.join("trace");
-    let path = tdir.join(format!("agent-{}.csv", core.id()));
-    let err = |e: &dyn std::fmt::Display| AgentError::Trace {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    };
-    std::fs::create_dir_all(&tdir).map_err(|e| err(&e))?;
-    let file = std::fs::File::create(&path).map_err(|e| err(&e))?;
-    trace
-        .write_csv(std::io::BufWriter::new(file))
-        .map_err(|e| err(&e))
 }

@@ -1,7 +1,9 @@
 //! Real-time mode: the agent runs on its own clock, one tick per period of wall time
 //! from the common start instant, and uses the newest samples it has received (zero-
 //! order hold), carrying on through message delays. Targets switch at the instant
-//! their epoch starts. A heartbeat goes out every ~100 ms.
+//! their epoch starts. A heartbeat goes out only when the agent has published nothing
+//! for a third of the coordinator's hang timeout (a sample proves it alive too), so
+//! a quiet swarm costs the router a few messages per agent per second, not ten.
 
 use std::time::Duration;
 
@@ -15,8 +17,6 @@ use crate::protocol::Ended;
 use crate::setup::{take_target, Start};
 use crate::AgentError;
 
-const HEARTBEAT: Duration = Duration::from_millis(100);
-
 /// The monotonic instant of a Unix-epoch time in ns.
 fn instant_of(unix_ns: u64) -> Instant {
     let (now, now_ns) = (Instant::now(), net::unix_ns());
@@ -28,19 +28,11 @@ fn instant_of(unix_ns: u64) -> Instant {
     }
 }
 
-/// Sleeps until `due` with sub-millisecond precision (the tokio timer has 1 ms
-/// granularity; the last millisecond is slept by the thread).
+/// Sleeps until `due` on the runtime's timer (millisecond granularity; no thread is
+/// ever blocked, so the zenoh tasks sharing the worker keep running).
 async fn sleep_until(due: Instant) {
-    let now = Instant::now();
-    if due <= now {
-        return;
-    }
-    if due - now > Duration::from_millis(2) {
-        tokio::time::sleep_until(due - Duration::from_millis(1)).await;
-    }
-    let rest = due.saturating_duration_since(Instant::now());
-    if !rest.is_zero() {
-        std::thread::sleep(rest);
+    if due > Instant::now() {
+        tokio::time::sleep_until(due).await;
     }
 }
 
@@ -50,13 +42,14 @@ pub(crate) async fn run(
     mb: &mut Mailbox,
     out: &mut Outbox,
     start: Start,
+    heartbeat: Duration,
 ) -> Result<(Ended, u64), AgentError> {
     mb.phase = "real-time run";
     let t0 = instant_of(start.start_unix_ns);
     let period = Duration::from_nanos(start.period_ns);
     let k_nbrs = core.neighbour_ids().len();
     let mut overruns = 0u64;
-    let mut last_heartbeat: Option<Instant> = None;
+    let mut last_sent: Option<Instant> = None;
     for k in 0..start.steps {
         let due = t0 + Duration::from_nanos(start.period_ns.saturating_mul(k));
         sleep_until(due).await;
@@ -72,7 +65,8 @@ pub(crate) async fn run(
                     epoch,
                     from_instant,
                     target,
-                } => take_target(core, out, epoch, from_instant, &target).await?,
+                    v,
+                } => take_target(core, out, epoch, from_instant, &target, &v).await?,
                 Control::Stop => return Ok((Ended::Stopped, overruns)),
                 other => tracing::warn!("ignored {other:?} during the real-time run"),
             }
@@ -88,11 +82,12 @@ pub(crate) async fn run(
         };
         if let Some(s) = core.decide(k, forced) {
             out.sample(k, false, &s).await?;
+            last_sent = Some(Instant::now());
         }
         core.advance();
-        if last_heartbeat.is_none_or(|t| t.elapsed() >= HEARTBEAT) {
+        if last_sent.is_none_or(|t| t.elapsed() >= heartbeat) {
             out.status(&Status::Heartbeat { k }).await?;
-            last_heartbeat = Some(Instant::now());
+            last_sent = Some(Instant::now());
         }
     }
     Ok((Ended::Completed, overruns))

@@ -29,8 +29,9 @@ pub(crate) async fn take_target(
     epoch: u32,
     from_instant: u64,
     target: &[f64],
+    v: &[f64],
 ) -> Result<(), AgentError> {
-    core.hold_target(epoch, from_instant, target)?;
+    core.hold_target(epoch, from_instant, target, v)?;
     out.status(&Status::TargetAck { epoch }).await
 }
 
@@ -49,7 +50,8 @@ pub(crate) async fn prepare(
                 epoch,
                 from_instant,
                 target,
-            } => take_target(core, out, epoch, from_instant, &target).await?,
+                v,
+            } => take_target(core, out, epoch, from_instant, &target, &v).await?,
             Control::Init => break,
             Control::Stop => return Ok(None),
             other => {
@@ -107,7 +109,8 @@ pub(crate) async fn prepare(
                 epoch,
                 from_instant,
                 target,
-            } => take_target(core, out, epoch, from_instant, &target).await?,
+                v,
+            } => take_target(core, out, epoch, from_instant, &target, &v).await?,
             Control::Stop => return Ok(None),
             other => {
                 return Err(AgentError::Protocol(format!(

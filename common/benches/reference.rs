@@ -17,7 +17,7 @@ fn agent_steps_per_s(swarm: &Swarm, repeats: usize) -> (f64, f64, f64) {
         while !sim.done() {
             sim.step().expect("step");
         }
-        std::hint::black_box(&sim.events);
+        std::hint::black_box(sim.events(0));
         let secs = start.elapsed().as_secs_f64();
         rates.push((swarm.n * plan.steps) as f64 / secs);
     }

@@ -6,7 +6,9 @@
 //! - `affine/<run>/ctl`                 the coordinator's broadcast control (start, step, stop);
 //! - `affine/<run>/ctl/agent/<id>`      control addressed to one agent (its target);
 //! - `affine/<run>/alive/agent/<id>`    an agent's liveliness token (its "ready");
-//! - `affine/<run>/alive/coordinator`   the coordinator's liveliness token.
+//! - `affine/<run>/alive/coordinator`   the coordinator's liveliness token;
+//! - `affine/<run>/slice/<id>`          an agent's part of the scenario (a query the
+//!   coordinator answers).
 //!
 //! Plain strings: this module does not depend on zenoh.
 
@@ -74,6 +76,16 @@ impl RunKeys {
         format!("{ROOT}/{}/alive/agent/*", self.run)
     }
 
+    /// Where agent `id` asks for its slice of the scenario.
+    pub fn slice(&self, id: usize) -> String {
+        format!("{ROOT}/{}/slice/{id}", self.run)
+    }
+
+    /// Every slice key (the coordinator's queryable).
+    pub fn all_slices(&self) -> String {
+        format!("{ROOT}/{}/slice/*", self.run)
+    }
+
     pub fn alive_coordinator(&self) -> String {
         format!("{ROOT}/{}/alive/coordinator", self.run)
     }
@@ -121,6 +133,13 @@ pub fn parse_agent_key(key: &str) -> Option<(String, usize, String)> {
         return None;
     }
     Some((run, id, kind))
+}
+
+/// Parses `affine/<run>/slice/<id>` into the id.
+pub fn parse_slice_key(key: &str) -> Option<usize> {
+    let rest = key.rsplit_once("/slice/")?.1;
+    let id: usize = rest.parse().ok()?;
+    (id > 0).then_some(id)
 }
 
 /// Parses `affine/<run>/alive/agent/<id>` into the id.

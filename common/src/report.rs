@@ -85,6 +85,10 @@ pub struct AgentWire {
     pub pid: u32,
     /// Malformed samples this agent received and dropped.
     pub dropped_samples: u64,
+    /// CPU time of the agent process (user + system), s, from getrusage at its end.
+    pub cpu_s: f64,
+    /// Peak resident memory of the agent process, KiB (ru_maxrss).
+    pub max_rss_kib: u64,
     /// Real-time mode: ticks that started later than one period after their due time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tick_overruns: Option<u64>,

@@ -10,9 +10,10 @@
 //! tₖ. The agent process does exactly the same with samples that came over Zenoh.
 
 use crate::config::{Plan, Role, Swarm};
-use crate::control::{Agent, Sample};
 use crate::design::CompensationError;
+use crate::node::Node;
 use crate::report::AgentOutcome;
+use crate::slice::AgentSlice;
 
 /// A target that a leader could not accept (cannot happen with a validated
 /// `Swarm`, whose targets were all checked).
@@ -25,56 +26,94 @@ pub struct TargetError {
     pub source: CompensationError,
 }
 
-/// Gives every leader the target of `scenario`; returns the leaders whose target changed.
+/// Gives every leader the target of `scenario` with its compensation vᵢ (Remark 3);
+/// returns the leaders whose target changed.
 pub fn apply_targets(
     swarm: &Swarm,
-    agents: &mut [Agent],
+    nodes: &mut [Node],
     scenario: usize,
 ) -> Result<Vec<usize>, TargetError> {
     let mut changed = Vec::new();
     for i in swarm.leaders() {
         let target = &swarm.scenarios[scenario].targets[i];
-        if agents[i].target() != Some(target) {
-            agents[i].set_target(target).map_err(|source| TargetError {
-                leader: i + 1,
-                source,
-            })?;
+        if nodes[i].target() != Some(target) {
+            let v = leader_compensation(swarm, scenario, i)?;
+            nodes[i].set_target(target, &v);
             changed.push(i);
         }
     }
     Ok(changed)
 }
 
-/// The reference simulation of one plan.
+/// vᵢ of leader `i` (0-based) for the target of `scenario` (Remark 3): what the
+/// coordinator sends a leader process with its target.
+pub fn leader_compensation(
+    swarm: &Swarm,
+    scenario: usize,
+    i: usize,
+) -> Result<nalgebra::DVector<f64>, TargetError> {
+    swarm
+        .system
+        .compensation
+        .v_for(&swarm.scenarios[scenario].targets[i])
+        .map_err(|source| TargetError {
+            leader: i + 1,
+            source,
+        })
+}
+
+/// The reference simulation of one plan: a list of nodes, the broadcasts delivered
+/// between them in memory.
 pub struct Reference<'a> {
     swarm: &'a Swarm,
     plan: &'a Plan,
-    pub agents: Vec<Agent>,
-    /// Last broadcast sample of every agent.
-    pub last: Vec<Sample>,
-    /// Instants k of every agent's events.
-    pub events: Vec<Vec<u64>>,
+    pub nodes: Vec<Node>,
+    /// For every agent i: (j, position of i among j's neighbours), j ascending.
+    fanout: Vec<Vec<(usize, usize)>>,
     /// The next instant to run.
     pub k: usize,
     triggered: Vec<bool>,
 }
 
 impl<'a> Reference<'a> {
-    /// Agents at their initial states, leaders holding the first segment's targets,
-    /// and every initial sample broadcast.
+    /// Nodes at their initial states (built from their slices, as the agent processes
+    /// build theirs), leaders holding the first segment's targets, and every initial
+    /// sample delivered.
     pub fn new(swarm: &'a Swarm, plan: &'a Plan) -> Result<Self, TargetError> {
-        let mut agents: Vec<Agent> = (0..swarm.n).map(|i| Agent::new(swarm, i)).collect();
-        apply_targets(swarm, &mut agents, plan.segments[0].scenario)?;
-        let last = agents.iter().map(Agent::sample).collect();
-        Ok(Reference {
+        let mut nodes: Vec<Node> = (0..swarm.n)
+            .map(|i| Node::new(&AgentSlice::of(swarm, i)))
+            .collect();
+        apply_targets(swarm, &mut nodes, plan.segments[0].scenario)?;
+        let fanout: Vec<Vec<(usize, usize)>> = (0..swarm.n)
+            .map(|i| {
+                swarm.neighbours[i]
+                    .iter()
+                    .filter_map(|nb| {
+                        let j = nb.index;
+                        nodes[j].position_of(i + 1).map(|pos| (j, pos))
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut sim = Reference {
             swarm,
             plan,
-            agents,
-            last,
-            events: vec![Vec::new(); swarm.n],
+            nodes,
+            fanout,
             k: 0,
             triggered: vec![false; swarm.n],
-        })
+        };
+        for i in 0..swarm.n {
+            let s = sim.nodes[i].initial_sample();
+            sim.deliver(i, &s);
+        }
+        Ok(sim)
+    }
+
+    fn deliver(&mut self, i: usize, s: &crate::control::Sample) {
+        for &(j, pos) in &self.fanout[i] {
+            self.nodes[j].hold(pos, s.clone());
+        }
     }
 
     pub fn done(&self) -> bool {
@@ -89,29 +128,28 @@ impl<'a> Reference<'a> {
     }
 
     /// Steps (a) and (b) of instant tₖ: switch targets if a segment starts, evaluate
-    /// every trigger with the samples broadcast before tₖ, broadcast. The agents'
-    /// states are untouched, so a caller can record them with the event flags.
+    /// every trigger with the samples broadcast before tₖ, then deliver the
+    /// broadcasts. The agents' states are untouched, so a caller can record them with
+    /// the event flags.
     pub fn decide(&mut self) -> Result<&[bool], TargetError> {
         let k = self.k;
-        let t = k as f64 * self.swarm.dt;
         let mut forced = Vec::new();
         if k > 0 {
             if let Some(seg) = self.plan.switch_at(k) {
-                forced = apply_targets(self.swarm, &mut self.agents, seg.scenario)?;
+                forced = apply_targets(self.swarm, &mut self.nodes, seg.scenario)?;
             }
         }
-        // (a) with the samples broadcast before tₖ.
+        // (a) with the samples broadcast before tₖ, (b) the broadcasts.
+        let mut sent = Vec::new();
         for i in 0..self.swarm.n {
-            let nbrs = neighbour_samples(self.swarm, &self.last, i);
-            let f = self.agents[i].trigger_value(t, &self.last[i], &nbrs);
-            self.triggered[i] = f > 0.0 || forced.contains(&i);
-        }
-        // (b) broadcast.
-        for i in 0..self.swarm.n {
-            if self.triggered[i] {
-                self.last[i] = self.agents[i].sample();
-                self.events[i].push(k as u64);
+            let s = self.nodes[i].decide(k as u64, forced.contains(&i));
+            self.triggered[i] = s.is_some();
+            if let Some(s) = s {
+                sent.push((i, s));
             }
+        }
+        for (i, s) in &sent {
+            self.deliver(*i, s);
         }
         Ok(&self.triggered)
     }
@@ -119,33 +157,28 @@ impl<'a> Reference<'a> {
     /// Step (c) of instant tₖ: one Euler step of every agent with the samples
     /// including those of tₖ; then moves on to tₖ₊₁.
     pub fn advance(&mut self) {
-        for i in 0..self.swarm.n {
-            let nbrs = neighbour_samples(self.swarm, &self.last, i);
-            self.agents[i].advance(self.swarm.dt, &self.last[i], &nbrs);
+        for node in &mut self.nodes {
+            node.advance();
         }
         self.k += 1;
     }
 
+    /// Instants of agent i's events so far.
+    pub fn events(&self, i: usize) -> &[u64] {
+        self.nodes[i].events()
+    }
+
     /// The final outcome of every agent (call when `done()`).
     pub fn outcomes(&self) -> Vec<AgentOutcome> {
-        self.agents
+        self.nodes
             .iter()
-            .zip(&self.events)
-            .map(|(a, ev)| AgentOutcome {
-                events: ev.clone(),
-                p_final: a.p().clone(),
-                adaptive: a.adaptive(),
+            .map(|n| AgentOutcome {
+                events: n.events().to_vec(),
+                p_final: n.agent().p().clone(),
+                adaptive: n.agent().adaptive(),
             })
             .collect()
     }
-}
-
-/// Agent i's neighbours' last samples, in ascending neighbour id.
-pub fn neighbour_samples<'s>(swarm: &Swarm, last: &'s [Sample], i: usize) -> Vec<&'s Sample> {
-    swarm.neighbours[i]
-        .iter()
-        .map(|nb| &last[nb.index])
-        .collect()
 }
 
 /// Number of leaders and followers.

@@ -4,13 +4,106 @@
 //! for all of them, an agent process for itself), written as CSV and read back for
 //! the figures. Columns of an agent's CSV: `k, t, p0..p{d-1}, z0.., y0.., gamma |
 //! varphi, phi, d, event`; `z` only in the output-based scheme, `y` only for
-//! followers. The swarm CSV puts every agent's columns side by side, prefixed
-//! `a<id>.`.
+//! followers; `event` is the number of events since the previous row (0 or 1 when
+//! every instant is recorded). The swarm CSV puts every agent's columns side by
+//! side, prefixed `a<id>.`.
+//!
+//! Long runs stream their rows to disk (`trace/record.rs`) and keep only a
+//! decimated copy in memory for the figures, so memory does not grow with the run.
+
+mod record;
 
 use std::io::{Read, Write};
 
 use crate::config::{Role, Scheme, Swarm};
 use crate::control::Agent;
+use crate::slice::AgentSlice;
+
+pub use record::{merge_agent_csvs, AgentCsv, Recorder, SwarmCsv, FIGURE_ROWS};
+
+/// Who a trace belongs to and the shape of its rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceMeta {
+    /// 1-based id.
+    pub id: usize,
+    pub role: Role,
+    pub scheme: Scheme,
+    pub d: usize,
+    pub m: usize,
+    pub dt: f64,
+}
+
+impl TraceMeta {
+    pub fn of_swarm(swarm: &Swarm, index: usize) -> TraceMeta {
+        TraceMeta {
+            id: index + 1,
+            role: swarm.roles[index],
+            scheme: swarm.scheme,
+            d: swarm.system.dim(),
+            m: swarm.system.inputs(),
+            dt: swarm.dt,
+        }
+    }
+
+    pub fn of_slice(slice: &AgentSlice) -> TraceMeta {
+        TraceMeta {
+            id: slice.id as usize,
+            role: slice.role,
+            scheme: slice.scheme,
+            d: slice.dim(),
+            m: slice.inputs(),
+            dt: slice.dt,
+        }
+    }
+
+    fn adaptive_width(&self) -> usize {
+        match self.role {
+            Role::Leader => 1,
+            Role::Follower => 3,
+        }
+    }
+
+    /// Names of the value columns (without `k`, `t`).
+    pub fn columns(&self, prefix: &str) -> Vec<String> {
+        let mut c: Vec<String> = (0..self.d).map(|j| format!("{prefix}p{j}")).collect();
+        if self.scheme == Scheme::Output {
+            c.extend((0..self.d).map(|j| format!("{prefix}z{j}")));
+        }
+        if self.role == Role::Follower {
+            c.extend((0..self.m).map(|j| format!("{prefix}y{j}")));
+            c.extend(
+                ["varphi", "phi", "d"]
+                    .iter()
+                    .map(|n| format!("{prefix}{n}")),
+            );
+        } else {
+            c.push(format!("{prefix}gamma"));
+        }
+        c.push(format!("{prefix}event"));
+        c
+    }
+
+    /// The value columns of `agent` now, with `events` in the last one.
+    pub fn row_of(&self, agent: &Agent, events: u64, out: &mut Vec<String>) {
+        out.extend(agent.p().iter().map(|x| x.to_string()));
+        if self.scheme == Scheme::Output {
+            out.extend(agent.z().iter().map(|x| x.to_string()));
+        }
+        if let Some(y) = agent.y() {
+            out.extend(y.iter().map(|x| x.to_string()));
+        }
+        let a = agent.adaptive();
+        match self.role {
+            Role::Leader => out.push(a.gamma.unwrap_or(f64::NAN).to_string()),
+            Role::Follower => {
+                for x in [a.varphi, a.phi, a.d] {
+                    out.push(x.unwrap_or(f64::NAN).to_string());
+                }
+            }
+        }
+        out.push(events.to_string());
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum TraceError {
@@ -20,8 +113,9 @@ pub enum TraceError {
     Format(String),
 }
 
-/// The recorded history of one agent. Row r holds the values at instant r (the
-/// state at tᵣ before that instant's Euler step; the last row is the final state).
+/// The recorded history of one agent. Row r holds the values at instant `ks[r]` (the
+/// state before that instant's Euler step; the last row is the final state, at
+/// instant N). Every instant is a row unless the trace was decimated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentTrace {
     pub id: usize,
@@ -30,6 +124,8 @@ pub struct AgentTrace {
     pub d: usize,
     pub m: usize,
     pub dt: f64,
+    /// The instant of every row.
+    pub ks: Vec<u64>,
     /// steps × d, row-major.
     pub p: Vec<f64>,
     /// steps × d (output-based scheme), else empty.
@@ -38,19 +134,21 @@ pub struct AgentTrace {
     pub y: Vec<f64>,
     /// Leaders: γ. Followers: φ, ϕ, d (steps × 3).
     pub adaptive: Vec<f64>,
-    /// Whether the agent broadcast an event at that instant.
+    /// Whether the agent broadcast an event at that instant (decimated: since the
+    /// previous row).
     pub event: Vec<bool>,
 }
 
 impl AgentTrace {
-    pub fn new(swarm: &Swarm, index: usize) -> AgentTrace {
+    pub fn new(meta: &TraceMeta) -> AgentTrace {
         AgentTrace {
-            id: index + 1,
-            role: swarm.roles[index],
-            scheme: swarm.scheme,
-            d: swarm.system.dim(),
-            m: swarm.system.inputs(),
-            dt: swarm.dt,
+            id: meta.id,
+            role: meta.role,
+            scheme: meta.scheme,
+            d: meta.d,
+            m: meta.m,
+            dt: meta.dt,
+            ks: Vec::new(),
             p: Vec::new(),
             z: Vec::new(),
             y: Vec::new(),
@@ -59,11 +157,15 @@ impl AgentTrace {
         }
     }
 
-    pub fn with_capacity(swarm: &Swarm, index: usize, rows: usize) -> AgentTrace {
-        let mut t = AgentTrace::new(swarm, index);
-        t.p.reserve(rows * t.d);
-        t.event.reserve(rows);
-        t
+    pub fn meta(&self) -> TraceMeta {
+        TraceMeta {
+            id: self.id,
+            role: self.role,
+            scheme: self.scheme,
+            d: self.d,
+            m: self.m,
+            dt: self.dt,
+        }
     }
 
     /// Number of recorded instants.
@@ -82,8 +184,9 @@ impl AgentTrace {
         }
     }
 
-    /// Records the agent's values at the current instant.
-    pub fn record(&mut self, agent: &Agent, event: bool) {
+    /// Records the agent's values at instant `k`.
+    pub fn record(&mut self, k: u64, agent: &Agent, event: bool) {
+        self.ks.push(k);
         self.p.extend(agent.p().iter());
         if self.scheme == Scheme::Output {
             self.z.extend(agent.z().iter());
@@ -122,22 +225,7 @@ impl AgentTrace {
 
     /// Names of this agent's value columns (without `k`, `t`).
     pub fn columns(&self, prefix: &str) -> Vec<String> {
-        let mut c: Vec<String> = (0..self.d).map(|j| format!("{prefix}p{j}")).collect();
-        if self.scheme == Scheme::Output {
-            c.extend((0..self.d).map(|j| format!("{prefix}z{j}")));
-        }
-        if self.role == Role::Follower {
-            c.extend((0..self.m).map(|j| format!("{prefix}y{j}")));
-            c.extend(
-                ["varphi", "phi", "d"]
-                    .iter()
-                    .map(|n| format!("{prefix}{n}")),
-            );
-        } else {
-            c.push(format!("{prefix}gamma"));
-        }
-        c.push(format!("{prefix}event"));
-        c
+        self.meta().columns(prefix)
     }
 
     fn row_values(&self, r: usize, out: &mut Vec<String>) {
@@ -161,8 +249,8 @@ impl AgentTrace {
         let mut row = Vec::new();
         for r in 0..self.len() {
             row.clear();
-            row.push(r.to_string());
-            row.push((r as f64 * self.dt).to_string());
+            row.push(self.ks[r].to_string());
+            row.push((self.ks[r] as f64 * self.dt).to_string());
             self.row_values(r, &mut row);
             wr.write_record(&row)?;
         }
@@ -170,11 +258,21 @@ impl AgentTrace {
         Ok(())
     }
 
-    /// Reads a CSV written by [`AgentTrace::write_csv`] for agent `index` of `swarm`.
-    pub fn read_csv<R: Read>(swarm: &Swarm, index: usize, r: R) -> Result<AgentTrace, TraceError> {
-        let mut t = AgentTrace::new(swarm, index);
+    /// Reads an agent CSV (as written by [`AgentTrace::write_csv`] or [`AgentCsv`]),
+    /// keeping every `keep_every`-th row and the last one; the event flag of a kept
+    /// row says whether any event happened since the previous kept row.
+    pub fn read_csv<R: Read>(
+        meta: &TraceMeta,
+        keep_every: usize,
+        r: R,
+    ) -> Result<AgentTrace, TraceError> {
+        let keep_every = keep_every.max(1);
+        let mut t = AgentTrace::new(meta);
         let mut rd = csv::Reader::from_reader(r);
-        let expected = 2 + t.columns("").len();
+        let expected = 2 + meta.columns("").len();
+        let mut pending = false;
+        let mut last: Option<Vec<f64>> = None;
+        let mut kept_last = true;
         for (line, rec) in rd.records().enumerate() {
             let rec = rec?;
             if rec.len() != expected {
@@ -185,18 +283,34 @@ impl AgentTrace {
             }
             let vals: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
             let vals = vals.map_err(|e| TraceError::Format(format!("row {line}: {e}")))?;
-            let mut it = vals[2..].iter().copied();
-            t.p.extend(it.by_ref().take(t.d));
-            if t.scheme == Scheme::Output {
-                t.z.extend(it.by_ref().take(t.d));
+            pending |= vals[expected - 1] > 0.0;
+            kept_last = line % keep_every == 0;
+            if kept_last {
+                t.push_values(&vals, pending);
+                pending = false;
             }
-            if t.role == Role::Follower {
-                t.y.extend(it.by_ref().take(t.m));
-            }
-            t.adaptive.extend(it.by_ref().take(t.adaptive_width()));
-            t.event.push(it.next() == Some(1.0));
+            last = Some(vals);
+        }
+        if let (false, Some(vals)) = (kept_last, last) {
+            t.push_values(&vals, pending);
         }
         Ok(t)
+    }
+
+    /// Appends one parsed CSV row (`k, t, values…`).
+    fn push_values(&mut self, vals: &[f64], event: bool) {
+        self.ks.push(vals[0] as u64);
+        let mut it = vals[2..].iter().copied();
+        self.p.extend(it.by_ref().take(self.d));
+        if self.scheme == Scheme::Output {
+            self.z.extend(it.by_ref().take(self.d));
+        }
+        if self.role == Role::Follower {
+            self.y.extend(it.by_ref().take(self.m));
+        }
+        let w = self.meta().adaptive_width();
+        self.adaptive.extend(it.by_ref().take(w));
+        self.event.push(event);
     }
 }
 
@@ -212,8 +326,9 @@ pub fn write_swarm_csv<W: Write>(traces: &[AgentTrace], dt: f64, w: W) -> Result
     let mut row = Vec::new();
     for r in 0..rows {
         row.clear();
-        row.push(r.to_string());
-        row.push((r as f64 * dt).to_string());
+        let k = traces.first().map_or(r as u64, |t| t.ks[r]);
+        row.push(k.to_string());
+        row.push((k as f64 * dt).to_string());
         for t in traces {
             t.row_values(r, &mut row);
         }

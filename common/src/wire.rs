@@ -9,9 +9,10 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Adaptive, Sample};
+use crate::slice::AgentSlice;
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;
@@ -167,12 +168,14 @@ pub enum Mode {
 /// Coordinator → agents.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Control {
-    /// To one leader: hold p*ᵢ = `target` from instant `from_instant` on. `epoch`
-    /// counts the target switches of the run (0 = the first targets).
+    /// To one leader: hold p*ᵢ = `target` with compensation vᵢ = `v` (Remark 3)
+    /// from instant `from_instant` on. `epoch` counts the target switches of the run
+    /// (0 = the first targets).
     Target {
         epoch: u32,
         from_instant: u64,
         target: Vec<f64>,
+        v: Vec<f64>,
     },
     /// Broadcast: publish the initial sample and report `Initialized` once every
     /// neighbour's initial sample is held.
@@ -200,8 +203,9 @@ pub enum Control {
 
 pub fn decode_control(bytes: &[u8]) -> Result<Control, WireError> {
     let c: Control = decode(bytes)?;
-    if let Control::Target { target, .. } = &c {
+    if let Control::Target { target, v, .. } = &c {
         finite("target", target)?;
+        finite("v", v)?;
     }
     if let Control::Start { period_ns, .. } = &c {
         if *period_ns == 0 {
@@ -228,6 +232,17 @@ pub struct FinalStatus {
     pub tick_overruns: Option<u64>,
     pub latency_p50_us: Option<f64>,
     pub latency_p99_us: Option<f64>,
+    /// CPU time of the agent process (user + system), s, from getrusage at the end.
+    pub cpu_s: f64,
+    /// Peak resident memory of the agent process, KiB (getrusage's ru_maxrss).
+    pub max_rss_kib: u64,
+}
+
+/// An agent's part of the scenario, the coordinator's reply to its query.
+pub fn decode_slice(bytes: &[u8]) -> Result<AgentSlice, WireError> {
+    let s: AgentSlice = decode(bytes)?;
+    s.check().map_err(|e| WireError::Invalid(e.to_string()))?;
+    Ok(s)
 }
 
 /// Agent → coordinator.
@@ -337,6 +352,23 @@ mod tests {
         let bytes = encode(&sample());
         assert!(decode_sample(&bytes[..bytes.len() - 1], 3, 3).is_err());
         assert!(decode_control(&bytes).is_err() || decode_status(&bytes).is_err());
+    }
+
+    #[test]
+    fn slice_round_trip_and_rejects_bad_values() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/case2-output.toml");
+        let swarm = crate::config::Swarm::load(std::path::Path::new(path)).unwrap();
+        let s = AgentSlice::of(&swarm, 6);
+        assert_eq!(decode_slice(&encode(&s)).unwrap(), s);
+        let mut bad = s.clone();
+        bad.f_gain = None;
+        assert!(matches!(
+            decode_slice(&encode(&bad)),
+            Err(WireError::Invalid(_))
+        ));
+        let mut bad = s;
+        bad.a.data[0] = f64::INFINITY;
+        assert!(decode_slice(&encode(&bad)).is_err());
     }
 
     #[test]

@@ -1,14 +1,12 @@
 //! What a run leaves on disk, the same for `simulate` and `run`:
-//! `DIR/<scenario>/report.json`, `trace.csv` (every agent's states per instant) and
-//! `events.csv` (one line per event: agent, instant, time).
+//! `DIR/<scenario>/report.json` and `events.csv` (one line per event: agent,
+//! instant, time); `trace.csv` is streamed while the run goes (`common::trace`).
 
 use std::fs;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use common::report::Report;
-use common::trace::{write_swarm_csv, AgentTrace};
 
 /// The directory of one scenario's results (created).
 pub fn scenario_dir(out: &Path, scenario: &str) -> Result<PathBuf> {
@@ -21,14 +19,6 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<PathBuf> {
     let path = dir.join("report.json");
     let text = serde_json::to_string_pretty(report).context("serializing the report")?;
     fs::write(&path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
-}
-
-pub fn write_trace(dir: &Path, traces: &[AgentTrace], dt: f64) -> Result<PathBuf> {
-    let path = dir.join("trace.csv");
-    let file = fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-    write_swarm_csv(traces, dt, BufWriter::new(file))
-        .with_context(|| format!("writing {}", path.display()))?;
     Ok(path)
 }
 

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use common::config::{Plan, Swarm};
 use common::report::{build_report, event_table, Report};
 use common::sim::Reference;
-use common::trace::AgentTrace;
+use common::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
 
 use crate::output;
 
@@ -23,12 +23,18 @@ pub struct SimulateArgs {
     /// Output directory (default: out/<config name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write every K-th instant to trace.csv (the final state always); figures are
+    /// drawn from at most about 4000 rows per agent whatever the length.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub trace_every: u64,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
 }
 
-/// The result of simulating one plan, in memory.
+/// The result of simulating one plan. `traces` is the decimated in-memory copy
+/// (at most about `FIGURE_ROWS` rows per agent) the figures are drawn from; the full
+/// trace, if asked for, was streamed to disk.
 pub struct Simulated {
     pub report: Report,
     pub traces: Vec<AgentTrace>,
@@ -37,34 +43,61 @@ pub struct Simulated {
 
 /// Runs one plan on the reference simulator, recording every agent's trace.
 pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
-    simulate_plan_with(swarm, plan, &indicatif::ProgressBar::hidden())
+    simulate_plan_with(swarm, plan, &indicatif::ProgressBar::hidden(), None)
 }
 
-/// [`simulate_plan`], advancing `progress` by one per instant.
+/// [`simulate_plan`], advancing `progress` by one per instant; with `trace`, every
+/// `trace.1`-th instant is streamed to the CSV file `trace.0` as it is computed.
 pub fn simulate_plan_with(
     swarm: &Swarm,
     plan: &Plan,
     progress: &indicatif::ProgressBar,
+    trace: Option<(&Path, u64)>,
 ) -> Result<Simulated> {
     let started = Instant::now();
     let mut sim = Reference::new(swarm, plan).context("setting the leader targets")?;
-    let mut traces: Vec<AgentTrace> = (0..swarm.n)
-        .map(|i| AgentTrace::with_capacity(swarm, i, plan.steps + 1))
+    let steps = plan.steps as u64;
+    let metas: Vec<TraceMeta> = (0..swarm.n)
+        .map(|i| TraceMeta::of_swarm(swarm, i))
         .collect();
+    let mut recorders: Vec<Recorder> = metas.iter().map(|m| Recorder::new(m, steps)).collect();
+    let mut csv = match trace {
+        None => None,
+        Some((path, every)) => {
+            let file = std::fs::File::create(path)
+                .with_context(|| format!("creating {}", path.display()))?;
+            Some(SwarmCsv::new(
+                metas.clone(),
+                swarm.dt,
+                every,
+                std::io::BufWriter::new(file),
+            )?)
+        }
+    };
+    let mut record = |sim: &Reference<'_>, k: u64, triggered: &[bool], last: bool| -> Result<()> {
+        for (i, r) in recorders.iter_mut().enumerate() {
+            r.record(k, sim.nodes[i].agent(), triggered[i], last);
+        }
+        if let Some(csv) = &mut csv {
+            csv.record(k, sim.nodes.iter().map(|n| n.agent()), triggered, last)
+                .context("writing the trace")?;
+        }
+        Ok(())
+    };
     while !sim.done() {
         // Row k: the state at tₖ and whether the agent broadcast at tₖ.
+        let k = sim.k as u64;
         let triggered = sim.decide().context("running an instant")?.to_vec();
-        for (i, t) in traces.iter_mut().enumerate() {
-            t.record(&sim.agents[i], triggered[i]);
-        }
+        record(&sim, k, &triggered, false)?;
         sim.advance();
         if sim.k % 64 == 0 {
             progress.set_position(sim.k as u64);
         }
     }
     progress.finish_and_clear();
-    for (i, t) in traces.iter_mut().enumerate() {
-        t.record(&sim.agents[i], false);
+    record(&sim, steps, &vec![false; swarm.n], true)?;
+    if let Some(csv) = csv {
+        csv.finish().context("writing the trace")?;
     }
     let outcomes = sim.outcomes();
     let report = build_report(
@@ -78,8 +111,8 @@ pub fn simulate_plan_with(
     );
     Ok(Simulated {
         report,
-        traces,
-        events: sim.events.clone(),
+        traces: recorders.into_iter().map(Recorder::into_trace).collect(),
+        events: outcomes.into_iter().map(|o| o.events).collect(),
     })
 }
 
@@ -92,10 +125,10 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
     let mut entries = Vec::new();
     for plan in &plans {
         let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
-        let sim = simulate_plan_with(&swarm, plan, &bar)?;
         let dir = output::scenario_dir(&out, &plan.name)?;
+        let trace = dir.join("trace.csv");
+        let sim = simulate_plan_with(&swarm, plan, &bar, Some((&trace, args.trace_every)))?;
         output::write_report(&dir, &sim.report)?;
-        output::write_trace(&dir, &sim.traces, swarm.dt)?;
         output::write_events(&dir, &sim.events, swarm.dt)?;
         let figures =
             crate::figures::write_scenario_figures(&dir, &swarm, plan, &sim.report, &sim.traces)?;

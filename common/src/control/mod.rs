@@ -18,8 +18,8 @@ mod linalg;
 
 use nalgebra::DVector;
 
-use crate::config::{Neighbour, Role, Scheme, Swarm, TriggerParams};
-use crate::design::CompensationError;
+use crate::config::{Neighbour, Role, Scheme, TriggerParams};
+use crate::slice::AgentSlice;
 
 pub use follower::FollowerState;
 pub use leader::LeaderState;
@@ -49,7 +49,6 @@ pub struct AgentSpec {
     /// C and F of the observer (output-based scheme only).
     pub c: Option<nalgebra::DMatrix<f64>>,
     pub f_gain: Option<nalgebra::DMatrix<f64>>,
-    pub compensation: crate::design::Compensation,
 }
 
 impl AgentSpec {
@@ -76,40 +75,32 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// Agent `index` (0-based) of `swarm`, at its initial state. A leader starts
-    /// without a target: call [`Agent::set_target`] before the first instant.
-    pub fn new(swarm: &Swarm, index: usize) -> Agent {
-        let sys = &swarm.system;
+    /// The agent of `slice`, at its initial state (the slice must have passed
+    /// [`AgentSlice::check`]). A leader starts without a target: call
+    /// [`Agent::set_target`] before the first instant.
+    pub fn new(slice: &AgentSlice) -> Agent {
         let spec = AgentSpec {
-            index,
-            role: swarm.roles[index],
-            scheme: swarm.scheme,
-            neighbours: swarm.neighbours[index].clone(),
-            trigger: match swarm.roles[index] {
-                Role::Leader => swarm.trigger_leader,
-                Role::Follower => swarm.trigger_follower,
-            },
-            a: sys.a.clone(),
-            b: sys.b.clone(),
-            k_gain: sys.k_gain.clone(),
-            c: sys.c.clone(),
-            f_gain: sys.f_gain.clone(),
-            compensation: sys.compensation.clone(),
+            index: slice.index(),
+            role: slice.role,
+            scheme: slice.scheme,
+            neighbours: slice.core_neighbours(),
+            trigger: slice.trigger(),
+            a: slice.a.to_matrix(),
+            b: slice.b.to_matrix(),
+            k_gain: slice.k_gain.to_matrix(),
+            c: slice.c.as_ref().map(|c| c.to_matrix()),
+            f_gain: slice.f_gain.as_ref().map(|f| f.to_matrix()),
         };
-        let init = &swarm.initial[index];
-        let m = sys.inputs();
+        let m = slice.inputs();
         let state = match spec.role {
-            Role::Leader => AgentState::Leader(LeaderState::new(
-                init.p.clone(),
-                init.z.clone(),
-                swarm.adaptive.gamma0,
-                m,
-            )),
+            Role::Leader => {
+                AgentState::Leader(LeaderState::new(slice.p0(), slice.z0(), slice.gamma0, m))
+            }
             Role::Follower => AgentState::Follower(FollowerState::new(
-                init.p.clone(),
-                init.z.clone(),
+                slice.p0(),
+                slice.z0(),
                 DVector::zeros(m),
-                &swarm.adaptive,
+                &slice.adaptive(),
             )),
         };
         Agent { spec, state }
@@ -119,14 +110,15 @@ impl Agent {
         self.spec.role
     }
 
-    /// Gives a leader its target p*ᵢ and computes vᵢ from it (Remark 3).
-    /// Followers ignore targets: they learn the formation from their neighbours.
-    pub fn set_target(&mut self, target: &DVector<f64>) -> Result<(), CompensationError> {
+    /// Gives a leader its target p*ᵢ and its compensation vᵢ, which satisfies
+    /// (A+BK)p*ᵢ + Bvᵢ = 0 (Remark 3; computed once by whoever holds the design, see
+    /// `design::Compensation::v_for`). Followers ignore targets: they learn the
+    /// formation from their neighbours.
+    pub fn set_target(&mut self, target: &DVector<f64>, v: &DVector<f64>) {
         if let AgentState::Leader(l) = &mut self.state {
-            l.v = self.spec.compensation.v_for(target)?;
+            l.v = v.clone();
             l.target = Some(target.clone());
         }
-        Ok(())
     }
 
     /// The leader's current target, if it is a leader with one.

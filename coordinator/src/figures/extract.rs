@@ -48,8 +48,10 @@ impl<'a> View<'a> {
         self.tr.event.len().min(by_p)
     }
 
+    /// Time of row r (its instant; rows may be decimated).
     fn t(&self, r: usize) -> f64 {
-        r as f64 * self.dt
+        let k = self.tr.ks.get(r).copied().unwrap_or(r as u64);
+        k as f64 * self.dt
     }
 
     fn p(&self, r: usize) -> Option<&'a [f64]> {

@@ -29,11 +29,12 @@ pub struct SpawnSpec {
     pub program: PathBuf,
     /// Whether `program` needs the `agent` subcommand.
     pub subcommand: bool,
-    pub config: PathBuf,
     pub run_id: String,
     pub endpoint: String,
     /// The scenario directory: traces go to `DIR/trace`, logs to `DIR/logs`.
     pub dir: PathBuf,
+    pub trace_every: u64,
+    pub hang_timeout_ms: u64,
 }
 
 struct Slot {
@@ -192,9 +193,7 @@ fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Chil
     if spec.subcommand {
         cmd.arg("agent");
     }
-    cmd.arg("--config")
-        .arg(&spec.config)
-        .arg("--id")
+    cmd.arg("--id")
         .arg(id.to_string())
         .arg("--run")
         .arg(&spec.run_id)
@@ -202,6 +201,10 @@ fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Chil
         .arg(&spec.endpoint)
         .arg("--out")
         .arg(&spec.dir)
+        .arg("--trace-every")
+        .arg(spec.trace_every.to_string())
+        .arg("--hang-timeout-ms")
+        .arg(spec.hang_timeout_ms.to_string())
         .arg("--exit-with-parent")
         .stdin(Stdio::null())
         .stdout(Stdio::null())

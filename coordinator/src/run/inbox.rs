@@ -62,6 +62,9 @@ pub struct WireCounts {
     pub status_bytes: u64,
     /// Publish-to-receive latency at the coordinator of every valid sample, ns.
     pub latencies_ns: Vec<u64>,
+    /// When anything valid (sample or status) last came from each agent: a sample
+    /// proves an agent alive as well as a heartbeat does.
+    pub last_heard: Vec<Instant>,
 }
 
 /// The coordinator's inbox for one plan.
@@ -137,6 +140,7 @@ impl Inbox {
                 status_received: 0,
                 status_bytes: 0,
                 latencies_ns: Vec::new(),
+                last_heard: vec![Instant::now(); n],
             },
         })
     }
@@ -159,6 +163,7 @@ impl Inbox {
             }
         };
         let i = id - 1;
+        self.wire.last_heard[i] = Instant::now();
         self.wire.sample_bytes[i] += bytes.len() as u64;
         self.wire
             .latencies_ns
@@ -196,7 +201,10 @@ impl Inbox {
                     self.wire.status_received += 1;
                     self.wire.status_bytes += bytes.len() as u64;
                     match wire::decode_status(&bytes) {
-                        Ok(status) if id <= self.n => return Some(Event::Status { id, status }),
+                        Ok(status) if id <= self.n => {
+                            self.wire.last_heard[id - 1] = Instant::now();
+                            return Some(Event::Status { id, status });
+                        }
                         Ok(_) => {
                             tracing::warn!("status on the key of agent {id}, which does not exist")
                         }

@@ -19,6 +19,7 @@ mod results;
 mod router;
 mod sequence;
 mod setup;
+mod slices;
 
 use std::future::Future;
 use std::path::PathBuf;
@@ -72,6 +73,10 @@ pub struct RunArgs {
     /// Run id (default: a short unique string from the pid and the time).
     #[arg(long)]
     pub run_id: Option<String>,
+    /// Write every K-th instant to the traces (the final state always); figures
+    /// are drawn from at most about 4000 rows per agent whatever the length.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub trace_every: u64,
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
@@ -138,6 +143,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             program,
             subcommand,
             config,
+            trace_every: args.trace_every,
             endpoint: String::new(),
             mode,
             speedup: args.speedup,

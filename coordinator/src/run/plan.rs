@@ -29,7 +29,9 @@ use super::{lockstep, realtime, results, setup};
 pub struct Options {
     pub program: PathBuf,
     pub subcommand: bool,
+    /// The scenario file (for `run.json`; the agents never read it).
     pub config: PathBuf,
+    pub trace_every: u64,
     pub endpoint: String,
     pub mode: Mode,
     pub speedup: f64,
@@ -215,6 +217,7 @@ pub async fn execute(
     // Subscribers and our own token before any agent exists.
     let inbox = Inbox::open(session, &keys, swarm.n, d, m, tx.clone(), rx).await?;
     let control = ControlOut::declare(session, &keys, swarm).await?;
+    let _slices = super::slices::SliceServer::declare(session, &keys, swarm).await?;
     let _token = session
         .liveliness()
         .declare_token(keys.alive_coordinator())
@@ -224,10 +227,11 @@ pub async fn execute(
     let spec = SpawnSpec {
         program: opts.program.clone(),
         subcommand: opts.subcommand,
-        config: opts.config.clone(),
         run_id: run_id.to_owned(),
         endpoint: opts.endpoint.clone(),
         dir: dir.to_path_buf(),
+        trace_every: opts.trace_every,
+        hang_timeout_ms: opts.hang.as_millis() as u64,
     };
     let spawned = Instant::now();
     let children = Children::spawn(&spec, swarm.n, tx)?;
@@ -270,7 +274,14 @@ pub async fn execute(
     let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let report = results::assemble(&run, &pids, wall.as_secs_f64())?;
-    let figures = results::write(dir, swarm, run.plan, &report, &run.inbox.wire)?;
+    let figures = results::write(
+        dir,
+        swarm,
+        run.plan,
+        &report,
+        &run.inbox.wire,
+        opts.trace_every,
+    )?;
     drop(run);
     Ok((
         report,

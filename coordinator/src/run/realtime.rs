@@ -1,7 +1,8 @@
 //! Real-time run: every agent on its own clock from one common start instant, one
 //! tick per `dt / speedup` of wall time, zero-order hold on the samples it received.
-//! The coordinator only watches: heartbeats (an agent silent for the hang timeout is
-//! hung), exits, and the final statuses once the duration is over.
+//! The coordinator only watches: samples and heartbeats (an agent silent for the hang
+//! timeout is hung; it sends a heartbeat only when it has published nothing for a
+//! third of it), exits, and the final statuses once the duration is over.
 
 use std::time::Duration;
 
@@ -36,7 +37,12 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     // Past this the run is late as a whole.
     let end = start + duration + Duration::from_secs(5) + duration / 4;
     let hang = run.opts.hang;
-    let mut last_seen = vec![start; n];
+    // Nobody is late before the first tick.
+    run.inbox
+        .wire
+        .last_heard
+        .iter_mut()
+        .for_each(|t| *t = (*t).max(start));
     let tick = Duration::from_millis(50);
     let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
     while run.finished.iter().any(|f| !f) {
@@ -57,18 +63,19 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         }
         match run.next((now + tick).min(end)).await? {
             Some(Heard::Status(id, Status::Final(f))) => run.take_final(id, *f),
-            Some(Heard::Status(id, Status::Heartbeat { .. })) => last_seen[id - 1] = Instant::now(),
+            Some(Heard::Status(_, Status::Heartbeat { .. })) => {}
             Some(Heard::Status(id, s)) => tracing::warn!("agent {id} sent {s:?} during the run"),
             Some(Heard::Ready) | None => {}
         }
         let now = Instant::now();
         if let Some(id) = (1..=n).find(|&id| {
-            !run.finished[id - 1] && now.saturating_duration_since(last_seen[id - 1]) > hang
+            !run.finished[id - 1]
+                && now.saturating_duration_since(run.inbox.wire.last_heard[id - 1]) > hang
         }) {
             return Err(RunFailure::Hung {
                 id,
                 pid: run.pid(id),
-                what: format!("no heartbeat for {} ms", hang.as_millis()),
+                what: format!("no sample or heartbeat for {} ms", hang.as_millis()),
             }
             .into());
         }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use common::config::{Plan, Swarm};
 use common::report::{build_report, AgentOutcome, AgentWire, ControlTotals, Report};
-use common::trace::AgentTrace;
+use common::trace::{merge_agent_csvs, AgentTrace, TraceMeta, FIGURE_ROWS};
 use common::wire::Mode;
 use nalgebra::DVector;
 
@@ -48,6 +48,8 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             bytes_sent: f.bytes_sent,
             pid,
             dropped_samples: f.dropped_samples,
+            cpu_s: f.cpu_s,
+            max_rss_kib: f.max_rss_kib,
             tick_overruns: f.tick_overruns,
             latency_p50_us: f.latency_p50_us,
             latency_p99_us: f.latency_p99_us,
@@ -75,26 +77,54 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
     ))
 }
 
-/// Writes `report.json`, `events.csv` (as seen on the wire), `trace.csv` and the
-/// figures; returns the figures' paths.
+/// Agents up to this many get their traces merged into one `trace.csv` (one open
+/// file per agent while merging); larger swarms keep `trace/agent-<id>.csv` only.
+pub const MERGE_LIMIT: usize = 200;
+
+/// Writes `report.json`, `events.csv` (as seen on the wire), `trace.csv` (streamed
+/// from the agents' own trace files) and the figures (from a decimated read of
+/// them); returns the figures' paths. Memory does not grow with the run's length.
 pub fn write(
     dir: &Path,
     swarm: &Swarm,
     plan: &Plan,
     report: &Report,
     wire: &WireCounts,
+    trace_every: u64,
 ) -> Result<Vec<PathBuf>> {
     output::write_report(dir, report)?;
     output::write_events(dir, &wire.events, swarm.dt)?;
+    let path_of = |i: usize| dir.join("trace").join(format!("agent-{}.csv", i + 1));
+    let open = |i: usize| {
+        let path = path_of(i);
+        std::fs::File::open(&path)
+            .map(std::io::BufReader::new)
+            .with_context(|| format!("opening agent {}'s trace {}", i + 1, path.display()))
+    };
+    if swarm.n <= MERGE_LIMIT {
+        let mut parts = Vec::with_capacity(swarm.n);
+        for i in 0..swarm.n {
+            parts.push((TraceMeta::of_swarm(swarm, i), open(i)?));
+        }
+        let path = dir.join("trace.csv");
+        let file =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        merge_agent_csvs(parts, std::io::BufWriter::new(file))
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    let keep = figure_keep(plan.steps as u64, trace_every);
     let mut traces = Vec::with_capacity(swarm.n);
     for i in 0..swarm.n {
-        let path = dir.join("trace").join(format!("agent-{}.csv", i + 1));
-        let file = std::fs::File::open(&path)
-            .with_context(|| format!("opening agent {}'s trace {}", i + 1, path.display()))?;
-        let trace = AgentTrace::read_csv(swarm, i, std::io::BufReader::new(file))
-            .with_context(|| format!("reading {}", path.display()))?;
+        let trace = AgentTrace::read_csv(&TraceMeta::of_swarm(swarm, i), keep, open(i)?)
+            .with_context(|| format!("reading {}", path_of(i).display()))?;
         traces.push(trace);
     }
-    output::write_trace(dir, &traces, swarm.dt)?;
     crate::figures::write_scenario_figures(dir, swarm, plan, report, &traces)
+}
+
+/// The rows to keep of a trace written every `every` instants so that about
+/// `FIGURE_ROWS` remain.
+pub fn figure_keep(steps: u64, every: u64) -> usize {
+    let rows = steps / every.max(1) + 1;
+    rows.div_ceil(FIGURE_ROWS).max(1) as usize
 }

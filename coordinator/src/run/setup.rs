@@ -50,10 +50,15 @@ pub async fn send_targets(run: &mut PlanRun<'_>) -> Result<()> {
                 .iter()
                 .copied()
                 .collect();
+            let v = common::sim::leader_compensation(run.swarm, seg.scenario, i)?
+                .iter()
+                .copied()
+                .collect();
             let msg = Control::Target {
                 epoch,
                 from_instant: seg.start_step as u64,
                 target,
+                v,
             };
             run.control.send_to(i + 1, &msg).await?;
             pending.insert((i + 1, epoch));
