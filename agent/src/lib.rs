@@ -53,20 +53,30 @@ pub fn main_with(args: AgentArgs) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let result = rt.block_on(run_process(&args));
+    // The run goes on the runtime's one worker, which also owns the timer: a tick
+    // is then one wake-up of one thread (with `block_on` alone the future would run
+    // on this thread and every tick would hop between two threads).
+    let id = args.id;
+    let result = rt
+        .block_on(rt.spawn(async move { run_process(&args).await }))
+        .unwrap_or_else(|e| {
+            Err(AgentError::Protocol(format!(
+                "agent {id}: the run task failed: {e}"
+            )))
+        });
     rt.shutdown_timeout(Duration::from_millis(200));
     match result {
         Ok(summary) => {
             tracing::info!(
                 "agent {}: done, {} events in {} steps",
-                args.id,
+                id,
                 summary.events,
                 summary.steps_done
             );
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("agent {}: error: {e}", args.id);
+            eprintln!("agent {id}: error: {e}");
             ExitCode::from(e.exit_code())
         }
     }
