@@ -60,6 +60,8 @@ pub struct RawFormation {
     pub edges: Vec<Vec<i64>>,
     /// Optional explicit stress matrix Ω (n×n); computed when absent.
     pub stress: Option<RawMatrix>,
+    /// How Ω is computed when `stress` is absent (`"local"` in generated files).
+    pub stress_method: Option<String>,
     /// 0-based state components that carry positions (default: those not identically
     /// zero in `nominal`).
     pub position_components: Option<Vec<i64>>,
