@@ -1,10 +1,12 @@
 //! The coordinator: spawns a swarm of agent processes from a scenario file, supplies
 //! the leader targets, paces or starts the run, counts the traffic on the wire and
 //! writes the report. It also runs the in-process reference (`simulate`), prints the
-//! design (`design`) and attaches to a running swarm (`monitor`).
+//! design (`design`), attaches to a running swarm (`monitor`) and writes generated
+//! scenario files (`generate`).
 
 pub mod design_cmd;
 pub mod figures;
+pub mod generate_cmd;
 pub mod monitor;
 pub mod output;
 pub mod progress;

@@ -13,7 +13,8 @@ use clap::{Parser, Subcommand};
     long_about = "Affine formation control of a multi-agent swarm with adaptive event-triggering \
 (Liu, Liu, Shu, Lam). `simulate` runs every agent in this process on the control core; \
 `run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
-the gains, the stress matrix and the assumptions; `monitor` watches a running swarm."
+the gains, the stress matrix and the assumptions; `monitor` watches a running swarm; \
+`generate` writes a scenario file for a large generated formation."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,6 +31,8 @@ enum Command {
     Run(coordinator::run::RunArgs),
     /// Attach to a running swarm and show each agent's events, rate, last sample, liveness.
     Monitor(coordinator::monitor::MonitorArgs),
+    /// Write a scenario file for a large generated formation (e.g. 1000 agents).
+    Generate(coordinator::generate_cmd::GenerateArgs),
     /// Run one agent in this process (how `run` starts its agents).
     #[command(hide = true)]
     Agent(agent::AgentArgs),
@@ -56,6 +59,7 @@ fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Simulate(args) => coordinator::simulate::simulate_command(&args).map(|_| ()),
         Command::Design(args) => coordinator::design_cmd::design_command(&args),
+        Command::Generate(args) => coordinator::generate_cmd::generate_command(&args),
         Command::Run(args) => {
             let rt = tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(2)
