@@ -311,7 +311,10 @@ fn check_options(o: &GenerateOptions) -> Result<(), GenerateError> {
 }
 
 /// Positions and edges of the stacked rule, scaled by `extent` and rounded like the others.
-fn stacked(o: &GenerateOptions) -> Result<(DMatrix<f64>, Vec<(usize, usize)>), GenerateError> {
+/// Nominal positions (n×dim) and 0-based edges.
+type Formation = (DMatrix<f64>, Vec<(usize, usize)>);
+
+fn stacked(o: &GenerateOptions) -> Result<Formation, GenerateError> {
     let (positions, edges) = generic_formation(o.agents, o.dim, o.seed);
     let positions = positions.map(|x| (x * o.extent * 1e6).round() / 1e6 + 0.0);
     let ids: Vec<usize> = (0..o.leaders).collect();

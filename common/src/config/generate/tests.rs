@@ -30,12 +30,10 @@ fn check_file(g: &Generated, o: &GenerateOptions) {
     assert!(f.nominal.iter().all(|r| r.len() == d));
     let comps = o.plant.position_components(o.dim);
     for (i, r) in f.nominal.iter().enumerate() {
-        for c in 0..d {
-            if comps.contains(&c) {
-                let axis = comps.iter().position(|&x| x == c).unwrap();
-                assert_eq!(r[c], g.positions[(i, axis)], "exact round trip");
-            } else {
-                assert_eq!(r[c], 0.0, "velocity components are zero");
+        for (c, &x) in r.iter().enumerate() {
+            match comps.iter().position(|&p| p == c) {
+                Some(axis) => assert_eq!(x, g.positions[(i, axis)], "exact round trip"),
+                None => assert_eq!(x, 0.0, "velocity components are zero"),
             }
         }
     }

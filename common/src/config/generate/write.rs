@@ -113,7 +113,7 @@ pub(super) fn scenario_toml(
     let _ = writeln!(s, "leaders = [{}]", ids.join(", "));
     s.push_str("edges = [\n");
     for chunk in edges.chunks(EDGES_PER_LINE) {
-        s.push_str(" ");
+        s.push(' ');
         for &(i, j) in chunk {
             let _ = write!(s, " [{}, {}],", i + 1, j + 1);
         }
