@@ -247,6 +247,7 @@ impl Core {
             latency_p99_us: wire.latency_p99_us,
             cpu_s: usage.0,
             max_rss_kib: usage.1,
+            private_kib: private_kib(),
         }
     }
 }
@@ -263,6 +264,20 @@ fn own_usage() -> (f64, u64) {
         secs(ru.ru_utime) + secs(ru.ru_stime),
         u64::try_from(ru.ru_maxrss).unwrap_or(0),
     )
+}
+
+/// Private memory of this process now, KiB (Linux smaps_rollup), if readable.
+fn private_kib() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/smaps_rollup").ok()?;
+    let field = |name: &str| -> Option<u64> {
+        text.lines()
+            .find(|l| l.starts_with(name))?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()
+    };
+    Some(field("Private_Clean:")? + field("Private_Dirty:")?)
 }
 
 /// What the agent measured on the wire, for its final status.

@@ -87,8 +87,12 @@ pub struct AgentWire {
     pub dropped_samples: u64,
     /// CPU time of the agent process (user + system), s, from getrusage at its end.
     pub cpu_s: f64,
-    /// Peak resident memory of the agent process, KiB (ru_maxrss).
+    /// Peak resident memory of the agent process, KiB (ru_maxrss; includes the
+    /// executable's pages, shared by every agent).
     pub max_rss_kib: u64,
+    /// Memory private to the agent process at its end, KiB (Linux only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub private_kib: Option<u64>,
     /// Real-time mode: ticks that started later than one period after their due time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tick_overruns: Option<u64>,

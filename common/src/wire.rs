@@ -234,8 +234,12 @@ pub struct FinalStatus {
     pub latency_p99_us: Option<f64>,
     /// CPU time of the agent process (user + system), s, from getrusage at the end.
     pub cpu_s: f64,
-    /// Peak resident memory of the agent process, KiB (getrusage's ru_maxrss).
+    /// Peak resident memory of the agent process, KiB (getrusage's ru_maxrss; it
+    /// counts the executable's pages, which every agent shares).
     pub max_rss_kib: u64,
+    /// Memory private to the agent process at its end, KiB (Linux smaps_rollup:
+    /// Private_Clean + Private_Dirty), if readable.
+    pub private_kib: Option<u64>,
 }
 
 /// An agent's part of the scenario, the coordinator's reply to its query.

@@ -50,6 +50,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             dropped_samples: f.dropped_samples,
             cpu_s: f.cpu_s,
             max_rss_kib: f.max_rss_kib,
+            private_kib: f.private_kib,
             tick_overruns: f.tick_overruns,
             latency_p50_us: f.latency_p50_us,
             latency_p99_us: f.latency_p99_us,

@@ -80,9 +80,21 @@ fn summary(report: &Report, t: &Timings) -> String {
         .filter_map(|a| a.wire.as_ref().map(|w| w.events_counted))
         .sum();
     let control = report.control.as_ref().map_or(0, |c| c.sent + c.received);
+    let wires: Vec<_> = report
+        .agents
+        .iter()
+        .filter_map(|a| a.wire.as_ref())
+        .collect();
+    let cpu_ms = 1e3 * wires.iter().map(|w| w.cpu_s).sum::<f64>() / wires.len().max(1) as f64;
+    let mut private: Vec<u64> = wires.iter().filter_map(|w| w.private_kib).collect();
+    private.sort_unstable();
+    let private = private.get(private.len() / 2).map_or(String::new(), |p| {
+        format!(", {:.1} MB private memory (median)", *p as f64 / 1024.0)
+    });
     format!(
         "{} agent processes ready in {:.0} ms; {} instants in {:.3} s ({:.0} steps/s); \
-         {samples} samples and {control} control messages on the wire",
+         {samples} samples and {control} control messages on the wire; per agent \
+         {cpu_ms:.0} ms CPU (mean){private}",
         report.agents.len(),
         t.ready.as_secs_f64() * 1e3,
         report.steps,

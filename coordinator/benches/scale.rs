@@ -1,0 +1,348 @@
+//! `cargo bench -p coordinator --bench scale [-- N ...]`: the runtime at swarm sizes
+//! (default 100, 300 and 1000 agents), each figure beside a floor measured in the
+//! same run: N bare processes that only wake at the same period (clock_nanosleep to
+//! an absolute deadline, no work), started by this benchmark itself.
+//!
+//! Per size: `generate` (a planar Delaunay formation of double integrators, local
+//! stress), `design` time, spawn → ready, lockstep instants per second, and a
+//! real-time run (100 ticks/s up to 300 agents, 25 ticks/s above) with tick
+//! overruns, sample latency p50/p99, CPU per agent-tick against the sleepers' CPU per
+//! wake, and each agent's memory (peak RSS from getrusage, private and proportional
+//! memory sampled mid-run from /proc). Prints medians and ratios; asserts nothing,
+//! except that every event counted on the wire equals the agent's own count.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::report::Report;
+use serde_json::Value;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn coordinator() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_coordinator"));
+    c.current_dir(repo()).stdin(Stdio::null());
+    c
+}
+
+fn median(xs: &mut [f64]) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    xs.sort_by(f64::total_cmp);
+    let n = xs.len();
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
+}
+
+fn check(out: std::process::Output, what: &str) -> Result<(), String> {
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what}: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ))
+    }
+}
+
+fn json(path: &Path) -> Result<Value, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn report(path: &Path) -> Result<Report, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+// ---------------------------------------------------------------------------------
+// The floor: bare sleepers.
+
+/// This benchmark re-run as one sleeper: wake every `period_ns` for `ticks` ticks,
+/// then print the late ticks (more than one period late).
+fn sleeper(period_ns: u64, ticks: u64) {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: plain libc calls on a stack timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut t) };
+    let mut late = 0u64;
+    for _ in 0..ticks {
+        let ns = t.tv_nsec as u64 + period_ns;
+        t.tv_sec += (ns / 1_000_000_000) as libc::time_t;
+        t.tv_nsec = (ns % 1_000_000_000) as libc::c_long;
+        unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &t,
+                std::ptr::null_mut(),
+            )
+        };
+        let mut now = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) };
+        let behind =
+            (now.tv_sec - t.tv_sec) as i128 * 1_000_000_000 + (now.tv_nsec - t.tv_nsec) as i128;
+        if behind > period_ns as i128 {
+            late += 1;
+        }
+    }
+    println!("{late}");
+}
+
+/// CPU seconds (user + system) of the reaped children of this process so far.
+fn children_cpu() -> f64 {
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut ru) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(ru.ru_utime) + s(ru.ru_stime)
+}
+
+/// N sleepers at `period`, for `ticks` each: (CPU µs per wake, late-tick fraction).
+fn floor(n: usize, period: Duration, ticks: u64) -> Result<(f64, f64), String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let before = children_cpu();
+    let mut kids = Vec::with_capacity(n);
+    for _ in 0..n {
+        let child = Command::new(&exe)
+            .arg("--sleeper")
+            .arg(period.as_nanos().to_string())
+            .arg(ticks.to_string())
+            .stdout(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("starting a sleeper: {e}"))?;
+        kids.push(child);
+    }
+    let mut late = 0u64;
+    for k in kids {
+        let out = k.wait_with_output().map_err(|e| e.to_string())?;
+        late += String::from_utf8_lossy(&out.stdout)
+            .trim()
+            .parse::<u64>()
+            .unwrap_or(0);
+    }
+    let cpu = children_cpu() - before;
+    let wakes = (n as u64 * ticks) as f64;
+    Ok((cpu / wakes * 1e6, late as f64 / wakes))
+}
+
+// ---------------------------------------------------------------------------------
+// The swarm.
+
+/// Private and proportional memory (KiB) of a running process, from smaps_rollup.
+fn memory_kib(pid: u64) -> Option<(u64, u64)> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/smaps_rollup")).ok()?;
+    let field = |name: &str| -> u64 {
+        text.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0)
+    };
+    Some((
+        field("Private_Clean:") + field("Private_Dirty:"),
+        field("Pss:"),
+    ))
+}
+
+/// `coordinator run` on `config`; while it runs, samples the memory of up to 20
+/// agents once the run is under way. Returns the report, runtime.json and the
+/// medians (private, pss) in KiB.
+fn run_swarm(
+    config: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> Result<(Report, Value, (f64, f64)), String> {
+    let _ = std::fs::remove_dir_all(out);
+    let mut child = coordinator()
+        .arg("run")
+        .arg(config)
+        .args(["--scenario", "nominal", "--quiet", "--trace-every", "10"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("starting the coordinator: {e}"))?;
+    let mut private = Vec::new();
+    let mut pss = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(600);
+    while Instant::now() < deadline {
+        if child.try_wait().map_err(|e| e.to_string())?.is_some() {
+            break;
+        }
+        if private.is_empty() {
+            if let Ok(info) = json(&out.join("run.json")) {
+                if info["state"] == "running" {
+                    std::thread::sleep(Duration::from_millis(500));
+                    let pids = info["agent_pids"].as_array().cloned().unwrap_or_default();
+                    for pid in pids
+                        .iter()
+                        .filter_map(Value::as_u64)
+                        .step_by((pids.len() / 20).max(1))
+                    {
+                        if let Some((p, s)) = memory_kib(pid) {
+                            private.push(p as f64);
+                            pss.push(s as f64);
+                        }
+                    }
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let output = child.wait_with_output().map_err(|e| e.to_string())?;
+    check(output, &format!("coordinator run {}", config.display()))?;
+    let dir = out.join("nominal");
+    let r = report(&dir.join("report.json"))?;
+    for a in &r.agents {
+        let w = a.wire.as_ref().ok_or("no wire figures")?;
+        if w.events_counted != w.events_reported {
+            return Err(format!(
+                "agent {}: {} events counted on the wire, {} reported",
+                a.id, w.events_counted, w.events_reported
+            ));
+        }
+    }
+    Ok((
+        r,
+        json(&dir.join("runtime.json"))?,
+        (median(&mut private), median(&mut pss)),
+    ))
+}
+
+fn size(n: usize, tmp: &Path) -> Result<(), String> {
+    let config = tmp.join(format!("scale-{n}.toml"));
+    let t = Instant::now();
+    check(
+        coordinator()
+            .args([
+                "generate",
+                "--agents",
+                &n.to_string(),
+                "--seed",
+                "7",
+                "--duration",
+                "4",
+                "--force",
+                "-o",
+            ])
+            .arg(&config)
+            .output()
+            .map_err(|e| e.to_string())?,
+        "generate",
+    )?;
+    let generate_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    check(
+        coordinator()
+            .arg("design")
+            .arg(&config)
+            .stdout(Stdio::null())
+            .output()
+            .map_err(|e| e.to_string())?,
+        "design",
+    )?;
+    let design_s = t.elapsed().as_secs_f64();
+    println!("n = {n}: generate {generate_s:.2} s, design (validation + Riccati + local stress + checks) {design_s:.2} s");
+
+    // Lockstep.
+    let (r, rt, _) = run_swarm(&config, &tmp.join(format!("lock-{n}")), &[])?;
+    let ready_ms = rt["ready_ms"].as_f64().unwrap_or(f64::NAN);
+    let inst = r.steps as f64 / rt["run_s"].as_f64().unwrap_or(f64::NAN);
+    let cpu: f64 = r
+        .agents
+        .iter()
+        .filter_map(|a| a.wire.as_ref())
+        .map(|w| w.cpu_s)
+        .sum();
+    let (floor_us, _) = floor(
+        n,
+        Duration::from_nanos((1e9 / inst) as u64),
+        (inst * 2.0) as u64,
+    )?;
+    let per = cpu / (n * r.steps) as f64 * 1e6;
+    println!(
+        "  lockstep: spawn → ready {ready_ms:.0} ms; {inst:.1} instants/s; agent CPU {per:.1} µs per agent-instant \
+         (floor: {floor_us:.1} µs per wake of {n} sleepers at that rate, {:.1}×)",
+        per / floor_us
+    );
+
+    // Real time.
+    let speedup = if n <= 300 { 1.0 } else { 0.25 };
+    let period = Duration::from_secs_f64(0.01 / speedup);
+    let (r, rt, (private, pss)) = run_swarm(
+        &config,
+        &tmp.join(format!("rt-{n}")),
+        &["--mode", "realtime", "--speedup", &speedup.to_string()],
+    )?;
+    let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
+    let ticks = (n * r.steps) as f64;
+    let overruns: u64 = wires.iter().filter_map(|w| w.tick_overruns).sum();
+    let cpu: f64 = wires.iter().map(|w| w.cpu_s).sum();
+    let mut p50: Vec<f64> = wires.iter().filter_map(|w| w.latency_p50_us).collect();
+    let mut p99: Vec<f64> = wires.iter().filter_map(|w| w.latency_p99_us).collect();
+    let max99 = p99.iter().copied().fold(0.0, f64::max);
+    let mut rss: Vec<f64> = wires.iter().map(|w| w.max_rss_kib as f64).collect();
+    let (floor_us, floor_late) = floor(n, period, r.steps as u64)?;
+    let per = cpu / ticks * 1e6;
+    println!(
+        "  real time, {:.0} ticks/s: overruns {:.2} % (sleepers late {:.2} %); sample latency at the agents \
+         p50 {:.0} µs, p99 {:.0} µs (medians over agents; worst agent p99 {max99:.0} µs); coordinator p50 {:.0} µs, p99 {:.0} µs",
+        1.0 / period.as_secs_f64(),
+        100.0 * overruns as f64 / ticks,
+        100.0 * floor_late,
+        median(&mut p50),
+        median(&mut p99),
+        rt["coordinator_latency_p50_us"].as_f64().unwrap_or(f64::NAN),
+        rt["coordinator_latency_p99_us"].as_f64().unwrap_or(f64::NAN),
+    );
+    println!(
+        "  agent CPU {per:.1} µs per tick (floor {floor_us:.1} µs per sleeper wake, {:.1}×, start-up included); \
+         memory per agent: peak RSS {:.1} MB (binary pages shared by all), private {:.1} MB, PSS {:.1} MB",
+        per / floor_us,
+        median(&mut rss) / 1024.0,
+        private / 1024.0,
+        pss / 1024.0
+    );
+    Ok(())
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("--sleeper") {
+        let period: u64 = args
+            .get(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(10_000_000);
+        let ticks: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100);
+        sleeper(period, ticks);
+        return;
+    }
+    let sizes: Vec<usize> = args.iter().skip(1).filter_map(|s| s.parse().ok()).collect();
+    let sizes = if sizes.is_empty() {
+        vec![100, 300, 1000]
+    } else {
+        sizes
+    };
+    let tmp = std::env::temp_dir().join(format!("affine-scale-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&tmp);
+    for n in sizes {
+        if let Err(e) = size(n, &tmp) {
+            eprintln!("n = {n}: {e}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+}

@@ -1,0 +1,135 @@
+//! A swarm of 200 agent processes on loopback (issue 7), at a size CI can afford: a
+//! formation written by `coordinator generate` (planar Delaunay graph, double
+//! integrators, local stress), then
+//!
+//! - lockstep: every agent ready, every event counted on the wire equal to the
+//!   agent's own count, and the run equal to `simulate` to the bit (events and final
+//!   states), agents never having read the scenario file;
+//! - real time: it runs to the end with exact counts, and every agent reports its own
+//!   CPU time and peak memory.
+//!
+//! The 1,000-agent figures come from `cargo bench -p coordinator --bench scale`,
+//! not from timed tests.
+
+mod runtime_support;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use common::report::Report;
+use runtime_support::*;
+
+const N: usize = 200;
+
+fn generate(dir: &Path) -> PathBuf {
+    let path = dir.join("swarm-200.toml");
+    let out = std::process::Command::new(bin())
+        .args(["generate", "--agents", &N.to_string(), "--seed", "3"])
+        .args(["--duration", "1.5", "--force", "-o"])
+        .arg(&path)
+        .output()
+        .expect("running coordinator generate");
+    assert!(
+        out.status.success(),
+        "generate failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    path
+}
+
+fn assert_counts_exact(r: &Report) {
+    assert_eq!(r.agents.len(), N);
+    for a in &r.agents {
+        let w = a.wire.as_ref().expect("wire figures");
+        assert_eq!(
+            w.events_counted, w.events_reported,
+            "agent {}: events on the wire vs reported",
+            a.id
+        );
+        assert!(w.cpu_s > 0.0, "agent {} reports no CPU time", a.id);
+        assert!(w.max_rss_kib > 0, "agent {} reports no memory", a.id);
+    }
+    let total: u64 = r.agents.iter().map(|a| a.events).sum();
+    assert!(total > 0, "nobody triggered");
+}
+
+#[test]
+fn two_hundred_agents_in_lockstep_equal_simulate() {
+    let _guard = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let config = generate(tmp.path());
+    let sim = tmp.path().join("sim");
+    simulate(&config, "nominal", &sim);
+    let run = tmp.path().join("run");
+    run_ok(
+        &[
+            "run",
+            config.to_str().unwrap(),
+            "--scenario",
+            "nominal",
+            "--quiet",
+        ],
+        &run,
+        Duration::from_secs(240),
+    );
+    let a = report(&sim, "nominal");
+    let b = report(&run, "nominal");
+    assert_counts_exact(&b);
+    assert_eq!(a.steps, b.steps);
+    for (x, y) in a.agents.iter().zip(&b.agents) {
+        assert_eq!(x.events, y.events, "agent {} event count", x.id);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(&x.final_state),
+            bits(&y.final_state),
+            "agent {} final state",
+            x.id
+        );
+    }
+    let runtime: serde_json::Value =
+        serde_json::from_str(&read(&run.join("nominal").join("runtime.json"))).unwrap();
+    assert!(runtime["ready_ms"].as_f64().unwrap() > 0.0);
+    // Traces of 200 agents are merged into one trace.csv.
+    assert!(run.join("nominal").join("trace.csv").exists());
+}
+
+#[test]
+fn two_hundred_agents_in_real_time() {
+    let _guard = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let config = generate(tmp.path());
+    let run = tmp.path().join("run");
+    run_ok(
+        &[
+            "run",
+            config.to_str().unwrap(),
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "0.5",
+            "--trace-every",
+            "5",
+            "--quiet",
+        ],
+        &run,
+        Duration::from_secs(240),
+    );
+    let r = report(&run, "nominal");
+    assert_eq!(r.mode, "realtime");
+    assert_counts_exact(&r);
+    for a in &r.agents {
+        let w = a.wire.as_ref().unwrap();
+        assert!(w.tick_overruns.is_some(), "agent {}", a.id);
+    }
+    // --trace-every 5: rows at k = 0, 5, 10, … and the final state.
+    let trace = read(&run.join("nominal").join("trace").join("agent-7.csv"));
+    let ks: Vec<u64> = trace
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next()?.parse().ok())
+        .collect();
+    assert_eq!(&ks[..3], &[0, 5, 10], "{trace}");
+    assert_eq!(*ks.last().unwrap(), r.steps as u64);
+}
