@@ -1,11 +1,11 @@
 //! Generated scenario files for swarms larger than the paper's, for benchmarks and
 //! scale tests: generic nominal positions in the plane, a graph that admits a valid
 //! stress, the first three agents as leaders, and the stress written out explicitly
-//! so that no agent process has to solve the design problem again.
+//! (as `stress_weights`, one per edge) so that no agent process has to solve the design problem again.
 
 use std::fmt::Write;
 
-use crate::design::stress::{design_stress, generic_formation, StressError};
+use crate::design::stress::{design_stress_with, generic_formation, StressError, StressMethod};
 
 fn row(xs: impl IntoIterator<Item = f64>) -> String {
     let parts: Vec<String> = xs.into_iter().map(|x| format!("{x:?}")).collect();
@@ -18,7 +18,7 @@ pub fn generic_swarm_toml(n: usize, seed: u64) -> Result<String, StressError> {
     let dp = 2;
     let (positions, edges) = generic_formation(n, dp, seed);
     let leaders: Vec<usize> = (0..=dp).collect();
-    let stress = design_stress(&positions, &edges, &leaders)?;
+    let stress = design_stress_with(StressMethod::Auto, &positions, &edges, &leaders)?;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -42,11 +42,11 @@ pub fn generic_swarm_toml(n: usize, seed: u64) -> Result<String, StressError> {
         .map(|(i, j)| format!("[{}, {}]", i + 1, j + 1))
         .collect();
     let _ = writeln!(s, "edges = [{}]", e.join(", "));
-    s.push_str("stress = [\n");
-    for i in 0..n {
-        let _ = writeln!(s, "  {},", row(stress.omega.row(i).iter().copied()));
-    }
-    s.push_str("]\n\n");
+    let _ = writeln!(
+        s,
+        "stress_weights = {}\n",
+        row(stress.weights.iter().copied())
+    );
     s.push_str(
         "[trigger]\nleader = { mu = 1.0, varpi = 1.0 }\nfollower = { mu = 1.0, varpi = 1.0 }\n\n",
     );

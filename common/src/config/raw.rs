@@ -60,6 +60,12 @@ pub struct RawFormation {
     pub edges: Vec<Vec<i64>>,
     /// Optional explicit stress matrix Ω (n×n); computed when absent.
     pub stress: Option<RawMatrix>,
+    /// Optional explicit stress as edge weights w_ij = −Ω_ij, one per entry of `edges`
+    /// (same order); an alternative to `stress` for large swarms.
+    pub stress_weights: Option<Vec<f64>>,
+    /// How to design the stress when neither `stress` nor `stress_weights` is given:
+    /// "sdp", "local" or "auto" (default; SDP up to 60 agents, local above).
+    pub stress_method: Option<String>,
     /// 0-based state components that carry positions (default: those not identically
     /// zero in `nominal`).
     pub position_components: Option<Vec<i64>>,

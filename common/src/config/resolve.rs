@@ -9,8 +9,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::raw::{RawConfig, RawMatrix, RawTriggerParams};
 use super::{
-    AdaptiveInit, ConfigError, InitialState, Maneuver, Neighbour, Role, Scenario, Scheme, Swarm,
-    System, TriggerParams,
+    AdaptiveInit, ConfigError, InitialState, Maneuver, Role, Scenario, Scheme, Swarm, System,
+    TriggerParams,
 };
 use crate::design::{self, stress, Compensation};
 
@@ -49,16 +49,8 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
 
     stress::check_leaders_span(&positions, &leaders)
         .map_err(|e| ConfigError::invalid("formation.leaders", e.to_string()))?;
-    let stress = match &raw.formation.stress {
-        Some(rows) => {
-            let omega = matrix("formation.stress", rows, Some(n), Some(n))?;
-            stress::check_stress(&omega, &positions, &edges, &leaders)
-                .map_err(|e| stress_error("formation.stress", e))?
-        }
-        None => stress::design_stress(&positions, &edges, &leaders)
-            .map_err(|e| stress_error("formation.edges", e))?,
-    };
-    let neighbours = neighbours_of(&stress.omega, &edges, &roles);
+    let stress = super::stress::resolve_stress(&raw.formation, &positions, &edges, &leaders)?;
+    let neighbours = super::stress::neighbours_of(&stress, &edges, &roles);
 
     // --- trigger, adaptive, simulation -----------------------------------------
     let trigger_leader = trigger_params("trigger.leader", &raw.trigger.leader)?;
@@ -168,7 +160,7 @@ fn resolve_system(raw: &RawConfig) -> Result<System> {
 }
 
 /// A TOML list of rows as a matrix, with optional required row/column counts.
-fn matrix(
+pub(super) fn matrix(
     field: &str,
     rows: &RawMatrix,
     nrows: Option<usize>,
@@ -363,36 +355,6 @@ fn resolve_position_components(raw: &RawConfig, nominal: &DMatrix<f64>) -> Resul
         ));
     }
     Ok(comps)
-}
-
-/// Neighbour lists in ascending index with wᵢⱼ = −Ωᵢⱼ (the paper's Section II-A).
-fn neighbours_of(
-    omega: &DMatrix<f64>,
-    edges: &[(usize, usize)],
-    roles: &[Role],
-) -> Vec<Vec<Neighbour>> {
-    let n = roles.len();
-    let mut lists: Vec<Vec<Neighbour>> = vec![Vec::new(); n];
-    for &(i, j) in edges {
-        lists[i].push(Neighbour {
-            index: j,
-            weight: -omega[(i, j)],
-            role: roles[j],
-        });
-        lists[j].push(Neighbour {
-            index: i,
-            weight: -omega[(j, i)],
-            role: roles[i],
-        });
-    }
-    for list in &mut lists {
-        list.sort_by_key(|nb| nb.index);
-    }
-    lists
-}
-
-fn stress_error(field: &str, e: stress::StressError) -> ConfigError {
-    ConfigError::invalid(field, e.to_string())
 }
 
 fn trigger_params(field: &str, raw: &RawTriggerParams) -> Result<TriggerParams> {

@@ -24,176 +24,26 @@
 //! agents from 1. Cost: n = 100, d = 2 or 3, |E| ≈ 300–400 takes about 0.1–0.2 s in
 //! release mode and 10–20 s unoptimized (the `hundred_agents` test prints the time).
 
+mod design;
+mod error;
+mod generic;
+mod local;
 mod sdp;
+mod sparse;
 
 use std::collections::BTreeMap;
-use std::fmt;
 
 use nalgebra::DMatrix;
+
+pub use design::{StressDesign, StressMethod, DENSE_MAX_AGENTS, SDP_MAX_AGENTS, SPECTRUM_FEW};
+pub use error::{EdgeFault, LeaderFault, StressError};
+pub use generic::generic_formation;
+pub use local::design_stress_local;
 
 /// Relative threshold on singular values of the equilibrium matrix for the stress null space.
 const NULL_SPACE_TOL: f64 = 1e-10;
 /// Relative tolerance of the rank, PSD, symmetry, off-edge and equilibrium checks.
 const CHECK_TOL: f64 = 1e-9;
-
-/// What is wrong with one entry of `edges`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EdgeFault {
-    /// Both ends are the same agent.
-    SelfLoop,
-    /// An end is not a row of `positions` (there are `n` agents).
-    OutOfRange { n: usize },
-    /// The same undirected pair already appears at `edges[first]`.
-    Duplicate { first: usize },
-}
-
-impl fmt::Display for EdgeFault {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            EdgeFault::SelfLoop => write!(f, "self-loop"),
-            EdgeFault::OutOfRange { n } => {
-                write!(f, "agent index out of range (there are {n} agents, 0..{n})")
-            }
-            EdgeFault::Duplicate { first } => write!(f, "duplicate of edges[{first}]"),
-        }
-    }
-}
-
-/// What is wrong with one entry of `leaders`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LeaderFault {
-    /// Not a row of `positions` (there are `n` agents).
-    OutOfRange { n: usize },
-    /// The same agent already appears at `leaders[first]`.
-    Duplicate { first: usize },
-}
-
-impl fmt::Display for LeaderFault {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LeaderFault::OutOfRange { n } => {
-                write!(f, "agent index out of range (there are {n} agents, 0..{n})")
-            }
-            LeaderFault::Duplicate { first } => write!(f, "duplicate of leaders[{first}]"),
-        }
-    }
-}
-
-/// Why a stress matrix could not be designed, or why a given one fails a condition.
-///
-/// All indices (`index`, `i`, `j`, `row`, agents inside `edge`, ...) are 0-based positions in
-/// the data passed in: rows of `positions`/`omega`, entries of `edges`/`leaders`. A caller
-/// showing them to a person adds 1 (the paper numbers agents from 1), e.g. `BadEdge { index: 3,
-/// .. }` is `formation.edges[3]` in 0-based code. `d` is `positions.ncols()`.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum StressError {
-    /// Matrix dimensions do not fit together (or are empty).
-    #[error("shape mismatch: {reason}")]
-    ShapeMismatch { reason: String },
-    /// An entry of `what` is NaN or infinite.
-    #[error("{what}[{row}][{col}] (0-based) is not finite")]
-    NonFinite {
-        what: &'static str,
-        row: usize,
-        col: usize,
-    },
-    /// `edges[index]` is a self-loop, out of range, or a duplicate.
-    #[error("edges[{index}] = ({}, {}) (0-based agents) is invalid: {reason}", .edge.0, .edge.1)]
-    BadEdge {
-        index: usize,
-        edge: (usize, usize),
-        reason: EdgeFault,
-    },
-    /// `leaders[index]` is out of range or a duplicate.
-    #[error("leaders[{index}] = {agent} (0-based agent) is invalid: {reason}")]
-    BadLeader {
-        index: usize,
-        agent: usize,
-        reason: LeaderFault,
-    },
-    /// Assumption 1 needs at least d + 1 leaders.
-    #[error("Assumption 1 needs at least dp+1 = {needed} leaders, found {leaders}")]
-    TooFewLeaders { leaders: usize, needed: usize },
-    /// Assumption 1: rank [P_l 1] < d + 1.
-    #[error(
-        "Assumption 1 fails: the leaders' nominal positions do not affinely span R^{} \
-         (rank of [P_l 1] is {rank}, needs {needed})",
-        .needed.saturating_sub(1)
-    )]
-    LeadersNotSpanning { rank: usize, needed: usize },
-    /// rank [P 1] < d + 1: the nominal configuration lies in a lower-dimensional affine subspace.
-    #[error(
-        "the nominal configuration does not affinely span R^{} (rank of [P 1] is {rank}, \
-         needs {needed})",
-        .needed.saturating_sub(1)
-    )]
-    ConfigurationNotSpanning { rank: usize, needed: usize },
-    /// The equilibrium matrix has full column rank.
-    #[error("this graph admits no nonzero equilibrium stress for the nominal configuration")]
-    NoStress,
-    /// Assumption 2 cannot be met: the best unit-norm stress has λ_min ≤ ~0 on range([P 1])^⊥.
-    #[error(
-        "Assumption 2 fails: this graph admits no positive semidefinite stress of rank \
-         n−d−1 = {expected_rank} (best smallest nontrivial eigenvalue found: {best_lambda:.3e})"
-    )]
-    NoPsdStress {
-        best_lambda: f64,
-        expected_rank: usize,
-    },
-    /// λ_min(Ω_ff) is not positive (relative to ‖Ω‖).
-    #[error(
-        "Ω_ff (the follower block) is singular (smallest eigenvalue {min_eig:.3e}, λ_max(Ω) = \
-         {max_eig:.3e}): the followers cannot be localized from the leaders; a follower whose \
-         edges carry no stress, or leaders that do not affinely span R^d, cause this"
-    )]
-    SingularOmegaFf { min_eig: f64, max_eig: f64 },
-    /// Ω ≠ Ωᵀ beyond the tolerance.
-    #[error("Ω is not symmetric: Ω[{i}][{j}] = {a_ij} but Ω[{j}][{i}] = {a_ji} (0-based)")]
-    NotSymmetric {
-        i: usize,
-        j: usize,
-        a_ij: f64,
-        a_ji: f64,
-    },
-    /// Ω has a nonzero entry on a pair that is not an edge.
-    #[error(
-        "Ω[{i}][{j}] = {value} (0-based) but ({i}, {j}) is not an edge; a stress matrix is \
-         zero off the edges"
-    )]
-    NonzeroOffEdge { i: usize, j: usize, value: f64 },
-    /// Ω·[P 1] ≠ 0: `residual` = max(‖Ω P_c‖/(‖Ω‖‖P_c‖), ‖Ω 1‖/(‖Ω‖√n)), P_c = centered P.
-    #[error(
-        "Ω is not an equilibrium stress: Ω·[P 1] ≠ 0 (relative residual {residual:.3e} > \
-         {tolerance:.1e})"
-    )]
-    NotEquilibrium { residual: f64, tolerance: f64 },
-    /// Assumption 2: rank(Ω) ≠ n − d − 1.
-    #[error("Assumption 2 fails: rank(Ω) = {rank}, expected n−d−1 = {expected}")]
-    WrongRank { rank: usize, expected: usize },
-    /// Assumption 2: Ω has a negative eigenvalue.
-    #[error(
-        "Assumption 2 fails: Ω is not positive semidefinite (smallest eigenvalue {min_eig:.3e})"
-    )]
-    NotPsd { min_eig: f64 },
-    /// A decomposition did not converge (not expected for finite input).
-    #[error("numerical failure in the stress design: {reason}")]
-    NumericalFailure { reason: String },
-}
-
-/// Result of designing or checking a stress.
-#[derive(Debug, Clone)]
-pub struct StressDesign {
-    /// n×n stress matrix: Ω_ij = −w_ij on edges, 0 off edges, Ω_ii = Σ_j w_ij (symmetric).
-    pub omega: DMatrix<f64>,
-    /// w per edge, in the order of the `edges` argument (designed: ‖w‖₂ = 1).
-    pub weights: Vec<f64>,
-    /// All n eigenvalues of Ω, ascending (the first d + 1 are ≈ 0).
-    pub eigenvalues: Vec<f64>,
-    /// Eigenvalues of Ω_ff (rows/columns of the non-leaders, ascending agent order), ascending.
-    pub omega_ff_eigenvalues: Vec<f64>,
-    /// Numerical rank of Ω (eigenvalues above 1e-9·λ_max).
-    pub rank: usize,
-}
 
 /// Validated inputs.
 struct Problem {
@@ -393,15 +243,74 @@ fn equilibrium_matrix(positions: &DMatrix<f64>, edges: &[(usize, usize)]) -> DMa
     eq
 }
 
-/// Eigen-structure checks shared by the design and the check: Ω ⪰ 0, rank n − d − 1 and
-/// Ω_ff nonsingular. `omega` must be symmetric.
-fn evaluate(
-    omega: DMatrix<f64>,
+/// Ω_ii = Σ_j w_ij, accumulated in edge order (bit-identical to [`omega_from_weights`]).
+fn diagonal_of(n: usize, edges: &[(usize, usize)], w: &[f64]) -> Vec<f64> {
+    let mut diag = vec![0.0; n];
+    for (&(i, j), &wij) in edges.iter().zip(w) {
+        diag[i] += wij;
+        diag[j] += wij;
+    }
+    diag
+}
+
+/// Orthonormal basis of range([P 1]) for the centered, normalized copy of `positions`.
+fn range_of(positions: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, dp) = positions.shape();
+    let (pc, _) = centered(&normalized(positions));
+    let mut pbar = DMatrix::from_element(n, dp + 1, 1.0 / (n as f64).sqrt());
+    pbar.view_mut((0, 0), (n, dp)).copy_from(&pc);
+    sdp::range_basis(&pbar)
+}
+
+/// The eigen-structure checks shared by the design and the check: Ω ⪰ 0, rank n − d − 1 and
+/// Ω_ff nonsingular, for Ω given by the weights on `prob.edges` and `diagonal`. Dense (all
+/// eigenvalues) when `dense` or n ≤ [`DENSE_MAX_AGENTS`], sparse otherwise. The dense check
+/// uses `explicit` (a given symmetric Ω) when there is one, else builds Ω from the weights.
+fn evaluate_weights(
     weights: Vec<f64>,
+    diagonal: Vec<f64>,
     prob: &Problem,
+    positions: &DMatrix<f64>,
+    dense: bool,
+    explicit: Option<&DMatrix<f64>>,
 ) -> Result<StressDesign, StressError> {
     let expected = prob.n - prob.dp - 1;
-    let eigenvalues = sdp::sym_eigenvalues(&omega).map_err(numerical)?;
+    let (eigenvalues, omega_ff_eigenvalues, rank) = if dense || prob.n <= DENSE_MAX_AGENTS {
+        match explicit {
+            Some(omega) => evaluate_dense(omega, prob, expected)?,
+            None => {
+                let mut omega = omega_from_weights(prob.n, &prob.edges, &weights);
+                for (i, &v) in diagonal.iter().enumerate() {
+                    omega[(i, i)] = v;
+                }
+                evaluate_dense(&omega, prob, expected)?
+            }
+        }
+    } else {
+        let sym = sparse::SymSparse::stress(&prob.edges, &weights, &diagonal);
+        let check = sparse::evaluate(&sym, &prob.followers, &range_of(positions), expected)?;
+        (check.eigenvalues, check.omega_ff_eigenvalues, check.rank)
+    };
+    Ok(StressDesign {
+        weights,
+        eigenvalues,
+        omega_ff_eigenvalues,
+        spectrum_complete: dense || prob.n <= DENSE_MAX_AGENTS,
+        rank,
+        n: prob.n,
+        edges: prob.edges.clone(),
+        diagonal,
+    })
+}
+
+/// Dense eigen-structure checks of the symmetric `omega`: all eigenvalues of Ω and Ω_ff
+/// and the rank.
+fn evaluate_dense(
+    omega: &DMatrix<f64>,
+    prob: &Problem,
+    expected: usize,
+) -> Result<(Vec<f64>, Vec<f64>, usize), StressError> {
+    let eigenvalues = sdp::sym_eigenvalues(omega).map_err(numerical)?;
     let max_abs = eigenvalues.iter().fold(0.0_f64, |a, &v| a.max(v.abs()));
     let tol = CHECK_TOL * max_abs;
     let min_eig = eigenvalues.first().copied().unwrap_or(0.0);
@@ -425,13 +334,7 @@ fn evaluate(
     if rank != expected {
         return Err(StressError::WrongRank { rank, expected });
     }
-    Ok(StressDesign {
-        omega,
-        weights,
-        eigenvalues,
-        omega_ff_eigenvalues,
-        rank,
-    })
+    Ok((eigenvalues, omega_ff_eigenvalues, rank))
 }
 
 /// Design a stress matrix for the nominal configuration (Zhao 2018).
@@ -453,8 +356,9 @@ pub fn design_stress(
     let (n, dp, m) = (prob.n, prob.dp, prob.edges.len());
     let r = n - dp - 1; // n ≥ #leaders ≥ dp + 1
     if r == 0 {
-        let omega = DMatrix::zeros(n, n);
-        return evaluate(omega, vec![0.0; m], &prob);
+        let w = vec![0.0; m];
+        let diag = vec![0.0; n];
+        return evaluate_weights(w, diag, &prob, positions, true, None);
     }
 
     // Work in a centered, unit-RMS copy of P: stresses and range([P 1]) are unchanged.
@@ -487,8 +391,8 @@ pub fn design_stress(
         return Err(no_psd(&solution.c));
     }
     let weights: Vec<f64> = w_raw.iter().map(|&v| v / norm).collect();
-    let omega = omega_from_weights(n, &prob.edges, &weights);
-    match evaluate(omega, weights, &prob) {
+    let diag = diagonal_of(n, &prob.edges, &weights);
+    match evaluate_weights(weights, diag, &prob, positions, true, None) {
         Err(StressError::NotPsd { .. } | StressError::WrongRank { .. }) => Err(no_psd(&solution.c)),
         other => other,
     }
@@ -566,106 +470,61 @@ pub fn check_stress(
         }
     }
     let weights = prob.edges.iter().map(|&(i, j)| -sym[(i, j)]).collect();
-    evaluate(sym, weights, &prob)
+    let diag = sym.diagonal().iter().copied().collect();
+    evaluate_weights(weights, diag, &prob, positions, false, Some(&sym))
 }
 
-/// Tiny deterministic 64-bit LCG (Knuth's MMIX constants) for [`generic_formation`].
-struct Lcg(u64);
-
-impl Lcg {
-    fn new(seed: u64) -> Self {
-        let mut lcg = Lcg(seed ^ 0x9E37_79B9_7F4A_7C15);
-        lcg.next_f64();
-        lcg
+/// Check a stress given as edge weights (w_ij = −Ω_ij, one per entry of `edges`, in that
+/// order; Ω_ii = Σ_j w_ij) against the same conditions as [`check_stress`]: finite,
+/// Ω·[P 1] = 0 (relative tolerance 1e-9), Ω ⪰ 0 with rank n − dp − 1, Ω_ff nonsingular.
+/// O(|E|) memory; for n > [`DENSE_MAX_AGENTS`] the sparse checks run (no n×n matrix).
+pub fn check_stress_weights(
+    weights: &[f64],
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    leaders: &[usize],
+) -> Result<StressDesign, StressError> {
+    let prob = validate(positions, edges, leaders)?;
+    if weights.len() != prob.edges.len() {
+        return Err(StressError::WeightCount {
+            weights: weights.len(),
+            edges: prob.edges.len(),
+        });
     }
-
-    /// Uniform in [0, 1).
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    if let Some(row) = weights.iter().position(|w| !w.is_finite()) {
+        return Err(StressError::NonFinite {
+            what: "weights",
+            row,
+            col: 0,
+        });
     }
+    configuration_spans(positions)?;
+    let diag = diagonal_of(prob.n, &prob.edges, weights);
+    let sym = sparse::SymSparse::stress(&prob.edges, weights, &diag);
+    let (pc, _) = centered(&normalized(positions));
+    let residual = sparse::equilibrium_residual(&sym, &pc);
+    if residual.is_nan() || residual > CHECK_TOL {
+        return Err(StressError::NotEquilibrium {
+            residual,
+            tolerance: CHECK_TOL,
+        });
+    }
+    evaluate_weights(weights.to_vec(), diag, &prob, positions, false, None)
 }
 
-/// Barycentric coordinates of `p` in the simplex with vertex rows `simplex` of `positions`.
-fn barycentric(positions: &DMatrix<f64>, simplex: &[usize], p: &[f64]) -> Option<Vec<f64>> {
-    let dp = p.len();
-    let a0 = simplex[0];
-    let t = DMatrix::from_fn(dp, dp, |row, col| {
-        positions[(simplex[col + 1], row)] - positions[(a0, row)]
-    });
-    let rhs = nalgebra::DVector::from_fn(dp, |row, _| p[row] - positions[(a0, row)]);
-    let beta = t.lu().solve(&rhs)?;
-    let mut coords = vec![1.0 - beta.sum()];
-    coords.extend(beta.iter().copied());
-    coords.iter().all(|v| v.is_finite()).then_some(coords)
-}
-
-/// A generic n-agent nominal formation in R^dp and a sparse graph on it, for tests and
-/// benchmarks (e.g. the 100-agent benchmark). Deterministic in `seed` (inline LCG).
-///
-/// Agents 0..=dp are the vertices of the corner simplex {x ≥ −2, Σ(x_a + 2) ≤ 3dp + 1} and
-/// form a clique; every later agent v gets a pseudo-random position in [−1, 1]^dp, lies in
-/// one simplex of the current stacked triangulation, is joined to its dp + 1 vertices, and
-/// splits it into dp + 1 simplices. So |E| = dp(dp+1)/2 + (n − dp − 1)(dp + 1) (294 edges
-/// for n = 100, dp = 2; 390 for dp = 3), every agent has ≈ 2(dp + 1) neighbours, and with
-/// the first dp + 1 agents as leaders the graph admits a PSD stress of rank n − dp − 1 with
-/// Ω_ff ≻ 0: writing p_v = Σ α_va p_a over its simplex, b_v = e_v − Σ α_va e_a satisfies
-/// b_vᵀ[P 1] = 0 and b_v b_vᵀ is supported on v's clique, so Ω = Σ_v b_v b_vᵀ is such a
-/// stress (Ω_ff = B_fᵀ B_f with B_f unit triangular). Edges are returned as (i, j), i < j.
-/// For n ≤ dp + 1 only (part of) the simplex clique is returned; for dp = 0 nothing.
-pub fn generic_formation(n: usize, dp: usize, seed: u64) -> (DMatrix<f64>, Vec<(usize, usize)>) {
-    let mut positions = DMatrix::zeros(n, dp);
-    let mut edges = Vec::new();
-    if dp == 0 {
-        return (positions, edges);
+/// Design a stress with the given method ([`StressMethod::Auto`]: the SDP of
+/// [`design_stress`] for n ≤ [`SDP_MAX_AGENTS`], the local method of
+/// [`design_stress_local`] above).
+pub fn design_stress_with(
+    method: StressMethod,
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+    leaders: &[usize],
+) -> Result<StressDesign, StressError> {
+    match method.for_agents(positions.nrows()) {
+        StressMethod::Local => design_stress_local(positions, edges, leaders),
+        _ => design_stress(positions, edges, leaders),
     }
-    let corners = n.min(dp + 1);
-    let side = 3.0 * dp as f64 + 1.0;
-    for i in 0..corners {
-        for a in 0..dp {
-            positions[(i, a)] = if i == a + 1 { side - 2.0 } else { -2.0 };
-        }
-    }
-    for i in 0..corners {
-        for j in (i + 1)..corners {
-            edges.push((i, j));
-        }
-    }
-    let mut simplices: Vec<Vec<usize>> = vec![(0..=dp).collect()];
-    let mut rng = Lcg::new(seed);
-    for v in (dp + 1)..n {
-        let p: Vec<f64> = (0..dp).map(|_| 2.0 * rng.next_f64() - 1.0).collect();
-        for (a, &x) in p.iter().enumerate() {
-            positions[(v, a)] = x;
-        }
-        // The simplex containing p: the one with the largest smallest barycentric coordinate.
-        let mut best = (0, f64::NEG_INFINITY);
-        for (s, simplex) in simplices.iter().enumerate() {
-            if let Some(coords) = barycentric(&positions, simplex, &p) {
-                let worst = coords.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-                if worst > best.1 {
-                    best = (s, worst);
-                }
-            }
-        }
-        let chosen = simplices[best.0].clone();
-        for &a in &chosen {
-            edges.push((a, v));
-        }
-        for slot in 0..chosen.len() {
-            let mut split = chosen.clone();
-            split[slot] = v;
-            if slot == 0 {
-                simplices[best.0] = split;
-            } else {
-                simplices.push(split);
-            }
-        }
-    }
-    (positions, edges)
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ fn assert_valid(
     leaders: &[usize],
 ) {
     let (n, dp) = positions.shape();
-    let omega = &d.omega;
+    let omega = &d.omega();
     assert!((omega - omega.transpose()).amax() == 0.0, "Ω not symmetric");
     let residual = (omega * pbar(positions)).amax();
     assert!(residual < 1e-9, "‖Ω·P̄‖ = {residual:e}");
@@ -110,7 +110,7 @@ fn case1_reproduces_eq70() {
     eprintln!("Case 1 Ω (3 decimals):");
     for i in 0..10 {
         let row: Vec<String> = (0..10)
-            .map(|j| format!("{:6.3}", d.omega[(i, j)]))
+            .map(|j| format!("{:6.3}", d.omega()[(i, j)]))
             .collect();
         eprintln!("  [{}]", row.join(","));
     }
@@ -121,7 +121,7 @@ fn case1_reproduces_eq70() {
 
     // The printed (1,7) = −0.10 is a typo: with it row 1 of (70) sums to 0.10, with the
     // (7,1) value −0.20 it sums to 0. Compare with both, assert against (7,1).
-    let w17 = d.omega[(0, 6)];
+    let w17 = d.omega()[(0, 6)];
     eprintln!(
         "Ω[1][7] = Ω[7][1] = {w17:.4}: |Δ| to printed (1,7) = −0.10 is {:.4}, to (7,1) = −0.20 is {:.4}",
         (w17 + 0.10).abs(),
@@ -138,14 +138,14 @@ fn case1_reproduces_eq70() {
             if (i, j) == (0, 6) || (i, j) == (6, 0) || (i, j) == (3, 3) {
                 continue;
             }
-            let dev = (d.omega[(i, j)] - printed[(i, j)]).abs();
+            let dev = (d.omega()[(i, j)] - printed[(i, j)]).abs();
             if dev > max_dev {
                 max_dev = dev;
                 worst = (i, j);
             }
         }
     }
-    let w44 = d.omega[(3, 3)];
+    let w44 = d.omega()[(3, 3)];
     let implied44 = -(printed.row(3).sum() - printed[(3, 3)]);
     eprintln!(
         "max |Ω − (70)| over the other 97 entries = {max_dev:.4} at 1-based ({}, {}); Ω_44 = {w44:.4} vs printed 0.36 (|Δ| {:.4}) and row-implied {implied44:.2} (|Δ| {:.4})",
@@ -246,12 +246,12 @@ fn deterministic_bits() {
     let (p, edges, leaders) = case1();
     let a = design_stress(&p, &edges, &leaders).unwrap();
     let b = design_stress(&p, &edges, &leaders).unwrap();
-    assert_eq!(a.omega, b.omega);
+    assert_eq!(a.omega(), b.omega());
     assert_eq!(a.weights, b.weights);
     // Edge order and orientation do not matter beyond the order of `weights`.
     let swapped: Vec<(usize, usize)> = edges.iter().rev().map(|&(i, j)| (j, i)).collect();
     let c = design_stress(&p, &swapped, &leaders).unwrap();
-    assert!((&a.omega - &c.omega).amax() < 1e-9);
+    assert!((&a.omega() - &c.omega()).amax() < 1e-9);
 }
 
 #[test]
@@ -263,7 +263,7 @@ fn affine_invariance() {
     let moved = (&p * a.transpose()).map(|v| 1e4 * v + 123.0);
     let d0 = design_stress(&p, &edges, &leaders).unwrap();
     let d1 = design_stress(&moved, &edges, &leaders).unwrap();
-    let dev = (&d0.omega - &d1.omega).amax();
+    let dev = (&d0.omega() - &d1.omega()).amax();
     assert!(dev < 1e-8, "Ω changed by {dev:e} under an affine map");
 }
 
@@ -371,7 +371,7 @@ fn singular_omega_ff() {
     // leaders, so its follower part is a null vector of Ω_ff.
     let (p, edges, leaders) = case2();
     let d = design_stress(&p, &edges, &leaders).unwrap();
-    let err = check_stress(&d.omega, &p, &edges, &[0, 1]).unwrap_err();
+    let err = check_stress(&d.omega(), &p, &edges, &[0, 1]).unwrap_err();
     match err {
         StressError::SingularOmegaFf { min_eig, .. } => assert!(min_eig.abs() < 1e-12),
         other => panic!("expected SingularOmegaFf, got {other}"),
@@ -487,7 +487,7 @@ fn non_finite() {
         }
     );
     let (p, edges, leaders) = case2();
-    let mut omega = design_stress(&p, &edges, &leaders).unwrap().omega;
+    let mut omega = design_stress(&p, &edges, &leaders).unwrap().omega();
     omega[(2, 3)] = f64::INFINITY;
     assert_eq!(
         check_stress(&omega, &p, &edges, &leaders).unwrap_err(),
@@ -504,7 +504,7 @@ fn check_stress_rejections() {
     let (p, edges, leaders) = case2();
     let d = design_stress(&p, &edges, &leaders).unwrap();
     // Off-edge entry (1-based (1,3) is not an edge), kept symmetric and row sums zero.
-    let mut off = d.omega.clone();
+    let mut off = d.omega();
     for (i, j, v) in [(0, 2, 0.1), (2, 0, 0.1), (0, 0, -0.1), (2, 2, -0.1)] {
         off[(i, j)] += v;
     }
@@ -513,7 +513,7 @@ fn check_stress_rejections() {
         StressError::NonzeroOffEdge { i: 0, j: 2, .. }
     ));
     // −Ω is an equilibrium stress but not PSD.
-    let neg = -&d.omega;
+    let neg = -&d.omega();
     assert!(matches!(
         check_stress(&neg, &p, &edges, &leaders).unwrap_err(),
         StressError::NotPsd { .. }
@@ -526,7 +526,7 @@ fn check_stress_rejections() {
     ));
     // Scaling and translating keep Ω valid.
     let moved = p.map(|v| 1000.0 * v + 5.0);
-    check_stress(&(&d.omega * 3.0), &moved, &edges, &leaders).expect("scaled Ω, moved P");
+    check_stress(&(&d.omega() * 3.0), &moved, &edges, &leaders).expect("scaled Ω, moved P");
 }
 
 #[test]
@@ -535,7 +535,7 @@ fn all_leaders_simplex() {
     let p = DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
     let d = design_stress(&p, &[(0, 1), (1, 2), (0, 2)], &[0, 1, 2]).unwrap();
     assert_eq!(d.rank, 0);
-    assert!(d.omega.iter().all(|&v| v == 0.0));
+    assert!(d.omega().iter().all(|&v| v == 0.0));
     assert!(d.omega_ff_eigenvalues.is_empty());
 }
 

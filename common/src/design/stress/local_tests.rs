@@ -1,0 +1,2 @@
+//! Tests of the local stress method and the sparse checks.
+use super::*;
