@@ -66,18 +66,19 @@ pub(super) fn resolve_stress(
         return stress::check_stress_weights(weights, positions, edges, leaders)
             .map_err(|e| stress_error("formation.stress_weights", e));
     }
-    let method =
-        match raw.stress_method.as_deref() {
-            None | Some("auto") => StressMethod::Auto,
-            Some("sdp") => StressMethod::Sdp,
-            Some("local") => StressMethod::Local,
-            Some(other) => return Err(ConfigError::invalid(
+    let method = match raw.stress_method.as_deref() {
+        None | Some("auto") => StressMethod::Auto,
+        Some("sdp") => StressMethod::Sdp,
+        Some("local") => StressMethod::Local,
+        Some(other) => {
+            return Err(ConfigError::invalid(
                 "formation.stress_method",
                 format!(
                     "{other:?} is not a stress method (expected \"sdp\", \"local\" or \"auto\")"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     stress::design_stress_with(method, positions, edges, leaders)
         .map_err(|e| stress_error("formation.edges", e))
 }

@@ -11,11 +11,14 @@
 //!
 //! Each Ω_v is found with the small SDP machinery of `stress/sdp.rs` on the subframework:
 //! with a unique local stress (k = 1, e.g. a wheel) the sign that is PSD is taken; with
-//! k > 1 the local SDP maximizes the smallest nontrivial local eigenvalue. A neighbourhood
-//! contributes only if its best stress is positive definite on range([P_v 1])^⊥ (local
-//! rank |N[v]| − d − 1, smallest nontrivial eigenvalue above 1e-8 for ‖w_v‖ = 1); all
-//! others (at most d + 1 agents, not spanning R^d, no stress, or only indefinite or
-//! lower-rank PSD stresses) contribute nothing. Each Ω_v has ‖w_v‖₂ = 1 and the sum is
+//! k > 1 the local SDP maximizes the smallest nontrivial local eigenvalue. That term is
+//! used if it is positive definite on range([P_v 1])^⊥ (local rank |N[v]| − d − 1, smallest
+//! nontrivial eigenvalue above 1e-8 for ‖w_v‖ = 1) and the neighbourhood has at most 24
+//! agents (a hub of degree 300 would need a 300-agent SDP). Otherwise (hubs, wheels
+//! whose unique stress is indefinite, lower-rank PSD stresses only) the exact clique
+//! construction is used: Ω_v = Σ b_S b_Sᵀ over the (d + 2)-cliques S ∋ v, b_S the affine
+//! dependency of S's positions (rank 1, PSD, equilibrium). A neighbourhood with neither
+//! contributes nothing. Each Ω_v has ‖w_v‖₂ = 1 and the sum is
 //! scaled to ‖w‖₂ = 1. Deterministic: agents in index order, no hashing, no threads.
 //!
 //! Measured (release mode, 2-core machine, `cargo test --release -p common
@@ -36,6 +39,10 @@ const LOCAL_TOL: f64 = 1e-8;
 /// Weights below this fraction of the largest one count as zero when looking for agents
 /// that carry no stress.
 const ZERO_WEIGHT: f64 = 1e-12;
+/// Closed neighbourhoods with more agents than this contribute nothing (their edges are
+/// covered by the smaller neighbourhoods of the other ends): a hub of degree 300 would
+/// cost a 300-agent SDP.
+const LOCAL_MAX_AGENTS: usize = 24;
 /// How many unstressed agents an error names.
 const NAMED: usize = 10;
 
@@ -89,13 +96,15 @@ pub fn design_stress_local(
                 }
             }
         }
-        match local_stress(&pc, &nodes, &local_edges)? {
-            Some(wl) => {
-                for (&e, x) in ids.iter().zip(wl) {
-                    w[e] += x;
-                }
-            }
-            None => without += 1,
+        let term = match local_stress(&pc, &nodes, &local_edges)? {
+            Some(wl) => ids.iter().copied().zip(wl).collect(),
+            None => clique_stress(&pc, v, &adj)?,
+        };
+        if term.is_empty() {
+            without += 1;
+        }
+        for (e, x) in term {
+            w[e] += x;
         }
     }
 
@@ -134,6 +143,75 @@ pub fn design_stress_local(
     })
 }
 
+/// The fallback local term of v: Σ b_S b_Sᵀ over the (d + 2)-cliques S ∋ v of the graph
+/// (all inside v's closed neighbourhood), b_S the unit affine dependency of the positions
+/// of S (Σ b = 0, Σ b p = 0), which is a rank-1 PSD equilibrium stress of S; cliques whose
+/// positions do not affinely span R^d are skipped. Returned as (edge, weight) pairs scaled
+/// to ‖w_v‖₂ = 1; empty if v is in no such clique.
+fn clique_stress(
+    pc: &DMatrix<f64>,
+    v: usize,
+    adj: &[Vec<(usize, usize)>],
+) -> Result<Vec<(usize, f64)>, StressError> {
+    let dp = pc.ncols();
+    let edge = |i: usize, j: usize| {
+        adj[i]
+            .binary_search_by(|&(u, _)| u.cmp(&j))
+            .ok()
+            .map(|k| adj[i][k].1)
+    };
+    let mut cliques = Vec::new();
+    let mut stack: Vec<(Vec<usize>, usize)> = vec![(vec![v], 0)];
+    while let Some((clique, from)) = stack.pop() {
+        if clique.len() == dp + 2 {
+            cliques.push(clique);
+            continue;
+        }
+        for k in from..adj[v].len() {
+            let u = adj[v][k].0;
+            if clique[1..].iter().all(|&c| edge(c, u).is_some()) {
+                let mut next = clique.clone();
+                next.push(u);
+                stack.push((next, k + 1));
+            }
+        }
+    }
+    let mut term: Vec<(usize, f64)> = Vec::new();
+    for clique in &cliques {
+        let a = DMatrix::from_fn(dp + 1, dp + 2, |r, c| {
+            if r < dp {
+                pc[(clique[c], r)]
+            } else {
+                1.0
+            }
+        });
+        let b = sdp::null_space(&a, NULL_SPACE_TOL).map_err(numerical)?;
+        if b.ncols() != 1 {
+            continue;
+        }
+        for x in 0..clique.len() {
+            for y in (x + 1)..clique.len() {
+                if let Some(e) = edge(clique[x], clique[y]) {
+                    term.push((e, -b[(x, 0)] * b[(y, 0)]));
+                }
+            }
+        }
+    }
+    term.sort_by_key(|&(e, _)| e);
+    let mut merged: Vec<(usize, f64)> = Vec::new();
+    for (e, x) in term {
+        match merged.last_mut() {
+            Some(last) if last.0 == e => last.1 += x,
+            _ => merged.push((e, x)),
+        }
+    }
+    let norm = merged.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
+    if !(norm > 0.0) {
+        return Ok(Vec::new());
+    }
+    Ok(merged.into_iter().map(|(e, x)| (e, x / norm)).collect())
+}
+
 /// A unit-norm PSD stress of the subframework on `nodes` (rows of the centered positions
 /// `pc`) with the local `edges` (indices into `nodes`, a < b) that is positive definite on
 /// range([P_v 1])^⊥, or `None` if there is none (see the module doc).
@@ -143,7 +221,7 @@ fn local_stress(
     edges: &[(usize, usize)],
 ) -> Result<Option<Vec<f64>>, StressError> {
     let (nl, dp) = (nodes.len(), pc.ncols());
-    if nl < dp + 2 || edges.is_empty() {
+    if nl < dp + 2 || nl > LOCAL_MAX_AGENTS || edges.is_empty() {
         return Ok(None);
     }
     let sub = DMatrix::from_fn(nl, dp, |r, c| pc[(nodes[r], c)]);
