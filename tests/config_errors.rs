@@ -260,3 +260,104 @@ fn the_binary_reports_config_errors_without_panicking() {
         assert!(!stderr.contains("panicked"), "{sub}: {stderr}");
     }
 }
+
+/// Case 2's unique unit-norm stress as `stress_weights`, in the file's edge order
+/// (1,2),(2,3),(3,4),(4,5),(5,6),(6,7),(7,1),(1,4),(2,6).
+fn case2_weights() -> Vec<f64> {
+    let s = 27f64.sqrt();
+    [1.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, -1.0, -1.0]
+        .iter()
+        .map(|x| x / s)
+        .collect()
+}
+
+fn with_stress_fields(extra: &str) -> String {
+    replace_once(
+        &case("case2-output.toml"),
+        "position_components = [0, 2]",
+        &format!("position_components = [0, 2]\n{extra}"),
+    )
+}
+
+fn weights_line(w: &[f64]) -> String {
+    let parts: Vec<String> = w.iter().map(|x| format!("{x:?}")).collect();
+    format!("stress_weights = [{}]", parts.join(", "))
+}
+
+#[test]
+fn stress_weights_and_method_fields() {
+    // Valid: the explicit weights give exactly the designed neighbour weights.
+    let designed = Swarm::from_toml(&case("case2-output.toml"), "c2").expect("case 2");
+    let given = Swarm::from_toml(&with_stress_fields(&weights_line(&case2_weights())), "c2")
+        .expect("case 2 with stress_weights");
+    for (a, b) in designed.neighbours.iter().zip(&given.neighbours) {
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.index, y.index);
+            assert!((x.weight - y.weight).abs() < 1e-12);
+        }
+    }
+    for method in ["sdp", "local", "auto"] {
+        let line = format!("stress_method = \"{method}\"");
+        let r = Swarm::from_toml(&with_stress_fields(&line), "c2");
+        // If the local method cannot stress Case 2 (wheel-like graph), it must say so.
+        match (method, r) {
+            ("local", Err(e)) => {
+                assert_eq!(e.field(), Some("formation.edges"), "{e}");
+                assert!(e.to_string().contains("local stress method"), "{e}");
+            }
+            (_, r) => {
+                r.unwrap_or_else(|e| panic!("stress_method = {method}: {e}"));
+            }
+        }
+    }
+    // Wrong count, both forms, method with an explicit stress, unknown method,
+    // a weight that breaks the equilibrium, a non-finite weight.
+    let w = case2_weights();
+    let msg = expect_invalid(
+        &with_stress_fields(&weights_line(&w[1..])),
+        "formation.stress_weights",
+        "has 8 entries but formation.edges has 9",
+    );
+    assert!(
+        msg.starts_with("formation.stress_weights: has 8 entries"),
+        "{msg}"
+    );
+    let both = format!("{}\nstress = [[0.0]]", weights_line(&w));
+    expect_invalid(
+        &with_stress_fields(&both),
+        "formation.stress_weights",
+        "formation.stress",
+    );
+    let method_too = format!("{}\nstress_method = \"local\"", weights_line(&w));
+    expect_invalid(
+        &with_stress_fields(&method_too),
+        "formation.stress_method",
+        "only applies when the stress is designed",
+    );
+    expect_invalid(
+        &with_stress_fields("stress_method = \"magic\""),
+        "formation.stress_method",
+        "\"magic\" is not a stress method",
+    );
+    let mut bent = w.clone();
+    bent[3] *= 1.5;
+    expect_invalid(
+        &with_stress_fields(&weights_line(&bent)),
+        "formation.stress_weights",
+        "equilibrium",
+    );
+    let mut neg = w.clone();
+    neg.iter_mut().for_each(|x| *x = -*x);
+    expect_invalid(
+        &with_stress_fields(&weights_line(&neg)),
+        "formation.stress_weights",
+        "positive semidefinite",
+    );
+    let nan = weights_line(&w).replacen("stress_weights = [", "stress_weights = [nan, ", 1);
+    let nan = nan.replacen(&format!("{:?}, ", w[0]), "", 1);
+    expect_invalid(
+        &with_stress_fields(&nan),
+        "formation.stress_weights[0]",
+        "not a finite number",
+    );
+}

@@ -101,8 +101,13 @@ fn generic_config(n: usize, duration: f64) -> Result<String, String> {
     let dp = 3;
     let (pos, edges) = common::design::stress::generic_formation(n, dp, 7);
     let leaders: Vec<usize> = (0..=dp).collect();
-    let stress = common::design::stress::design_stress(&pos, &edges, &leaders)
-        .map_err(|e| format!("designing the {n}-agent stress: {e}"))?;
+    let stress = common::design::stress::design_stress_with(
+        common::design::stress::StressMethod::Auto,
+        &pos,
+        &edges,
+        &leaders,
+    )
+    .map_err(|e| format!("designing the {n}-agent stress: {e}"))?;
     let row = |xs: &mut dyn Iterator<Item = f64>| {
         let v: Vec<String> = xs.map(|x| format!("{x:?}")).collect();
         format!("[{}]", v.join(", "))
@@ -125,10 +130,11 @@ fn generic_config(n: usize, duration: f64) -> Result<String, String> {
         .map(|(i, j)| format!("[{}, {}]", i + 1, j + 1))
         .collect();
     let _ = writeln!(s, "edges = [{}]", es.join(", "));
-    let om: Vec<String> = (0..n)
-        .map(|i| row(&mut (0..n).map(|j| stress.omega[(i, j)])))
-        .collect();
-    let _ = writeln!(s, "stress = [{}]", om.join(",\n"));
+    let _ = writeln!(
+        s,
+        "stress_weights = {}",
+        row(&mut stress.weights.iter().copied())
+    );
     let _ = write!(
         s,
         "\n[trigger]\nleader = {{ mu = 1.0, varpi = 1.0 }}\nfollower = {{ mu = 1.0, varpi = 1.0 }}\n\n\

@@ -47,6 +47,72 @@ fn list(xs: impl IntoIterator<Item = f64>) -> String {
     format!("{{{}}}", parts.join(", "))
 }
 
+/// Largest n whose Ω is printed as a matrix and whose spectra are listed in full.
+const PRINT_MATRIX_MAX: usize = 12;
+
+/// A number for the summary: fixed 4 decimals in [1e-3, 1e4), else scientific (so 4e-5
+/// never prints as 0.0000); exact zeros as 0.
+fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        format!("{}", clean(x))
+    } else if (1e-3..1e4).contains(&x.abs()) {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+fn num_list(xs: &[f64]) -> String {
+    let parts: Vec<String> = xs.iter().map(|&x| num(x)).collect();
+    format!("{{{}}}", parts.join(", "))
+}
+
+/// Ω and its spectra: the matrix and all eigenvalues for n ≤ [`PRINT_MATRIX_MAX`], else a
+/// summary (the few smallest and largest eigenvalues of Ω and Ω_ff, λ_min(Ω_ff) and the
+/// condition number of Ω_ff).
+fn stress_text(stress: &common::design::StressDesign) -> String {
+    let mut s = String::new();
+    if stress.n() <= PRINT_MATRIX_MAX && stress.spectrum_complete {
+        s.push_str(&matrix("Ω", &stress.omega()));
+        let _ = writeln!(s, "λ(Ω) = {}", list(stress.eigenvalues.iter().copied()));
+        let _ = writeln!(
+            s,
+            "λ(Ω_ff) = {}",
+            list(stress.omega_ff_eigenvalues.iter().copied())
+        );
+        return s;
+    }
+    let few = common::design::stress::SPECTRUM_FEW;
+    let _ = writeln!(
+        s,
+        "Ω: {}×{} with {} edge weights (matrix not printed for n > {PRINT_MATRIX_MAX})",
+        stress.n(),
+        stress.n(),
+        stress.weights.len()
+    );
+    // (first `head`, last `few` of the rest) of an ascending list.
+    let ends = |xs: &[f64], head: usize| {
+        let head = head.min(xs.len());
+        let tail = few.min(xs.len() - head);
+        (xs[..head].to_vec(), xs[xs.len() - tail..].to_vec())
+    };
+    let trivial = stress.n().saturating_sub(stress.rank);
+    let (small, large) = ends(&stress.eigenvalues, trivial + few);
+    let _ = writeln!(s, "λ(Ω) smallest = {}", num_list(&small));
+    let _ = writeln!(s, "λ(Ω) largest = {}", num_list(&large));
+    let (small_ff, large_ff) = ends(&stress.omega_ff_eigenvalues, few);
+    let _ = writeln!(s, "λ(Ω_ff) smallest = {}", num_list(&small_ff));
+    let _ = writeln!(s, "λ(Ω_ff) largest = {}", num_list(&large_ff));
+    let _ = writeln!(
+        s,
+        "λ_min(Ω_ff) = {}, λ_max(Ω) = {}, cond(Ω_ff) = λ_max/λ_min = {}",
+        num(stress.omega_ff_min().unwrap_or(f64::NAN)),
+        num(stress.lambda_max()),
+        num(stress.omega_ff_condition().unwrap_or(f64::NAN))
+    );
+    s
+}
+
 fn complex_eigs(m: &DMatrix<f64>) -> String {
     let mut eigs: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
     eigs.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
@@ -101,17 +167,7 @@ pub fn design_text(swarm: &Swarm) -> String {
         comps.join(", "),
         swarm.edges.len()
     );
-    s.push_str(&matrix("Ω", &swarm.stress.omega));
-    let _ = writeln!(
-        s,
-        "λ(Ω) = {}",
-        list(swarm.stress.eigenvalues.iter().copied())
-    );
-    let _ = writeln!(
-        s,
-        "λ(Ω_ff) = {}",
-        list(swarm.stress.omega_ff_eigenvalues.iter().copied())
-    );
+    s.push_str(&stress_text(&swarm.stress));
     let dp = swarm.position_components.len();
     let _ = writeln!(s, "assumptions:");
     let _ = writeln!(
@@ -125,13 +181,8 @@ pub fn design_text(swarm: &Swarm) -> String {
     );
     let _ = writeln!(
         s,
-        "  Ω_ff is nonsingular (λ_min = {:.4}): the formation is affinely localizable",
-        swarm
-            .stress
-            .omega_ff_eigenvalues
-            .first()
-            .copied()
-            .unwrap_or(f64::NAN)
+        "  Ω_ff is nonsingular (λ_min = {}): the formation is affinely localizable",
+        num(swarm.stress.omega_ff_min().unwrap_or(f64::NAN))
     );
     let _ = writeln!(
         s,
