@@ -109,7 +109,7 @@ pub fn design_stress_local(
     }
 
     let wmax = w.iter().fold(0.0_f64, |a, &x| a.max(x.abs()));
-    if !(wmax > 0.0) {
+    if sdp::not_above(wmax, 0.0) {
         return Err(StressError::NoLocalStress { agents: n });
     }
     let mut stressed = vec![false; n];
@@ -167,8 +167,7 @@ fn clique_stress(
             cliques.push(clique);
             continue;
         }
-        for k in from..adj[v].len() {
-            let u = adj[v][k].0;
+        for (k, &(u, _)) in adj[v].iter().enumerate().skip(from) {
             if clique[1..].iter().all(|&c| edge(c, u).is_some()) {
                 let mut next = clique.clone();
                 next.push(u);
@@ -206,7 +205,7 @@ fn clique_stress(
         }
     }
     let norm = merged.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
-    if !(norm > 0.0) {
+    if sdp::not_above(norm, 0.0) {
         return Ok(Vec::new());
     }
     Ok(merged.into_iter().map(|(e, x)| (e, x / norm)).collect())
@@ -226,7 +225,7 @@ fn local_stress(
     }
     let sub = DMatrix::from_fn(nl, dp, |r, c| pc[(nodes[r], c)]);
     let (mut sc, rms) = centered(&sub);
-    if !(rms > 0.0) {
+    if sdp::not_above(rms, 0.0) {
         return Ok(None);
     }
     sc /= rms;

@@ -178,7 +178,7 @@ fn lanczos(
     });
     project(&mut v);
     let norm = v.norm();
-    if !(norm > 0.0) {
+    if sdp::not_above(norm, 0.0) {
         return Ok(Vec::new());
     }
     v /= norm;
@@ -397,7 +397,7 @@ pub(super) fn equilibrium_residual(omega: &SymSparse, pc: &DMatrix<f64>) -> f64 
         .map(|e| e.2.abs())
         .chain(omega.diag.iter().map(|v| v.abs()))
         .fold(0.0_f64, f64::max);
-    if !(amax > 0.0) {
+    if sdp::not_above(amax, 0.0) {
         return if amax == 0.0 { 0.0 } else { f64::NAN };
     }
     let scaled = SymSparse {
