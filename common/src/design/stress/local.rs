@@ -21,10 +21,10 @@
 //! contributes nothing. Each Ω_v has ‖w_v‖₂ = 1 and the sum is
 //! scaled to ‖w‖₂ = 1. Deterministic: agents in index order, no hashing, no threads.
 //!
-//! Measured (release mode, 2-core machine, `cargo test --release -p common
-//! thousand_agents -- --nocapture`): n = 1000 in the plane (`generic_formation(1000, 2,
-//! 7)`, 2997 edges) designs in ≈ 0.05 s including the sparse checks; see the test output
-//! for the current numbers.
+//! Measured (release mode, 2-core machine shared with another build, `cargo test --release
+//! -p common thousand_agents -- --nocapture`): n = 1000 with `generic_formation(1000, 2, 7)`
+//! (2994 edges) designs in ≈ 0.33 s and with `generic_formation(1000, 3, 7)` (3990 edges) in
+//! ≈ 0.39 s, both including the sparse checks (≈ 35–50 ms of it).
 
 use nalgebra::DMatrix;
 
