@@ -355,7 +355,7 @@ pub fn generate(o: &GenerateOptions) -> Result<Generated, GenerateError> {
             let leaders: Vec<usize> = (0..o.leaders).collect();
             let design = design_stress(&positions, &edges, &leaders)
                 .map_err(|reason| GenerateError::Stress { reason })?;
-            Some(design.omega)
+            Some(design.weights)
         }
     };
     let deg = graph::degrees(o.agents, &edges);

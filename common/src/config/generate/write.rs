@@ -74,7 +74,7 @@ pub(super) fn scenario_toml(
     o: &GenerateOptions,
     positions: &DMatrix<f64>,
     edges: &[(usize, usize)],
-    stress: Option<&DMatrix<f64>>,
+    stress: Option<&Vec<f64>>,
     summary: &Summary,
 ) -> String {
     let (n, dim) = positions.shape();
@@ -127,10 +127,15 @@ pub(super) fn scenario_toml(
         .collect();
     let _ = writeln!(s, "position_components = [{}]", comps.join(", "));
     match stress {
-        Some(omega) => {
-            s.push_str("stress = [\n");
-            for i in 0..omega.nrows() {
-                let _ = writeln!(s, "  {},", row(omega.row(i).iter().copied()));
+        Some(weights) => {
+            // One weight per edge, in the order of `edges` (w_ij = −Ω_ij).
+            s.push_str("stress_weights = [\n");
+            for chunk in weights.chunks(8) {
+                let _ = writeln!(
+                    s,
+                    "  {},",
+                    row(chunk.iter().copied()).trim_matches(['[', ']'])
+                );
             }
             s.push_str("]\n\n");
         }
