@@ -129,9 +129,13 @@ pub async fn fetch_slice(
     let deadline = tokio::time::Instant::now() + Duration::from_millis(args.connect_timeout_ms);
     let mut last = String::from("no reply");
     loop {
+        // A query with no queryable yet ends at once with no reply; one the
+        // coordinator is slow to answer (a thousand agents starting at once) may take
+        // long: wait for it until the deadline.
+        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
         let replies = session
             .get(key.clone())
-            .timeout(Duration::from_millis(1000))
+            .timeout(left.max(Duration::from_millis(500)))
             .await
             .map_err(|e| AgentError::zenoh(format!("querying {key}"), e))?;
         while let Ok(reply) = replies.recv_async().await {
@@ -152,12 +156,16 @@ pub async fn fetch_slice(
                     return Ok(slice);
                 }
                 Err(e) => {
-                    last = String::from_utf8_lossy(&e.payload().to_bytes()).into_owned();
-                    // An explicit refusal (no such agent) is final.
-                    return Err(AgentError::Slice {
-                        id: args.id,
-                        message: last,
-                    });
+                    let message = String::from_utf8_lossy(&e.payload().to_bytes()).into_owned();
+                    // The coordinator's own refusal (no such agent) is final; anything
+                    // else (a timeout) is tried again until the deadline.
+                    if message.starts_with(common::keys::SLICE_REFUSAL) {
+                        return Err(AgentError::Slice {
+                            id: args.id,
+                            message,
+                        });
+                    }
+                    last = message;
                 }
             }
         }

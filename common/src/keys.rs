@@ -135,6 +135,10 @@ pub fn parse_agent_key(key: &str) -> Option<(String, usize, String)> {
     Some((run, id, kind))
 }
 
+/// How the coordinator's refusal of a slice query begins (an unknown agent id): an
+/// agent that gets it stops at once instead of asking again.
+pub const SLICE_REFUSAL: &str = "no agent at";
+
 /// Parses `affine/<run>/slice/<id>` into the id.
 pub fn parse_slice_key(key: &str) -> Option<usize> {
     let rest = key.rsplit_once("/slice/")?.1;

@@ -35,6 +35,8 @@ pub struct SpawnSpec {
     pub dir: PathBuf,
     pub trace_every: u64,
     pub hang_timeout_ms: u64,
+    /// How long an agent keeps trying to reach the router and get its slice.
+    pub connect_timeout_ms: u64,
 }
 
 struct Slot {
@@ -205,6 +207,8 @@ fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Chil
         .arg(spec.trace_every.to_string())
         .arg("--hang-timeout-ms")
         .arg(spec.hang_timeout_ms.to_string())
+        .arg("--connect-timeout-ms")
+        .arg(spec.connect_timeout_ms.to_string())
         .arg("--exit-with-parent")
         .stdin(Stdio::null())
         .stdout(Stdio::null())

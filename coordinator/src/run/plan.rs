@@ -232,6 +232,7 @@ pub async fn execute(
         dir: dir.to_path_buf(),
         trace_every: opts.trace_every,
         hang_timeout_ms: opts.hang.as_millis() as u64,
+        connect_timeout_ms: opts.ready_timeout.as_millis() as u64,
     };
     let spawned = Instant::now();
     let children = Children::spawn(&spec, swarm.n, tx)?;

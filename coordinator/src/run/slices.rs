@@ -43,7 +43,8 @@ impl SliceServer {
                         .wait(),
                     None => query
                         .reply_err(format!(
-                            "no agent at {key} (agents are 1..={})",
+                            "{} {key} (agents are 1..={})",
+                            common::keys::SLICE_REFUSAL,
                             encoded.len()
                         ))
                         .wait(),
