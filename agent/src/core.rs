@@ -39,6 +39,8 @@ struct TraceOut {
 /// The state of one agent process's computation.
 pub(crate) struct Core {
     node: Node,
+    /// Agents in the swarm (ids 1..=n).
+    n: usize,
     d: usize,
     m: usize,
     /// Targets by epoch (leaders only).
@@ -46,6 +48,8 @@ pub(crate) struct Core {
     epoch: Option<u32>,
     trace: Option<TraceOut>,
     trace_error: Option<AgentError>,
+    /// CPU seconds used before the first instant (start-up: session, slice, set-up).
+    cpu_at_start: Option<f64>,
 }
 
 impl Core {
@@ -79,12 +83,14 @@ impl Core {
         };
         Ok(Core {
             node,
+            n: slice.n as usize,
             d: slice.dim(),
             m: slice.inputs(),
             targets: BTreeMap::new(),
             epoch: None,
             trace,
             trace_error: None,
+            cpu_at_start: None,
         })
     }
 
@@ -95,6 +101,15 @@ impl Core {
 
     pub fn role(&self) -> Role {
         self.node.role()
+    }
+
+    /// Real time: this agent's tick phase within a period of `period_ns`, spread
+    /// evenly over the swarm by id. Agents do not all wake at the same instant (as
+    /// physical agents with their own clocks would not), so a tick's work does not
+    /// queue behind n − 1 others on the same cores.
+    pub fn phase_ns(&self, period_ns: u64) -> u64 {
+        let n = self.n.max(1) as u128;
+        ((self.id() as u128 - 1) * period_ns as u128 / n) as u64
     }
 
     /// 1-based ids of the neighbours, in neighbour order.
@@ -203,6 +218,9 @@ impl Core {
     /// Steps (a) and (b) of instant k (see [`Node::decide`]); records the trace row
     /// of tₖ. Returns the sample to publish, if any.
     pub fn decide(&mut self, k: u64, forced: bool) -> Option<Sample> {
+        if self.cpu_at_start.is_none() {
+            self.cpu_at_start = Some(own_usage().0);
+        }
         let s = self.node.decide(k, forced);
         self.record(k, s.is_some(), false);
         s
@@ -246,6 +264,7 @@ impl Core {
             latency_p50_us: wire.latency_p50_us,
             latency_p99_us: wire.latency_p99_us,
             cpu_s: usage.0,
+            cpu_setup_s: self.cpu_at_start.unwrap_or(usage.0),
             max_rss_kib: usage.1,
             private_kib: private_kib(),
         }

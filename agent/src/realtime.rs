@@ -1,5 +1,6 @@
 //! Real-time mode: the agent runs on its own clock, one tick per period of wall time
-//! from the common start instant, and uses the newest samples it has received (zero-
+//! from the common start instant plus its own phase (agents spread evenly over the
+//! period, `Core::phase_ns`), and uses the newest samples it has received (zero-
 //! order hold), carrying on through message delays. Targets switch at the instant
 //! their epoch starts. A heartbeat goes out only when the agent has published nothing
 //! for a third of the coordinator's hang timeout (a sample proves it alive too), so
@@ -45,7 +46,7 @@ pub(crate) async fn run(
     heartbeat: Duration,
 ) -> Result<(Ended, u64), AgentError> {
     mb.phase = "real-time run";
-    let t0 = instant_of(start.start_unix_ns);
+    let t0 = instant_of(start.start_unix_ns) + Duration::from_nanos(core.phase_ns(start.period_ns));
     let period = Duration::from_nanos(start.period_ns);
     let k_nbrs = core.neighbour_ids().len();
     let mut overruns = 0u64;

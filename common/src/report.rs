@@ -87,6 +87,9 @@ pub struct AgentWire {
     pub dropped_samples: u64,
     /// CPU time of the agent process (user + system), s, from getrusage at its end.
     pub cpu_s: f64,
+    /// The part of `cpu_s` spent before the first instant (process start, session,
+    /// slice, set-up).
+    pub cpu_setup_s: f64,
     /// Peak resident memory of the agent process, KiB (ru_maxrss; includes the
     /// executable's pages, shared by every agent).
     pub max_rss_kib: u64,

@@ -234,6 +234,8 @@ pub struct FinalStatus {
     pub latency_p99_us: Option<f64>,
     /// CPU time of the agent process (user + system), s, from getrusage at the end.
     pub cpu_s: f64,
+    /// The part of `cpu_s` used before the first instant (start-up).
+    pub cpu_setup_s: f64,
     /// Peak resident memory of the agent process, KiB (getrusage's ru_maxrss; it
     /// counts the executable's pages, which every agent shares).
     pub max_rss_kib: u64,

@@ -291,7 +291,8 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
     let ticks = (n * r.steps) as f64;
     let overruns: u64 = wires.iter().filter_map(|w| w.tick_overruns).sum();
-    let cpu: f64 = wires.iter().map(|w| w.cpu_s).sum();
+    let cpu: f64 = wires.iter().map(|w| w.cpu_s - w.cpu_setup_s).sum();
+    let mut setup_ms: Vec<f64> = wires.iter().map(|w| 1e3 * w.cpu_setup_s).collect();
     let mut p50: Vec<f64> = wires.iter().filter_map(|w| w.latency_p50_us).collect();
     let mut p99: Vec<f64> = wires.iter().filter_map(|w| w.latency_p99_us).collect();
     let max99 = p99.iter().copied().fold(0.0, f64::max);
@@ -310,9 +311,10 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         rt["coordinator_latency_p99_us"].as_f64().unwrap_or(f64::NAN),
     );
     println!(
-        "  agent CPU {per:.1} µs per tick (floor {floor_us:.1} µs per sleeper wake, {:.1}×, start-up included); \
-         memory per agent: peak RSS {:.1} MB (binary pages shared by all), private {:.1} MB, PSS {:.1} MB",
+        "  agent CPU {per:.1} µs per tick (floor {floor_us:.1} µs per sleeper wake, {:.1}×; start-up apart: \
+         {:.1} ms per agent); memory per agent: peak RSS {:.1} MB (binary pages shared by all), private {:.1} MB, PSS {:.1} MB",
         per / floor_us,
+        median(&mut setup_ms),
         median(&mut rss) / 1024.0,
         private / 1024.0,
         pss / 1024.0

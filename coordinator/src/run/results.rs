@@ -49,6 +49,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             pid,
             dropped_samples: f.dropped_samples,
             cpu_s: f.cpu_s,
+            cpu_setup_s: f.cpu_setup_s,
             max_rss_kib: f.max_rss_kib,
             private_kib: f.private_kib,
             tick_overruns: f.tick_overruns,
