@@ -40,7 +40,7 @@ impl Recorder {
     /// `last` marks the final row (the state after the last instant).
     pub fn record(&mut self, k: u64, agent: &Agent, event: bool, last: bool) {
         self.pending |= event;
-        if last || k % self.keep == 0 {
+        if last || k.is_multiple_of(self.keep) {
             self.trace.record(k, agent, self.pending);
             self.pending = false;
         }
@@ -53,7 +53,7 @@ impl Recorder {
 
 /// Instants written to disk: every `every`-th, and always the final row.
 fn written(k: u64, every: u64, last: bool) -> bool {
-    last || k % every.max(1) == 0
+    last || k.is_multiple_of(every.max(1))
 }
 
 /// One agent's CSV, written row by row (`trace/agent-<id>.csv`).
