@@ -14,6 +14,8 @@
 mod args;
 mod core;
 mod error;
+mod filing;
+mod hub;
 mod links;
 mod lockstep;
 mod mailbox;
@@ -24,6 +26,7 @@ mod watch;
 
 use std::future::Future;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::time::Duration;
 
 use common::keys::RunKeys;
@@ -134,7 +137,7 @@ pub async fn fetch_slice(
             .timeout(Duration::from_millis(1000))
             .await
             .map_err(|e| AgentError::zenoh(format!("querying {key}"), e))?;
-        while let Ok(reply) = replies.recv_async().await {
+        if let Ok(reply) = replies.recv_async().await {
             match reply.result() {
                 Ok(sample) => {
                     let bytes = sample.payload().to_bytes();
@@ -186,24 +189,25 @@ where
 {
     let keys = check_args(args)?;
     let (tx, rx) = mpsc::unbounded_channel();
-    let stop_tx = tx.clone();
+    let hub = Arc::new(hub::Hub::new(tx));
+    let stop_hub = Arc::clone(&hub);
     let watcher = tokio::spawn(async move {
         let s = shutdown.await;
-        let _ = stop_tx.send(mailbox::Input::Shutdown(s));
+        stop_hub.deliver(hub::Incoming::Shutdown(s));
     });
 
     let (d, m) = (slice.dim(), slice.inputs());
-    let mut core = core::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
+    let core = core::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
     drop(slice);
     let ids = core.neighbour_ids();
-    let subs = links::subscribe(session, &keys, args.id, &ids, &tx).await?;
-    let mut out = links::Outbox::declare(session, &keys, args.id).await?;
+    let subs = links::subscribe(session, &keys, args.id, &ids, &hub).await?;
+    let out = links::Outbox::declare(session, &keys, args.id).await?;
     // Last: the coordinator starts the run once it has seen every token.
     let token = links::declare_ready(session, &keys, args.id).await?;
     let mut mb = mailbox::Mailbox::new(rx, ids, d, m);
 
-    let result = protocol::drive(&mut core, &mut mb, &mut out, args).await;
-    if let Err(e) = &result {
+    let (result, out) = protocol::drive(core, out, &hub, &mut mb, args).await;
+    if let (Err(e), Some(out)) = (&result, &out) {
         if !matches!(
             e,
             AgentError::CoordinatorGone { .. }

@@ -1,16 +1,19 @@
 //! The agent's Zenoh declarations: subscribers to its neighbours' sample keys, to the
-//! coordinator's control keys and liveliness; publishers for its samples and status;
+//! coordinator's control keys and liveliness (all delivering to the [`Hub`]);
+//! publishers for its samples and status;
 //! its own liveliness token, declared last (once the subscribers are known to the
 //! router, the coordinator may start the run).
+
+use std::sync::Arc;
 
 use common::control::Sample;
 use common::keys::RunKeys;
 use common::wire::{self, SampleMsg, Status};
-use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
+use zenoh::Wait;
 
-use crate::mailbox::Input;
+use crate::hub::{Hub, Incoming};
 use crate::AgentError;
 
 /// Subscriptions held for the life of the run (dropping them undeclares).
@@ -18,29 +21,26 @@ pub(crate) struct Subscriptions {
     _subs: Vec<Subscriber<()>>,
 }
 
-fn payload(s: &zenoh::sample::Sample) -> Vec<u8> {
-    s.payload().to_bytes().into_owned()
-}
-
 /// Declares every subscriber of agent `id` whose neighbours are `neighbour_ids`
-/// (1-based, in neighbour order); everything is pushed into `tx`.
+/// (1-based, in neighbour order); everything is delivered to `hub`.
 pub(crate) async fn subscribe(
     session: &zenoh::Session,
     keys: &RunKeys,
     id: usize,
     neighbour_ids: &[usize],
-    tx: &mpsc::UnboundedSender<Input>,
+    hub: &Arc<Hub>,
 ) -> Result<Subscriptions, AgentError> {
     let mut subs = Vec::new();
     for (pos, &nb) in neighbour_ids.iter().enumerate() {
-        let tx = tx.clone();
+        let hub = Arc::clone(hub);
         let key = keys.sample(nb);
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |s| {
-                let _ = tx.send(Input::Sample {
+                let bytes = s.payload().to_bytes();
+                hub.deliver(Incoming::Sample {
                     pos,
-                    bytes: payload(&s),
+                    bytes: &bytes,
                     recv_ns: net::unix_ns(),
                 });
             })
@@ -49,40 +49,37 @@ pub(crate) async fn subscribe(
         subs.push(sub);
     }
     for key in [keys.control(), keys.control_for(id)] {
-        let tx = tx.clone();
+        let hub = Arc::clone(hub);
         let sub = session
             .declare_subscriber(key.clone())
-            .callback(move |s| {
-                let _ = tx.send(Input::Control(payload(&s)));
-            })
+            .callback(move |s| hub.deliver(Incoming::Control(&s.payload().to_bytes())))
             .await
             .map_err(|e| AgentError::zenoh(format!("subscribing to {key}"), e))?;
         subs.push(sub);
     }
     let key = keys.alive_coordinator();
-    let tx = tx.clone();
+    let hub = Arc::clone(hub);
     let sub = session
         .liveliness()
         .declare_subscriber(key.clone())
         .history(true)
-        .callback(move |s| {
-            let _ = tx.send(Input::Coordinator(s.kind() == SampleKind::Put));
-        })
+        .callback(move |s| hub.deliver(Incoming::Coordinator(s.kind() == SampleKind::Put)))
         .await
         .map_err(|e| AgentError::zenoh(format!("watching the liveliness of {key}"), e))?;
     subs.push(sub);
     Ok(Subscriptions { _subs: subs })
 }
 
-/// The agent's publishers, counting what they send.
+/// The agent's publishers, counting what they send. Its puts are synchronous
+/// (`zenoh::Wait`): the lockstep state machine publishes from inside a callback.
 pub(crate) struct Outbox {
-    id: usize,
     sample: Publisher<'static>,
     status: Publisher<'static>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
-    /// Events published so far (the initial broadcast excluded).
-    events: u64,
+    /// The message reused for every sample (no per-instant vectors); `events` counts
+    /// the events published so far (the initial broadcast excluded).
+    msg: SampleMsg,
 }
 
 impl Outbox {
@@ -92,39 +89,55 @@ impl Outbox {
         id: usize,
     ) -> Result<Outbox, AgentError> {
         Ok(Outbox {
-            id,
             sample: net::declare_publisher(session, keys.sample(id)).await?,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
-            events: 0,
+            msg: SampleMsg {
+                agent: u32::try_from(id).unwrap_or(u32::MAX),
+                instant: 0,
+                initial: false,
+                events: 0,
+                sent_unix_ns: 0,
+                state: Vec::new(),
+                comp: Vec::new(),
+            },
         })
     }
 
     /// Publishes this agent's sample of instant k (`initial` for the t₀ broadcast).
-    pub async fn sample(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
-        let msg = SampleMsg {
-            agent: u32::try_from(self.id).unwrap_or(u32::MAX),
-            instant: k,
-            initial,
-            events: self.events + u64::from(!initial),
-            sent_unix_ns: net::unix_ns(),
-            state: s.state.iter().copied().collect(),
-            comp: s.comp.iter().copied().collect(),
-        };
-        let bytes = wire::encode(&msg);
+    pub fn sample_now(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
+        let msg = &mut self.msg;
+        msg.instant = k;
+        msg.initial = initial;
+        msg.events += u64::from(!initial);
+        msg.sent_unix_ns = net::unix_ns();
+        msg.state.clear();
+        msg.state.extend(s.state.iter().copied());
+        msg.comp.clear();
+        msg.comp.extend(s.comp.iter().copied());
+        let bytes = wire::encode(&*msg);
         self.bytes_sent += bytes.len() as u64;
-        self.events = msg.events;
         self.sample
             .put(bytes)
-            .await
+            .wait()
             .map_err(|e| AgentError::zenoh(format!("publishing the sample of instant {k}"), e))
     }
 
-    pub async fn status(&self, s: &Status) -> Result<(), AgentError> {
+    pub fn status_now(&self, s: &Status) -> Result<(), AgentError> {
         self.status
             .put(wire::encode(s))
-            .await
+            .wait()
             .map_err(|e| AgentError::zenoh("publishing a status", e))
+    }
+
+    /// [`Outbox::sample_now`] for the async phases.
+    pub async fn sample(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
+        self.sample_now(k, initial, s)
+    }
+
+    /// [`Outbox::status_now`] for the async phases.
+    pub async fn status(&self, s: &Status) -> Result<(), AgentError> {
+        self.status_now(s)
     }
 }
 

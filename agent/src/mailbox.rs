@@ -1,14 +1,12 @@
 //! Everything that reaches an agent, in one queue: neighbours' samples, the
 //! coordinator's control messages and liveliness, and the shutdown signal.
 //!
-//! Zenoh callbacks only push raw bytes into an unbounded channel; this module decodes
-//! them on the agent's own task. Samples are validated (`wire::decode_sample`: length,
-//! version, finiteness; sender id matching the key) and filed by instant, because
-//! nothing orders a neighbour's sample against the coordinator's messages: a sample of
-//! instant k may arrive before the agent has even decided k. A malformed sample is
-//! dropped with a warning and counted, never acted on.
+//! Outside the lockstep instants (set-up, real-time, the wait for `Stop`), the hub
+//! (`crate::hub`) pushes raw bytes from the Zenoh callbacks into an unbounded channel;
+//! this module decodes them on the agent's own task and files samples by instant with
+//! [`Filer`] (the same checks as the lockstep state machine).
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::VecDeque;
 use std::time::Duration;
 
 use common::control::Sample;
@@ -16,6 +14,7 @@ use common::wire::{self, Control};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 
+use crate::filing::{Filer, Slot};
 use crate::AgentError;
 
 /// Why the process was asked to stop (from outside the protocol).
@@ -50,23 +49,13 @@ pub(crate) enum Input {
     Shutdown(Shutdown),
 }
 
-/// A filed sample's slot: the initial broadcast sorts before an event at instant 0.
-type Slot = (u64, bool);
-
 /// The agent's inbox.
 pub(crate) struct Mailbox {
     rx: mpsc::UnboundedReceiver<Input>,
-    /// 1-based ids of the neighbours, in neighbour order.
-    ids: Vec<usize>,
-    d: usize,
-    m: usize,
-    /// Samples received and not yet used, per neighbour, by (instant, is_event).
-    pending: Vec<BTreeMap<Slot, Sample>>,
+    /// The neighbours' samples (lent to the lockstep state machine during its run).
+    pub files: Filer,
     /// Control messages received while waiting for something else.
-    deferred: VecDeque<Control>,
-    pub dropped: u64,
-    /// Publish-to-receive latency of every valid sample, ns.
-    pub latencies_ns: Vec<u64>,
+    pub deferred: VecDeque<Control>,
     /// Phase name for error messages.
     pub phase: &'static str,
 }
@@ -79,68 +68,11 @@ enum Got {
 
 impl Mailbox {
     pub fn new(rx: mpsc::UnboundedReceiver<Input>, ids: Vec<usize>, d: usize, m: usize) -> Self {
-        let k = ids.len();
         Mailbox {
             rx,
-            ids,
-            d,
-            m,
-            pending: vec![BTreeMap::new(); k],
+            files: Filer::new(ids, d, m),
             deferred: VecDeque::new(),
-            dropped: 0,
-            latencies_ns: Vec::new(),
             phase: "starting",
-        }
-    }
-
-    fn file_sample(&mut self, pos: usize, bytes: &[u8], recv_ns: u64) {
-        let Some(&expected) = self.ids.get(pos) else {
-            return;
-        };
-        let msg = match wire::decode_sample(bytes, self.d, self.m) {
-            Ok(msg) => msg,
-            Err(e) => {
-                self.dropped += 1;
-                tracing::warn!(neighbour = expected, "dropped a malformed sample: {e}");
-                return;
-            }
-        };
-        if msg.agent as usize != expected {
-            self.dropped += 1;
-            tracing::warn!(
-                neighbour = expected,
-                "dropped a sample claiming to be from agent {}",
-                msg.agent
-            );
-            return;
-        }
-        if msg.initial && msg.instant != 0 {
-            self.dropped += 1;
-            tracing::warn!(
-                neighbour = expected,
-                "dropped an initial sample at instant {}",
-                msg.instant
-            );
-            return;
-        }
-        self.latencies_ns
-            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
-        let slot = (msg.instant, !msg.initial);
-        let sample = msg.to_sample();
-        if let Some(p) = self.pending.get_mut(pos) {
-            match p.entry(slot) {
-                std::collections::btree_map::Entry::Vacant(v) => {
-                    v.insert(sample);
-                }
-                std::collections::btree_map::Entry::Occupied(_) => {
-                    self.dropped += 1;
-                    tracing::warn!(
-                        neighbour = expected,
-                        "dropped a duplicate sample of instant {}",
-                        slot.0
-                    );
-                }
-            }
         }
     }
 
@@ -151,7 +83,7 @@ impl Mailbox {
                 bytes,
                 recv_ns,
             } => {
-                self.file_sample(pos, &bytes, recv_ns);
+                self.files.file(pos, &bytes, recv_ns);
                 Ok(Got::Nothing)
             }
             Input::Control(bytes) => match wire::decode_control(&bytes) {
@@ -200,10 +132,6 @@ impl Mailbox {
         }
     }
 
-    fn has(&self, pos: usize, slot: Slot) -> bool {
-        self.pending.get(pos).is_some_and(|p| p.contains_key(&slot))
-    }
-
     /// Waits until every `(pos, instant, is_event)` in `need` is filed. A `Stop`
     /// arriving meanwhile ends the wait with `Ok(false)`; other control messages are
     /// kept for later.
@@ -214,7 +142,7 @@ impl Mailbox {
     ) -> Result<bool, AgentError> {
         let deadline = Instant::now() + wait;
         loop {
-            if need.iter().all(|&(pos, slot)| self.has(pos, slot)) {
+            if need.iter().all(|&(pos, slot)| self.files.has(pos, slot)) {
                 return Ok(true);
             }
             match self.recv_until(deadline).await? {
@@ -222,20 +150,8 @@ impl Mailbox {
                 Some(Got::Control(c)) => self.deferred.push_back(c),
                 Some(Got::Nothing) => {}
                 None => {
-                    let missing: Vec<String> = need
-                        .iter()
-                        .filter(|&&(pos, slot)| !self.has(pos, slot))
-                        .map(|&(pos, (k, ev))| {
-                            let id = self.ids.get(pos).copied().unwrap_or(0);
-                            if ev {
-                                format!("agent {id}'s sample of instant {k}")
-                            } else {
-                                format!("agent {id}'s initial sample")
-                            }
-                        })
-                        .collect();
                     return Err(AgentError::Deadline {
-                        what: missing.join(", "),
+                        what: self.files.describe_missing(need),
                         ms: wait.as_millis() as u64,
                     });
                 }
@@ -245,18 +161,12 @@ impl Mailbox {
 
     /// Takes neighbour `pos`'s sample of `slot`, dropping older ones.
     pub fn take(&mut self, pos: usize, slot: Slot) -> Option<Sample> {
-        let p = self.pending.get_mut(pos)?;
-        let s = p.remove(&slot);
-        p.retain(|k, _| *k > slot);
-        s
+        self.files.take(pos, slot)
     }
 
     /// Takes neighbour `pos`'s newest sample, dropping older ones (zero-order hold).
     pub fn take_latest(&mut self, pos: usize) -> Option<Sample> {
-        let p = self.pending.get_mut(pos)?;
-        let newest = p.pop_last().map(|(_, s)| s);
-        p.clear();
-        newest
+        self.files.take_latest(pos)
     }
 
     /// Files everything already queued, without waiting. Returns whether a `Stop`
@@ -271,6 +181,18 @@ impl Mailbox {
             }
         }
         Ok(stop)
+    }
+
+    /// Files everything already queued, without waiting, keeping every control
+    /// message (`Stop` included) for later, in order: the hand-over to the lockstep
+    /// state machine.
+    pub fn settle(&mut self) -> Result<(), AgentError> {
+        while let Ok(input) = self.rx.try_recv() {
+            if let Got::Control(c) = self.handle(input)? {
+                self.deferred.push_back(c);
+            }
+        }
+        Ok(())
     }
 
     /// Takes a control message kept for later, if any.
@@ -330,7 +252,7 @@ mod tests {
         bad.push(0); // trailing byte
         send(1, bad);
         assert!(!mb.drain().unwrap());
-        assert_eq!(mb.dropped, 3);
+        assert_eq!(mb.files.dropped, 3);
         let ok = mb
             .wait_samples(
                 &[(0, (0, false)), (1, (0, false)), (0, (3, true))],

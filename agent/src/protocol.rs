@@ -7,6 +7,7 @@ use std::time::Duration;
 use common::wire::{Control, Mode, Status};
 
 use crate::core::{Core, WireFigures};
+use crate::hub::Hub;
 use crate::links::Outbox;
 use crate::mailbox::{percentiles_us, Mailbox};
 use crate::{lockstep, realtime, setup, AgentArgs, AgentError};
@@ -29,37 +30,70 @@ pub struct Summary {
     pub stopped: bool,
 }
 
+/// The whole protocol. Returns the outbox with the result (to report a failure),
+/// unless it was lost with the lockstep state machine.
 pub(crate) async fn drive(
-    core: &mut Core,
+    mut core: Core,
+    mut out: Outbox,
+    hub: &Hub,
     mb: &mut Mailbox,
-    out: &mut Outbox,
     args: &AgentArgs,
-) -> Result<Summary, AgentError> {
+) -> (Result<Summary, AgentError>, Option<Outbox>) {
     let idle = Duration::from_millis(args.idle_timeout_ms);
     let sample_wait = Duration::from_millis(args.sample_timeout_ms);
-    let start = setup::prepare(core, mb, out, idle, sample_wait).await?;
+    let start = match setup::prepare(&mut core, mb, &mut out, idle, sample_wait).await {
+        Ok(start) => start,
+        Err(e) => return (Err(e), Some(out)),
+    };
     let (ended, overruns) = match start {
         None => (Ended::Stopped, None),
-        Some(s) if s.mode == Mode::Lockstep => (
-            lockstep::run(core, mb, out, s.steps, idle, sample_wait).await?,
-            None,
-        ),
+        Some(s) if s.mode == Mode::Lockstep => {
+            let settings = lockstep::Settings {
+                steps: s.steps,
+                idle,
+                sample_wait,
+            };
+            let back = match lockstep::run(hub, mb, core, out, settings).await {
+                Ok(back) => back,
+                Err(e) => return (Err(e), None),
+            };
+            (core, out) = (back.core, back.out);
+            match back.result {
+                Ok(ended) => (ended, None),
+                Err(e) => return (Err(e), Some(out)),
+            }
+        }
         Some(s) => {
             let heartbeat = Duration::from_millis((args.hang_timeout_ms / 3).max(1));
-            let (ended, overruns) = realtime::run(core, mb, out, s, heartbeat).await?;
-            (ended, Some(overruns))
+            match realtime::run(&mut core, mb, &mut out, s, heartbeat).await {
+                Ok((ended, overruns)) => (ended, Some(overruns)),
+                Err(e) => return (Err(e), Some(out)),
+            }
         }
     };
+    let result = finish(&mut core, mb, &out, ended, overruns, idle).await;
+    (result, Some(out))
+}
+
+/// The trace file, the `Final` status and the wait for `Stop`.
+async fn finish(
+    core: &mut Core,
+    mb: &mut Mailbox,
+    out: &Outbox,
+    ended: Ended,
+    overruns: Option<u64>,
+    idle: Duration,
+) -> Result<Summary, AgentError> {
     core.finish_trace()?;
     let realtime = overruns.is_some();
     let (p50, p99) = if realtime {
-        percentiles_us(&mut mb.latencies_ns)
+        percentiles_us(&mut mb.files.latencies_ns)
     } else {
         (None, None)
     };
     let status = core.final_status(WireFigures {
         bytes_sent: out.bytes_sent,
-        dropped_samples: mb.dropped,
+        dropped_samples: mb.files.dropped,
         tick_overruns: overruns,
         latency_p50_us: p50,
         latency_p99_us: p99,

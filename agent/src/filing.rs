@@ -1,0 +1,146 @@
+//! Neighbours' samples, validated and filed by instant.
+//!
+//! Shared by the async mailbox (set-up, real-time) and the lockstep state machine
+//! that runs inside the Zenoh callbacks, so that both apply the very same checks:
+//! `wire::decode_sample` (length, version, finiteness, trailing bytes), the sender id
+//! matching the key, no initial sample past instant 0, no duplicate. Nothing orders a
+//! neighbour's sample against the coordinator's messages, so a sample of instant k may
+//! arrive before the agent has even decided k: it waits here. A malformed sample is
+//! dropped with a warning and counted, never acted on.
+
+use std::collections::btree_map::Entry;
+use std::collections::BTreeMap;
+
+use common::control::Sample;
+use common::wire;
+
+/// A filed sample's slot: the initial broadcast sorts before an event at instant 0.
+pub(crate) type Slot = (u64, bool);
+
+/// The samples received and not yet used, with the drop count and latencies.
+#[derive(Default)]
+pub(crate) struct Filer {
+    /// 1-based ids of the neighbours, in neighbour order.
+    ids: Vec<usize>,
+    d: usize,
+    m: usize,
+    /// Samples received and not yet used, per neighbour, by (instant, is_event).
+    pending: Vec<BTreeMap<Slot, Sample>>,
+    /// Samples dropped as malformed, misattributed or duplicated.
+    pub dropped: u64,
+    /// Publish-to-receive latency of every valid sample, ns.
+    pub latencies_ns: Vec<u64>,
+}
+
+impl Filer {
+    pub fn new(ids: Vec<usize>, d: usize, m: usize) -> Filer {
+        let k = ids.len();
+        Filer {
+            ids,
+            d,
+            m,
+            pending: vec![BTreeMap::new(); k],
+            dropped: 0,
+            latencies_ns: Vec::new(),
+        }
+    }
+
+    /// 1-based ids of the neighbours, in neighbour order.
+    pub fn ids(&self) -> &[usize] {
+        &self.ids
+    }
+
+    /// Validates and files `bytes` received on neighbour `pos`'s sample key.
+    pub fn file(&mut self, pos: usize, bytes: &[u8], recv_ns: u64) {
+        let Some(&expected) = self.ids.get(pos) else {
+            return;
+        };
+        let msg = match wire::decode_sample(bytes, self.d, self.m) {
+            Ok(msg) => msg,
+            Err(e) => {
+                self.dropped += 1;
+                tracing::warn!(neighbour = expected, "dropped a malformed sample: {e}");
+                return;
+            }
+        };
+        if msg.agent as usize != expected {
+            self.dropped += 1;
+            tracing::warn!(
+                neighbour = expected,
+                "dropped a sample claiming to be from agent {}",
+                msg.agent
+            );
+            return;
+        }
+        if msg.initial && msg.instant != 0 {
+            self.dropped += 1;
+            tracing::warn!(
+                neighbour = expected,
+                "dropped an initial sample at instant {}",
+                msg.instant
+            );
+            return;
+        }
+        self.latencies_ns
+            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
+        let slot = (msg.instant, !msg.initial);
+        let sample = msg.to_sample();
+        if let Some(p) = self.pending.get_mut(pos) {
+            match p.entry(slot) {
+                Entry::Vacant(v) => {
+                    v.insert(sample);
+                }
+                Entry::Occupied(_) => {
+                    self.dropped += 1;
+                    tracing::warn!(
+                        neighbour = expected,
+                        "dropped a duplicate sample of instant {}",
+                        slot.0
+                    );
+                }
+            }
+        }
+    }
+
+    /// Whether neighbour `pos`'s sample of `slot` is filed.
+    pub fn has(&self, pos: usize, slot: Slot) -> bool {
+        self.pending.get(pos).is_some_and(|p| p.contains_key(&slot))
+    }
+
+    /// Takes neighbour `pos`'s sample of `slot`, dropping older ones.
+    pub fn take(&mut self, pos: usize, slot: Slot) -> Option<Sample> {
+        let p = self.pending.get_mut(pos)?;
+        let s = p.remove(&slot);
+        // Older slots sort first: pop them without rebuilding the map.
+        while p.first_key_value().is_some_and(|(k, _)| *k < slot) {
+            p.pop_first();
+        }
+        s
+    }
+
+    /// Takes neighbour `pos`'s newest sample, dropping older ones (zero-order hold).
+    pub fn take_latest(&mut self, pos: usize) -> Option<Sample> {
+        let p = self.pending.get_mut(pos)?;
+        let newest = p.pop_last().map(|(_, s)| s);
+        p.clear();
+        newest
+    }
+
+    /// "agent 4's sample of instant 3, agent 7's initial sample" for the slots of
+    /// `need` not filed yet.
+    pub fn describe_missing(&self, need: &[(usize, Slot)]) -> String {
+        let missing: Vec<String> = need
+            .iter()
+            .filter(|&&(pos, slot)| !self.has(pos, slot))
+            .map(|&(pos, (k, ev))| {
+                let id = self.ids.get(pos).copied().unwrap_or(0);
+                if ev {
+                    format!("agent {id}'s sample of instant {k}")
+                } else {
+                    format!("agent {id}'s initial sample")
+                }
+            })
+            .collect();
+        missing.join(", ")
+    }
+}
