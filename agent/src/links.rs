@@ -74,6 +74,9 @@ pub(crate) async fn subscribe(
 /// (`zenoh::Wait`): the lockstep state machine publishes from inside a callback.
 pub(crate) struct Outbox {
     sample: Publisher<'static>,
+    /// The same key, not express: a lockstep sample rides in one write with the
+    /// `StepDone` (express, same priority) that always follows it at once.
+    sample_batched: Publisher<'static>,
     status: Publisher<'static>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
@@ -90,6 +93,7 @@ impl Outbox {
     ) -> Result<Outbox, AgentError> {
         Ok(Outbox {
             sample: net::declare_publisher(session, keys.sample(id)).await?,
+            sample_batched: net::declare_publisher_with(session, keys.sample(id), false).await?,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
             msg: SampleMsg {
@@ -104,8 +108,15 @@ impl Outbox {
         })
     }
 
-    /// Publishes this agent's sample of instant k (`initial` for the t₀ broadcast).
-    pub fn sample_now(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
+    /// Publishes this agent's sample of instant k (`initial` for the t₀ broadcast);
+    /// `batched` when an express put follows at once (see `sample_batched`).
+    pub fn sample_now(
+        &mut self,
+        k: u64,
+        initial: bool,
+        s: &Sample,
+        batched: bool,
+    ) -> Result<(), AgentError> {
         let msg = &mut self.msg;
         msg.instant = k;
         msg.initial = initial;
@@ -117,7 +128,12 @@ impl Outbox {
         msg.comp.extend(s.comp.iter().copied());
         let bytes = wire::encode(&*msg);
         self.bytes_sent += bytes.len() as u64;
-        self.sample
+        let publisher = if batched {
+            &self.sample_batched
+        } else {
+            &self.sample
+        };
+        publisher
             .put(bytes)
             .wait()
             .map_err(|e| AgentError::zenoh(format!("publishing the sample of instant {k}"), e))
@@ -132,7 +148,7 @@ impl Outbox {
 
     /// [`Outbox::sample_now`] for the async phases.
     pub async fn sample(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
-        self.sample_now(k, initial, s)
+        self.sample_now(k, initial, s, false)
     }
 
     /// [`Outbox::status_now`] for the async phases.

@@ -117,7 +117,8 @@ impl Instants {
         let k = self.k;
         let published = self.core.decide(k, forced);
         let sent = match &published {
-            Some(s) => self.out.sample_now(k, false, s),
+            // Batched: the express StepDone below sends both in one write.
+            Some(s) => self.out.sample_now(k, false, s, true),
             None => Ok(()),
         }
         .and_then(|()| {

@@ -13,4 +13,6 @@ mod session;
 
 pub use config::{client_config, router_config, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS};
 pub use error::NetError;
-pub use session::{bound_endpoint, declare_publisher, open, unix_ns, PRIORITY};
+pub use session::{
+    bound_endpoint, declare_publisher, declare_publisher_with, open, unix_ns, PRIORITY,
+};

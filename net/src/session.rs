@@ -44,10 +44,21 @@ pub async fn declare_publisher(
     session: &zenoh::Session,
     key: String,
 ) -> Result<zenoh::pubsub::Publisher<'static>, NetError> {
+    declare_publisher_with(session, key, true).await
+}
+
+/// [`declare_publisher`], batched unless `express`: a non-express put waits in the
+/// link's current batch, which the next express put of the same priority (or zenoh's
+/// batching time limit) sends, in one write, with it.
+pub async fn declare_publisher_with(
+    session: &zenoh::Session,
+    key: String,
+    express: bool,
+) -> Result<zenoh::pubsub::Publisher<'static>, NetError> {
     session
         .declare_publisher(key.clone())
         .congestion_control(CongestionControl::Block)
-        .express(true)
+        .express(express)
         .priority(PRIORITY)
         .await
         .map_err(|e| NetError::Declare {
