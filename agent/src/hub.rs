@@ -158,9 +158,7 @@ impl Hub {
         }
         let run = self.lock().run.take();
         let Some(run) = run else {
-            return Err(AgentError::Protocol(
-                "the lockstep run went missing".into(),
-            ));
+            return Err(AgentError::Protocol("the lockstep run went missing".into()));
         };
         let (core, out, files, deferred, result) = run.into_parts();
         mb.files = files;

@@ -175,7 +175,10 @@ impl Instants {
             ) if k == self.k => {
                 self.need.clear();
                 for t in triggered {
-                    if let Ok(i) = self.by_id.binary_search_by_key(&(t as usize), |&(id, _)| id) {
+                    if let Ok(i) = self
+                        .by_id
+                        .binary_search_by_key(&(t as usize), |&(id, _)| id)
+                    {
                         if let Some(&(_, pos)) = self.by_id.get(i) {
                             self.need.push((pos, (k, true)));
                         }
@@ -259,7 +262,15 @@ impl Instants {
     }
 
     /// Gives everything back, with the outcome (a protocol error if there is none).
-    pub fn into_parts(self) -> (Core, Outbox, Filer, VecDeque<Control>, Result<Ended, AgentError>) {
+    pub fn into_parts(
+        self,
+    ) -> (
+        Core,
+        Outbox,
+        Filer,
+        VecDeque<Control>,
+        Result<Ended, AgentError>,
+    ) {
         let result = self
             .outcome
             .unwrap_or_else(|| Err(AgentError::Protocol("the lockstep run did not end".into())));
