@@ -286,7 +286,16 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let (r, rt, (private, pss)) = run_swarm(
         &config,
         &tmp.join(format!("rt-{n}")),
-        &["--mode", "realtime", "--speedup", &speedup.to_string()],
+        // A generous hang timeout: an overloaded machine shows up as overruns and
+        // latency in the figures instead of ending the run.
+        &[
+            "--mode",
+            "realtime",
+            "--speedup",
+            &speedup.to_string(),
+            "--hang-timeout-ms",
+            "5000",
+        ],
     )?;
     let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
     let ticks = (n * r.steps) as f64;

@@ -10,9 +10,11 @@ use crate::NetError;
 pub const AGENT_ZENOH_RUNTIME: &str = "(rx:(handover:app),acc:(handover:app),net:(handover:app),\
 tx:(handover:app),app:(worker_threads:1,max_blocking_threads:1))";
 
-/// Link lease. Lower than zenoh's 10 s so that a stopped (not killed) peer is noticed
-/// within a few seconds; a killed one is noticed at once (its socket closes).
-pub const LEASE_MS: u64 = 4000;
+/// Link lease: zenoh's default 10 s. A killed peer is noticed at once (its socket
+/// closes); a stopped one by the run's own deadlines (`--hang-timeout-ms`), not by
+/// the lease. A shorter lease (4 s was tried) closes healthy links while a thousand
+/// agent processes start at once on two cores and starve the keep-alives.
+pub const LEASE_MS: u64 = 10_000;
 
 fn set(config: &mut zenoh::Config, key: &'static str, value: &str) -> Result<(), NetError> {
     config
