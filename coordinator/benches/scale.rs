@@ -11,9 +11,12 @@
 //! memory sampled mid-run from /proc). Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use support::{json, median, report};
 
 use common::report::Report;
 use serde_json::Value;
@@ -28,19 +31,6 @@ fn coordinator() -> Command {
     c
 }
 
-fn median(xs: &mut [f64]) -> f64 {
-    if xs.is_empty() {
-        return f64::NAN;
-    }
-    xs.sort_by(f64::total_cmp);
-    let n = xs.len();
-    if n % 2 == 1 {
-        xs[n / 2]
-    } else {
-        0.5 * (xs[n / 2 - 1] + xs[n / 2])
-    }
-}
-
 fn check(out: std::process::Output, what: &str) -> Result<(), String> {
     if out.status.success() {
         Ok(())
@@ -52,22 +42,22 @@ fn check(out: std::process::Output, what: &str) -> Result<(), String> {
     }
 }
 
-fn json(path: &Path) -> Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-fn report(path: &Path) -> Result<Report, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-}
-
 // ---------------------------------------------------------------------------------
 // The floor: bare sleepers.
 
+/// CPU seconds (user + system) of this process so far.
+fn own_cpu() -> f64 {
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(ru.ru_utime) + s(ru.ru_stime)
+}
+
 /// This benchmark re-run as one sleeper: wake every `period_ns` for `ticks` ticks,
-/// then print the late ticks (more than one period late).
+/// then print the late ticks (more than one period late) and the CPU seconds of the
+/// loop alone (process start-up apart, as for the agents).
 fn sleeper(period_ns: u64, ticks: u64) {
+    let cpu0 = own_cpu();
     let mut t = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
@@ -98,21 +88,12 @@ fn sleeper(period_ns: u64, ticks: u64) {
             late += 1;
         }
     }
-    println!("{late}");
-}
-
-/// CPU seconds (user + system) of the reaped children of this process so far.
-fn children_cpu() -> f64 {
-    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut ru) };
-    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    s(ru.ru_utime) + s(ru.ru_stime)
+    println!("{late} {}", own_cpu() - cpu0);
 }
 
 /// N sleepers at `period`, for `ticks` each: (CPU µs per wake, late-tick fraction).
 fn floor(n: usize, period: Duration, ticks: u64) -> Result<(f64, f64), String> {
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let before = children_cpu();
     let mut kids = Vec::with_capacity(n);
     for _ in 0..n {
         let child = Command::new(&exe)
@@ -125,14 +106,14 @@ fn floor(n: usize, period: Duration, ticks: u64) -> Result<(f64, f64), String> {
         kids.push(child);
     }
     let mut late = 0u64;
+    let mut cpu = 0.0;
     for k in kids {
         let out = k.wait_with_output().map_err(|e| e.to_string())?;
-        late += String::from_utf8_lossy(&out.stdout)
-            .trim()
-            .parse::<u64>()
-            .unwrap_or(0);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let mut it = text.split_whitespace();
+        late += it.next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        cpu += it.next().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
     }
-    let cpu = children_cpu() - before;
     let wakes = (n as u64 * ticks) as f64;
     Ok((cpu / wakes * 1e6, late as f64 / wakes))
 }

@@ -7,6 +7,8 @@
 //! and dropped.
 
 use std::process::ExitStatus;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
@@ -62,9 +64,53 @@ pub struct WireCounts {
     pub status_bytes: u64,
     /// Publish-to-receive latency at the coordinator of every valid sample, ns.
     pub latencies_ns: Vec<u64>,
-    /// When anything valid (sample or status) last came from each agent: a sample
-    /// proves an agent alive as well as a heartbeat does.
-    pub last_heard: Vec<Instant>,
+}
+
+/// When anything last arrived on each agent's keys (sample or status), stamped in
+/// the Zenoh callback itself: a sample proves an agent alive as well as a heartbeat
+/// does, and the stamp stays true even when the run loop lags behind its queue on
+/// an overloaded machine.
+#[derive(Debug, Clone)]
+pub struct Heard {
+    base: std::time::Instant,
+    /// ns since `base`, per agent (index = id − 1).
+    at: Arc<Vec<AtomicU64>>,
+}
+
+impl Heard {
+    fn new(n: usize) -> Heard {
+        Heard {
+            base: std::time::Instant::now(),
+            at: Arc::new((0..n).map(|_| AtomicU64::new(0)).collect()),
+        }
+    }
+
+    fn stamp(&self, id: usize) {
+        if let Some(slot) = id.checked_sub(1).and_then(|i| self.at.get(i)) {
+            slot.store(self.base.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        }
+    }
+
+    /// Marks every agent heard now (nobody is late before the run starts).
+    pub fn reset(&self, at: Instant) {
+        let ns = at
+            .into_std()
+            .saturating_duration_since(self.base)
+            .as_nanos() as u64;
+        for slot in self.at.iter() {
+            slot.fetch_max(ns, Ordering::Relaxed);
+        }
+    }
+
+    /// How long agent `id` has been silent at `now`.
+    pub fn silence(&self, id: usize, now: Instant) -> Duration {
+        let at = id
+            .checked_sub(1)
+            .and_then(|i| self.at.get(i))
+            .map_or(0, |s| s.load(Ordering::Relaxed));
+        now.into_std()
+            .saturating_duration_since(self.base + Duration::from_nanos(at))
+    }
 }
 
 /// The coordinator's inbox for one plan.
@@ -75,6 +121,7 @@ pub struct Inbox {
     m: usize,
     n: usize,
     pub wire: WireCounts,
+    pub heard: Heard,
 }
 
 impl Inbox {
@@ -91,17 +138,22 @@ impl Inbox {
     ) -> Result<Inbox> {
         let agents = keys.all_agents();
         let t = tx.clone();
+        let heard = Heard::new(n);
+        let stamps = heard.clone();
         let sub = session
             .declare_subscriber(agents.clone())
             .callback(move |s| {
                 let key = s.key_expr().as_str();
                 let raw = match parse_agent_key(key) {
-                    Some((_, id, kind)) if kind == "sample" || kind == "status" => Raw::Agent {
-                        id,
-                        sample: kind == "sample",
-                        bytes: s.payload().to_bytes().into_owned(),
-                        recv_ns: net::unix_ns(),
-                    },
+                    Some((_, id, kind)) if kind == "sample" || kind == "status" => {
+                        stamps.stamp(id);
+                        Raw::Agent {
+                            id,
+                            sample: kind == "sample",
+                            bytes: s.payload().to_bytes().into_owned(),
+                            recv_ns: net::unix_ns(),
+                        }
+                    }
                     _ => Raw::Stray {
                         key: key.to_owned(),
                     },
@@ -140,8 +192,8 @@ impl Inbox {
                 status_received: 0,
                 status_bytes: 0,
                 latencies_ns: Vec::new(),
-                last_heard: vec![Instant::now(); n],
             },
+            heard,
         })
     }
 
@@ -163,7 +215,6 @@ impl Inbox {
             }
         };
         let i = id - 1;
-        self.wire.last_heard[i] = Instant::now();
         self.wire.sample_bytes[i] += bytes.len() as u64;
         self.wire
             .latencies_ns
@@ -201,10 +252,7 @@ impl Inbox {
                     self.wire.status_received += 1;
                     self.wire.status_bytes += bytes.len() as u64;
                     match wire::decode_status(&bytes) {
-                        Ok(status) if id <= self.n => {
-                            self.wire.last_heard[id - 1] = Instant::now();
-                            return Some(Event::Status { id, status });
-                        }
+                        Ok(status) if id <= self.n => return Some(Event::Status { id, status }),
                         Ok(_) => {
                             tracing::warn!("status on the key of agent {id}, which does not exist")
                         }

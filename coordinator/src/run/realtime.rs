@@ -38,11 +38,7 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     let end = start + duration + Duration::from_secs(5) + duration / 4;
     let hang = run.opts.hang;
     // Nobody is late before the first tick.
-    run.inbox
-        .wire
-        .last_heard
-        .iter_mut()
-        .for_each(|t| *t = (*t).max(start));
+    run.inbox.heard.reset(start);
     let tick = Duration::from_millis(50);
     let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
     while run.finished.iter().any(|f| !f) {
@@ -68,10 +64,9 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             Some(Heard::Ready) | None => {}
         }
         let now = Instant::now();
-        if let Some(id) = (1..=n).find(|&id| {
-            !run.finished[id - 1]
-                && now.saturating_duration_since(run.inbox.wire.last_heard[id - 1]) > hang
-        }) {
+        if let Some(id) =
+            (1..=n).find(|&id| !run.finished[id - 1] && run.inbox.heard.silence(id, now) > hang)
+        {
             return Err(RunFailure::Hung {
                 id,
                 pid: run.pid(id),
