@@ -13,7 +13,7 @@
 
 mod record;
 
-use std::io::{Read, Write};
+use std::io::Read;
 
 use crate::config::{Role, Scheme, Swarm};
 use crate::control::Agent;
@@ -228,37 +228,7 @@ impl AgentTrace {
         self.meta().columns(prefix)
     }
 
-    fn row_values(&self, r: usize, out: &mut Vec<String>) {
-        out.extend(self.p_at(r).iter().map(|x| x.to_string()));
-        if let Some(z) = self.z_at(r) {
-            out.extend(z.iter().map(|x| x.to_string()));
-        }
-        if let Some(y) = self.y_at(r) {
-            out.extend(y.iter().map(|x| x.to_string()));
-        }
-        out.extend(self.adaptive_at(r).iter().map(|x| x.to_string()));
-        out.push(if self.event[r] { "1" } else { "0" }.to_owned());
-    }
-
-    /// Writes this agent's CSV (`k, t`, then its columns).
-    pub fn write_csv<W: Write>(&self, w: W) -> Result<(), TraceError> {
-        let mut wr = csv::Writer::from_writer(w);
-        let mut header = vec!["k".to_owned(), "t".to_owned()];
-        header.extend(self.columns(""));
-        wr.write_record(&header)?;
-        let mut row = Vec::new();
-        for r in 0..self.len() {
-            row.clear();
-            row.push(self.ks[r].to_string());
-            row.push((self.ks[r] as f64 * self.dt).to_string());
-            self.row_values(r, &mut row);
-            wr.write_record(&row)?;
-        }
-        wr.flush().map_err(csv::Error::from)?;
-        Ok(())
-    }
-
-    /// Reads an agent CSV (as written by [`AgentTrace::write_csv`] or [`AgentCsv`]),
+    /// Reads an agent CSV (as written by [`AgentCsv`]),
     /// keeping every `keep_every`-th row and the last one; the event flag of a kept
     /// row says whether any event happened since the previous kept row.
     pub fn read_csv<R: Read>(
@@ -314,26 +284,33 @@ impl AgentTrace {
     }
 }
 
-/// Writes the whole swarm's trace as one CSV: `k, t`, then every agent's columns.
-pub fn write_swarm_csv<W: Write>(traces: &[AgentTrace], dt: f64, w: W) -> Result<(), TraceError> {
-    let rows = traces.iter().map(AgentTrace::len).min().unwrap_or(0);
-    let mut wr = csv::Writer::from_writer(w);
-    let mut header = vec!["k".to_owned(), "t".to_owned()];
-    for t in traces {
-        header.extend(t.columns(&format!("a{}.", t.id)));
-    }
-    wr.write_record(&header)?;
-    let mut row = Vec::new();
-    for r in 0..rows {
-        row.clear();
-        let k = traces.first().map_or(r as u64, |t| t.ks[r]);
-        row.push(k.to_string());
-        row.push((k as f64 * dt).to_string());
-        for t in traces {
-            t.row_values(r, &mut row);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::Node;
+
+    #[test]
+    fn a_streamed_trace_reads_back_decimated() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/case1-state.toml");
+        let swarm = Swarm::load(std::path::Path::new(path)).unwrap();
+        let node = Node::new(&AgentSlice::of(&swarm, 6));
+        let meta = TraceMeta::of_swarm(&swarm, 6);
+        let mut bytes = Vec::new();
+        let mut csv = AgentCsv::new(meta, 2, &mut bytes).unwrap();
+        for k in 0..7 {
+            csv.record(k, node.agent(), k == 3, false).unwrap();
         }
-        wr.write_record(&row)?;
+        csv.record(7, node.agent(), false, true).unwrap();
+        csv.finish().unwrap();
+        // Written every 2nd instant and the final one: k = 0, 2, 4, 6, 7.
+        let all = AgentTrace::read_csv(&meta, 1, bytes.as_slice()).unwrap();
+        assert_eq!(all.ks, vec![0, 2, 4, 6, 7]);
+        assert_eq!(all.event, vec![false, false, true, false, false]);
+        assert_eq!(all.p_at(0), node.agent().p().as_slice());
+        // Keeping every 3rd row (and the last): rows 0 and 3 (k = 0, 6), then k = 7;
+        // the event of k = 3 is carried to the next kept row.
+        let kept = AgentTrace::read_csv(&meta, 3, bytes.as_slice()).unwrap();
+        assert_eq!(kept.ks, vec![0, 6, 7]);
+        assert_eq!(kept.event, vec![false, true, false]);
     }
-    wr.flush().map_err(csv::Error::from)?;
-    Ok(())
 }

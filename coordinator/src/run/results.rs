@@ -126,7 +126,7 @@ pub fn write(
 
 /// The rows to keep of a trace written every `every` instants so that about
 /// `FIGURE_ROWS` remain.
-pub fn figure_keep(steps: u64, every: u64) -> usize {
+fn figure_keep(steps: u64, every: u64) -> usize {
     let rows = steps / every.max(1) + 1;
     rows.div_ceil(FIGURE_ROWS).max(1) as usize
 }
