@@ -12,6 +12,7 @@ mod error;
 pub mod generate;
 pub mod raw;
 mod resolve;
+mod scenarios;
 mod stress;
 
 use std::path::Path;

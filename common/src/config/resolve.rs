@@ -8,10 +8,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::raw::{RawConfig, RawMatrix, RawTriggerParams};
-use super::{
-    AdaptiveInit, ConfigError, InitialState, Maneuver, Role, Scenario, Scheme, Swarm, System,
-    TriggerParams,
-};
+use super::scenarios::{resolve_maneuvers, resolve_scenarios};
+use super::{AdaptiveInit, ConfigError, InitialState, Role, Scheme, Swarm, System, TriggerParams};
 use crate::design::{self, stress, Compensation};
 
 type Result<T> = std::result::Result<T, ConfigError>;
@@ -211,7 +209,7 @@ pub(super) fn matrix(
     Ok(DMatrix::from_fn(rows.len(), width, |i, j| rows[i][j]))
 }
 
-fn vector(field: &str, xs: &[f64], len: usize) -> Result<DVector<f64>> {
+pub(super) fn vector(field: &str, xs: &[f64], len: usize) -> Result<DVector<f64>> {
     if xs.len() != len {
         return Err(ConfigError::invalid(
             field,
@@ -426,139 +424,6 @@ fn resolve_initial(raw: &RawConfig, n: usize, d: usize) -> Result<Vec<InitialSta
             z: observer.row(i).transpose(),
         })
         .collect())
-}
-
-fn resolve_scenarios(
-    raw: &RawConfig,
-    nominal: &DMatrix<f64>,
-    roles: &[Role],
-    compensation: &Compensation,
-) -> Result<Vec<Scenario>> {
-    let d = nominal.ncols();
-    let n = nominal.nrows();
-    if raw.scenarios.is_empty() {
-        return Err(ConfigError::invalid(
-            "scenario",
-            "at least one [[scenario]] (a target transformation Γ, b) is needed",
-        ));
-    }
-    let mut names = HashSet::new();
-    let mut out = Vec::with_capacity(raw.scenarios.len());
-    for (k, s) in raw.scenarios.iter().enumerate() {
-        let owner = format!("scenario[{k}]");
-        if s.name.trim().is_empty() || s.name.contains(',') || s.name == "all" {
-            return Err(ConfigError::invalid(
-                format!("{owner}.name"),
-                format!(
-                    "{:?} is not a usable name (non-empty, no commas, not \"all\")",
-                    s.name
-                ),
-            ));
-        }
-        if !names.insert(s.name.clone()) {
-            return Err(ConfigError::invalid(
-                format!("{owner}.name"),
-                format!("scenario {:?} is defined twice", s.name),
-            ));
-        }
-        let owner = format!("scenario[{k}] ({})", s.name);
-        let gamma = matrix(&format!("{owner}.Gamma"), &s.gamma, Some(d), Some(d))?;
-        let b = vector(&format!("{owner}.b"), &s.b, d)?;
-        let targets: Vec<DVector<f64>> = (0..n)
-            .map(|i| &gamma * nominal.row(i).transpose() + &b)
-            .collect();
-        for i in 0..n {
-            if roles[i] == Role::Leader {
-                compensation.v_for(&targets[i]).map_err(|e| {
-                    ConfigError::invalid(
-                        owner.clone(),
-                        format!(
-                            "leader {}: target p* = {} cannot be held: {e}",
-                            i + 1,
-                            fmt_vec(&targets[i])
-                        ),
-                    )
-                })?;
-            }
-        }
-        let paper_events = match &s.paper_events {
-            None => None,
-            Some(list) => {
-                let field = format!("{owner}.paper_events");
-                if list.len() != n {
-                    return Err(ConfigError::invalid(
-                        field,
-                        format!("must list one count per agent ({n}), found {}", list.len()),
-                    ));
-                }
-                let mut counts = Vec::with_capacity(n);
-                for (i, &c) in list.iter().enumerate() {
-                    if c < 0 || c > u32::MAX as i64 {
-                        return Err(ConfigError::invalid(
-                            format!("{field}[{i}]"),
-                            format!("{c} is not an event count"),
-                        ));
-                    }
-                    counts.push(c as u32);
-                }
-                Some(counts)
-            }
-        };
-        out.push(Scenario {
-            name: s.name.clone(),
-            description: s.description.clone(),
-            gamma,
-            b,
-            targets,
-            paper_events,
-        });
-    }
-    Ok(out)
-}
-
-fn resolve_maneuvers(raw: &RawConfig, scenarios: &[Scenario]) -> Result<Vec<Maneuver>> {
-    let mut out: Vec<Maneuver> = Vec::new();
-    for (k, m) in raw.maneuvers.iter().enumerate() {
-        let owner = format!("maneuver[{k}]");
-        if m.name.trim().is_empty()
-            || m.name.contains(',')
-            || m.name == "all"
-            || scenarios.iter().any(|s| s.name == m.name)
-            || out.iter().any(|o| o.name == m.name)
-        {
-            return Err(ConfigError::invalid(
-                format!("{owner}.name"),
-                format!(
-                    "{:?} must be non-empty, without commas, not \"all\" and unlike any scenario or other maneuver",
-                    m.name
-                ),
-            ));
-        }
-        if m.sequence.is_empty() {
-            return Err(ConfigError::invalid(
-                format!("{owner}.sequence"),
-                "must name at least one scenario",
-            ));
-        }
-        let mut seq = Vec::with_capacity(m.sequence.len());
-        for (j, name) in m.sequence.iter().enumerate() {
-            let idx = scenarios
-                .iter()
-                .position(|s| &s.name == name)
-                .ok_or_else(|| {
-                    ConfigError::invalid(
-                        format!("{owner}.sequence[{j}]"),
-                        format!("no scenario named {name:?}"),
-                    )
-                })?;
-            seq.push(idx);
-        }
-        out.push(Maneuver {
-            name: m.name.clone(),
-            sequence: seq,
-        });
-    }
-    Ok(out)
 }
 
 pub(crate) fn fmt_vec(v: &DVector<f64>) -> String {
