@@ -194,9 +194,26 @@ impl Core {
         self.node.initial_sample()
     }
 
-    /// Stores neighbour `pos`'s newest sample.
-    pub fn hold(&mut self, pos: usize, sample: Sample) {
-        self.node.hold(pos, sample);
+    /// Stores neighbour `pos`'s initial broadcast.
+    pub fn hold_initial(&mut self, pos: usize, sample: Sample) {
+        self.node.hold_initial(pos, sample);
+    }
+
+    /// Neighbour `pos`'s event broadcast of instant `k`, in instant `k` (lockstep),
+    /// through the channel model.
+    pub fn receive(&mut self, pos: usize, k: u64, sample: Sample) {
+        self.node.receive(pos, k, sample);
+    }
+
+    /// Neighbour `pos`'s event broadcast of its instant `k`, arrived at `recv_ns`
+    /// (real time, Unix ns), through the channel model.
+    pub fn receive_at(&mut self, pos: usize, k: u64, sample: Sample, recv_ns: u64) {
+        self.node.receive_at(pos, k, sample, recv_ns);
+    }
+
+    /// Real time: holds the delayed samples due by `now_ns` (Unix ns).
+    pub fn release_due(&mut self, now_ns: u64) {
+        self.node.release_due(now_ns);
     }
 
     /// Whether every neighbour's initial sample is held.
@@ -267,6 +284,7 @@ impl Core {
             cpu_setup_s: self.cpu_at_start.unwrap_or(usage.0),
             max_rss_kib: usage.1,
             private_kib: private_kib(),
+            links: self.node.link_stats(),
         }
     }
 }

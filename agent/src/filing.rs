@@ -24,8 +24,9 @@ pub(crate) struct Filer {
     ids: Vec<usize>,
     d: usize,
     m: usize,
-    /// Samples received and not yet used, per neighbour, by (instant, is_event).
-    pending: Vec<BTreeMap<Slot, Sample>>,
+    /// Samples received and not yet used, per neighbour, by (instant, is_event), with
+    /// their arrival time (Unix ns).
+    pending: Vec<BTreeMap<Slot, (Sample, u64)>>,
     /// Samples dropped as malformed, misattributed or duplicated.
     pub dropped: u64,
     /// Publish-to-receive latency of every valid sample, ns.
@@ -88,7 +89,7 @@ impl Filer {
         if let Some(p) = self.pending.get_mut(pos) {
             match p.entry(slot) {
                 Entry::Vacant(v) => {
-                    v.insert(sample);
+                    v.insert((sample, recv_ns));
                 }
                 Entry::Occupied(_) => {
                     self.dropped += 1;
@@ -110,7 +111,7 @@ impl Filer {
     /// Takes neighbour `pos`'s sample of `slot`, dropping older ones.
     pub fn take(&mut self, pos: usize, slot: Slot) -> Option<Sample> {
         let p = self.pending.get_mut(pos)?;
-        let s = p.remove(&slot);
+        let s = p.remove(&slot).map(|(s, _)| s);
         // Older slots sort first: pop them without rebuilding the map.
         while p.first_key_value().is_some_and(|(k, _)| *k < slot) {
             p.pop_first();
@@ -118,12 +119,16 @@ impl Filer {
         s
     }
 
-    /// Takes neighbour `pos`'s newest sample, dropping older ones (zero-order hold).
-    pub fn take_latest(&mut self, pos: usize) -> Option<Sample> {
-        let p = self.pending.get_mut(pos)?;
-        let newest = p.pop_last().map(|(_, s)| s);
-        p.clear();
-        newest
+    /// Takes every sample of neighbour `pos`, oldest first, with its arrival time
+    /// (real time: the channel model decides what is held, and when).
+    pub fn take_all(&mut self, pos: usize) -> Vec<(Slot, u64, Sample)> {
+        match self.pending.get_mut(pos) {
+            Some(p) => std::mem::take(p)
+                .into_iter()
+                .map(|(slot, (s, recv_ns))| (slot, recv_ns, s))
+                .collect(),
+            None => Vec::new(),
+        }
     }
 
     /// "agent 4's sample of instant 3, agent 7's initial sample" for the slots of

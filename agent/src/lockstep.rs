@@ -210,7 +210,8 @@ impl Instants {
         }
         for &(pos, slot) in &self.need {
             if let Some(s) = self.files.take(pos, slot) {
-                self.core.hold(pos, s);
+                // Through the channel model, exactly as `sim::Reference` delivers.
+                self.core.receive(pos, slot.0, s);
             }
         }
         self.core.advance();

@@ -164,9 +164,9 @@ impl Mailbox {
         self.files.take(pos, slot)
     }
 
-    /// Takes neighbour `pos`'s newest sample, dropping older ones (zero-order hold).
-    pub fn take_latest(&mut self, pos: usize) -> Option<Sample> {
-        self.files.take_latest(pos)
+    /// Takes every sample of neighbour `pos`, oldest first, with its arrival time.
+    pub fn take_all(&mut self, pos: usize) -> Vec<(Slot, u64, Sample)> {
+        self.files.take_all(pos)
     }
 
     /// Files everything already queued, without waiting. Returns whether a `Stop`

@@ -1,7 +1,8 @@
 //! Real-time mode: the agent runs on its own clock, one tick per period of wall time
 //! from the common start instant plus its own phase (agents spread evenly over the
 //! period, `Core::phase_ns`), and uses the newest samples it has received (zero-
-//! order hold), carrying on through message delays. Targets switch at the instant
+//! order hold), carrying on through message delays. The channel model's delays are
+//! in ms here: a sample is held from its arrival plus its delay on. Targets switch at the instant
 //! their epoch starts. A heartbeat goes out only when the agent has published nothing
 //! for a third of the coordinator's hang timeout (a sample proves it alive too), so
 //! a quiet swarm costs the router a few messages per agent per second, not ten.
@@ -72,11 +73,17 @@ pub(crate) async fn run(
                 other => tracing::warn!("ignored {other:?} during the real-time run"),
             }
         }
+        // Everything that arrived, through the channel model (a delayed sample is
+        // held from its arrival plus its delay on), then the zero-order hold.
+        let now_ns = net::unix_ns();
         for pos in 0..k_nbrs {
-            if let Some(s) = mb.take_latest(pos) {
-                core.hold(pos, s);
+            for ((sent_k, event), recv_ns, s) in mb.take_all(pos) {
+                if event {
+                    core.receive_at(pos, sent_k, s, recv_ns);
+                }
             }
         }
+        core.release_due(now_ns);
         let forced = match core.epoch_at(k) {
             Some(e) if Some(e) != core.current_epoch() => core.use_epoch(e)?,
             _ => false,

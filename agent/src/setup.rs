@@ -79,7 +79,7 @@ pub(crate) async fn prepare(
     }
     for &(pos, slot) in &need {
         if let Some(s) = mb.take(pos, slot) {
-            core.hold(pos, s);
+            core.hold_initial(pos, s);
         }
     }
     if !core.holds_all() {

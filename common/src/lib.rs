@@ -7,6 +7,7 @@
 //! key expressions. Nothing in this crate opens a socket, reads a clock or spawns a
 //! task: the agent process and the simulator run the very same code.
 
+pub mod channel;
 pub mod config;
 pub mod control;
 pub mod design;

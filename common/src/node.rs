@@ -10,11 +10,18 @@
 //! 1. [`Node::decide`]: the trigger with the samples broadcast before tₖ; on an event
 //!    (or a forced broadcast) the new sample is returned, to be delivered to the
 //!    neighbours;
-//! 2. the caller delivers this instant's neighbour broadcasts with [`Node::hold`];
-//! 3. [`Node::advance`]: one forward-Euler step with the samples including those of tₖ.
+//! 2. the caller delivers this instant's neighbour broadcasts with [`Node::receive`]
+//!    (the initial broadcasts at t₀ with [`Node::hold_initial`]);
+//! 3. [`Node::advance`]: the samples the channel model delayed to this instant are
+//!    held, then one forward-Euler step with the samples including those of tₖ.
+//!
+//! The channel model ([`crate::channel`]) acts in `receive`: a sample may be lost,
+//! held at once, or held from a later instant on (real time: [`Node::receive_at`]
+//! and [`Node::release_due`], with times in ns given by the caller).
 
 use nalgebra::DVector;
 
+use crate::channel::{Inbound, LinkStats};
 use crate::config::Role;
 use crate::control::{Agent, Sample};
 use crate::slice::AgentSlice;
@@ -32,6 +39,10 @@ pub struct Node {
     nbr: Vec<Sample>,
     /// Whether `nbr[pos]` has been received at all (the initial sample).
     held: Vec<bool>,
+    /// The incoming links under the channel model.
+    inbound: Inbound,
+    /// Delayed samples released this instant (reused).
+    released: Vec<(usize, Sample)>,
     /// Instants of this agent's events.
     events: Vec<u64>,
     /// Instants completed (Euler steps taken).
@@ -48,7 +59,10 @@ impl Node {
             comp: DVector::zeros(m),
         };
         let k = slice.neighbours.len();
+        let from: Vec<u32> = slice.neighbours.iter().map(|nb| nb.id).collect();
         Node {
+            inbound: Inbound::new(slice.id, &from, &slice.net),
+            released: Vec::new(),
             own: agent.sample(),
             agent,
             dt: slice.dt,
@@ -105,12 +119,48 @@ impl Node {
         self.own.clone()
     }
 
-    /// Stores neighbour `pos`'s newest sample.
-    pub fn hold(&mut self, pos: usize, sample: Sample) {
+    /// Stores neighbour `pos`'s initial broadcast (t₀; not subject to the channel).
+    pub fn hold_initial(&mut self, pos: usize, sample: Sample) {
+        self.inbound.note_initial(pos);
+        self.hold(pos, sample);
+    }
+
+    fn hold(&mut self, pos: usize, sample: Sample) {
         if let (Some(slot), Some(h)) = (self.nbr.get_mut(pos), self.held.get_mut(pos)) {
             *slot = sample;
             *h = true;
         }
+    }
+
+    /// Neighbour `pos`'s event broadcast of instant `k`, delivered in instant `k`
+    /// (simulate, lockstep): held now, later, or lost, as the channel model says.
+    pub fn receive(&mut self, pos: usize, k: u64, sample: Sample) {
+        if let Some(s) = self.inbound.offer(pos, k, sample, k, false) {
+            self.hold(pos, s);
+        }
+    }
+
+    /// Neighbour `pos`'s event broadcast of its instant `k`, arrived at `now_ns`
+    /// (real time): held now, from `now_ns` + its delay on, or lost.
+    pub fn receive_at(&mut self, pos: usize, k: u64, sample: Sample, now_ns: u64) {
+        if let Some(s) = self.inbound.offer(pos, k, sample, now_ns, true) {
+            self.hold(pos, s);
+        }
+    }
+
+    /// Holds the delayed samples due by `now` (an instant, or ns in real time).
+    pub fn release_due(&mut self, now: u64) {
+        let mut released = std::mem::take(&mut self.released);
+        self.inbound.due(now, &mut released);
+        for (pos, s) in released.drain(..) {
+            self.hold(pos, s);
+        }
+        self.released = released;
+    }
+
+    /// What each incoming link delivered, dropped, delayed and superseded.
+    pub fn link_stats(&self) -> Vec<LinkStats> {
+        self.inbound.stats()
     }
 
     /// Whether every neighbour's initial sample is held.
@@ -134,8 +184,10 @@ impl Node {
         }
     }
 
-    /// Step (c): one Euler step with the samples held now.
+    /// Step (c): holds the samples delayed to this instant, then one Euler step with
+    /// the samples held now.
     pub fn advance(&mut self) {
+        self.release_due(self.steps_done);
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
         self.agent.advance(self.dt, &self.own, &nbrs);
         self.steps_done += 1;

@@ -8,6 +8,7 @@
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
+use crate::channel::{LinkModel, LinkStats};
 use crate::config::{Role, Swarm};
 use crate::control::Adaptive;
 
@@ -67,9 +68,54 @@ pub struct AgentReport {
     pub adaptive: Adaptive,
     /// Final true state pᵢ(T).
     pub final_state: Vec<f64>,
+    /// What the channel model did to the samples this agent received; present when
+    /// the swarm has a `[network]` model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<AgentNetwork>,
     /// Wire figures, `run` only.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub wire: Option<AgentWire>,
+}
+
+/// The samples one agent received from its neighbours, through the channel model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentNetwork {
+    /// Held by the agent (delayed ones included).
+    pub delivered: u64,
+    /// Lost by the model.
+    pub dropped: u64,
+    /// Delayed by the model (delivered later, superseded or still in flight).
+    pub delayed: u64,
+    /// Arrived after a newer sample of the same neighbour had been held.
+    pub superseded: u64,
+    /// Still on their way at the end.
+    pub in_flight: u64,
+    /// Per incoming link, neighbour ascending.
+    pub links: Vec<LinkStats>,
+}
+
+impl AgentNetwork {
+    pub fn of(links: &[LinkStats]) -> AgentNetwork {
+        let sum = |f: fn(&LinkStats) -> u64| links.iter().map(f).sum();
+        AgentNetwork {
+            delivered: sum(|l| l.delivered),
+            dropped: sum(|l| l.dropped),
+            delayed: sum(|l| l.delayed),
+            superseded: sum(|l| l.superseded),
+            in_flight: sum(|l| l.in_flight),
+            links: links.to_vec(),
+        }
+    }
+}
+
+/// The channel model of a run, as `report.json` records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NetworkSummary {
+    pub seed: u64,
+    /// The model of every link without a `[[network.link]]` override.
+    pub base: LinkModel,
+    /// Links whose model differs from `base`.
+    pub overridden_links: usize,
 }
 
 /// What `run` measured of one agent on the wire.
@@ -136,6 +182,9 @@ pub struct Report {
     pub agents: Vec<AgentReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control: Option<ControlTotals>,
+    /// The channel model, when the swarm has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<NetworkSummary>,
     /// Wall-clock seconds the run took.
     pub wall_s: f64,
 }
@@ -155,6 +204,8 @@ pub struct AgentOutcome {
     /// pᵢ(T).
     pub p_final: DVector<f64>,
     pub adaptive: Adaptive,
+    /// What each incoming link did (neighbour ascending).
+    pub links: Vec<LinkStats>,
 }
 
 /// Builds the common part of a report. `wire` is per agent, `run` only.
@@ -179,6 +230,7 @@ pub fn build_report(
         None
     };
     let mut wire = wire.map(|w| w.into_iter());
+    let lossy = !swarm.network.is_perfect();
     let agents = outcomes
         .iter()
         .enumerate()
@@ -191,6 +243,7 @@ pub fn build_report(
             min_inter_event_s: min_inter_event(&o.events).map(|k| k as f64 * swarm.dt),
             adaptive: o.adaptive,
             final_state: o.p_final.iter().copied().collect(),
+            network: lossy.then(|| AgentNetwork::of(&o.links)),
             wire: wire.as_mut().and_then(|w| w.next()),
         })
         .collect();
@@ -210,7 +263,25 @@ pub fn build_report(
         initial_error,
         agents,
         control,
+        network: lossy.then(|| network_summary(swarm)),
         wall_s,
+    }
+}
+
+fn network_summary(swarm: &Swarm) -> NetworkSummary {
+    let net = &swarm.network;
+    let overridden_links = (0..swarm.n)
+        .map(|to| {
+            swarm.neighbours[to]
+                .iter()
+                .filter(|nb| net.model(nb.index, to) != net.base)
+                .count()
+        })
+        .sum();
+    NetworkSummary {
+        seed: net.seed,
+        base: net.base,
+        overridden_links,
     }
 }
 
@@ -291,5 +362,44 @@ pub fn event_table(report: &Report) -> String {
         report.initial_error.leader,
         report.initial_error.follower
     );
+    if let Some(line) = network_line(report) {
+        let _ = writeln!(s, "{line}");
+    }
     s
+}
+
+/// "network (seed 3: loss 0.2, delay 2+0..=2 instants, 0+[0, 0) ms): …" — what the
+/// channel model did over the whole swarm; `None` without a model.
+pub fn network_line(report: &Report) -> Option<String> {
+    let n = report.network.as_ref()?;
+    let b = &n.base;
+    let all: Vec<&AgentNetwork> = report
+        .agents
+        .iter()
+        .filter_map(|a| a.network.as_ref())
+        .collect();
+    let sum = |f: fn(&AgentNetwork) -> u64| all.iter().map(|a| f(a)).sum::<u64>();
+    let (delivered, dropped) = (sum(|a| a.delivered), sum(|a| a.dropped));
+    let (delayed, superseded, in_flight) = (
+        sum(|a| a.delayed),
+        sum(|a| a.superseded),
+        sum(|a| a.in_flight),
+    );
+    let received = delivered + dropped + superseded + in_flight;
+    let share = if received > 0 {
+        100.0 * dropped as f64 / received as f64
+    } else {
+        0.0
+    };
+    let overrides = if n.overridden_links > 0 {
+        format!(", {} links overridden", n.overridden_links)
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "network (seed {}: loss {}, delay {}+0..={} instants, {}+[0, {}) ms{overrides}): \
+         {received} samples, {delivered} held, {dropped} lost ({share:.1} %), {delayed} delayed, \
+         {superseded} superseded, {in_flight} in flight at the end",
+        n.seed, b.loss, b.delay, b.jitter, b.delay_ms, b.jitter_ms
+    ))
 }

@@ -105,14 +105,17 @@ impl<'a> Reference<'a> {
         };
         for i in 0..swarm.n {
             let s = sim.nodes[i].initial_sample();
-            sim.deliver(i, &s);
+            for &(j, pos) in &sim.fanout[i] {
+                sim.nodes[j].hold_initial(pos, s.clone());
+            }
         }
         Ok(sim)
     }
 
-    fn deliver(&mut self, i: usize, s: &crate::control::Sample) {
+    /// Agent i's event broadcast of instant k, through the channel model of each link.
+    fn deliver(&mut self, i: usize, k: u64, s: &crate::control::Sample) {
         for &(j, pos) in &self.fanout[i] {
-            self.nodes[j].hold(pos, s.clone());
+            self.nodes[j].receive(pos, k, s.clone());
         }
     }
 
@@ -149,7 +152,7 @@ impl<'a> Reference<'a> {
             }
         }
         for (i, s) in &sent {
-            self.deliver(*i, s);
+            self.deliver(*i, k as u64, s);
         }
         Ok(&self.triggered)
     }
@@ -176,6 +179,7 @@ impl<'a> Reference<'a> {
                 events: n.events().to_vec(),
                 p_final: n.agent().p().clone(),
                 adaptive: n.agent().adaptive(),
+                links: n.link_stats(),
             })
             .collect()
     }

@@ -14,6 +14,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use crate::channel::{NetSlice, NetSliceError};
 use crate::config::{AdaptiveInit, Neighbour, Role, Scheme, Swarm, TriggerParams};
 
 /// A dense matrix as plain data: `rows × cols`, row-major.
@@ -100,6 +101,8 @@ pub struct AgentSlice {
     /// p(0) and z(0), length d.
     pub p0: Vec<f64>,
     pub z0: Vec<f64>,
+    /// The channel model of the links into this agent.
+    pub net: NetSlice,
 }
 
 /// Why a slice is not usable.
@@ -119,6 +122,8 @@ pub enum SliceError {
     },
     #[error("slice.{0} is not finite")]
     NonFinite(&'static str),
+    #[error("slice.net: {0}")]
+    Net(#[from] NetSliceError),
     #[error("slice.{field}: {message}")]
     Invalid {
         field: &'static str,
@@ -184,6 +189,7 @@ impl AgentSlice {
             d0,
             p0: init.p.iter().copied().collect(),
             z0: init.z.iter().copied().collect(),
+            net: swarm.network.slice(index, &swarm.neighbours[index]),
         }
     }
 
@@ -287,6 +293,7 @@ impl AgentSlice {
             }
             last = nb.id;
         }
+        self.net.check(self.neighbours.len())?;
         Ok(())
     }
 

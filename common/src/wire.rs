@@ -12,7 +12,7 @@ use crate::control::{Adaptive, Sample};
 use crate::slice::AgentSlice;
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;
@@ -242,6 +242,8 @@ pub struct FinalStatus {
     /// Memory private to the agent process at its end, KiB (Linux smaps_rollup:
     /// Private_Clean + Private_Dirty), if readable.
     pub private_kib: Option<u64>,
+    /// What each incoming link delivered, dropped and delayed (neighbour ascending).
+    pub links: Vec<crate::channel::LinkStats>,
 }
 
 /// An agent's part of the scenario, the coordinator's reply to its query.

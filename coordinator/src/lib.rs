@@ -8,6 +8,7 @@ pub mod design_cmd;
 pub mod figures;
 pub mod generate_cmd;
 pub mod monitor;
+pub mod network_args;
 pub mod output;
 pub mod progress;
 pub mod run;

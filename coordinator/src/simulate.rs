@@ -30,6 +30,8 @@ pub struct SimulateArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub network: crate::network_args::NetworkArgs,
 }
 
 /// The result of simulating one plan. `traces` is the decimated in-memory copy
@@ -118,7 +120,8 @@ pub fn simulate_plan_with(
 
 /// Simulates every selected plan and writes its results under `out`.
 pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
-    let swarm = Swarm::load(&args.config)?;
+    let mut swarm = Swarm::load(&args.config)?;
+    args.network.apply(&mut swarm)?;
     let plans = swarm.plans(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| default_out(&swarm.name));
     let mut reports = Vec::new();

@@ -10,6 +10,7 @@
 
 mod error;
 pub mod generate;
+mod network;
 pub mod raw;
 mod resolve;
 mod scenarios;
@@ -23,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::design::{Compensation, StressDesign};
 
 pub use error::ConfigError;
+pub use network::{Network, NetworkOverrides, RawLink, RawNetwork};
 pub use resolve::resolve;
 
 /// Which protocol of the paper runs.
@@ -194,6 +196,8 @@ pub struct Swarm {
     pub initial: Vec<InitialState>,
     pub scenarios: Vec<Scenario>,
     pub maneuvers: Vec<Maneuver>,
+    /// The channel model on every link (`[network]`; perfect when absent).
+    pub network: Network,
 }
 
 impl Swarm {

@@ -28,6 +28,8 @@ pub struct RawConfig {
     /// Named sequences of scenarios: a maneuver switching the leader targets.
     #[serde(default, rename = "maneuver")]
     pub maneuvers: Vec<RawManeuver>,
+    /// The channel model (`[network]`); perfect links when absent.
+    pub network: Option<super::RawNetwork>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -70,6 +70,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     // --- scenarios and maneuvers -------------------------------------------------
     let scenarios = resolve_scenarios(&raw, &nominal, &roles, &system.compensation)?;
     let maneuvers = resolve_maneuvers(&raw, &scenarios)?;
+    let network = super::Network::resolve(raw.network.as_ref(), n)?;
 
     Ok(Swarm {
         name,
@@ -92,6 +93,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         initial,
         scenarios,
         maneuvers,
+        network,
     })
 }
 

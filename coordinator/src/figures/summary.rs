@@ -156,6 +156,7 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
         sci(r.initial_error.leader),
         sci(r.initial_error.follower),
     );
+    network_table(s, r);
     let links = figure_links(out, &e.figures);
     if !links.is_empty() {
         let _ = writeln!(s, "Figures: {}\n", links.join(" · "));
@@ -175,6 +176,28 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
             );
         }
     }
+}
+
+/// What the channel model lost and delayed, per receiving agent.
+fn network_table(s: &mut String, r: &common::report::Report) {
+    let Some(line) = common::report::network_line(r) else {
+        return;
+    };
+    let _ = writeln!(s, "Channel model: {}.\n", md(&line));
+    let _ = writeln!(
+        s,
+        "| agent | samples held | lost | delayed | superseded | in flight |\n|---:|---:|---:|---:|---:|---:|"
+    );
+    for a in &r.agents {
+        if let Some(n) = &a.network {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                a.id, n.delivered, n.dropped, n.delayed, n.superseded, n.in_flight
+            );
+        }
+    }
+    let _ = writeln!(s);
 }
 
 fn ext_is(p: &Path, ext: &str) -> bool {

@@ -80,6 +80,8 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub network: crate::network_args::NetworkArgs,
 }
 
 /// A validated `run` command: everything checked before any process or socket.
@@ -105,7 +107,8 @@ impl Prepared {
 /// Loads and checks everything the command needs; a config error fails here,
 /// before any process exists.
 pub fn prepare(args: &RunArgs) -> Result<Prepared> {
-    let swarm = Swarm::load(&args.config)?;
+    let mut swarm = Swarm::load(&args.config)?;
+    args.network.apply(&mut swarm)?;
     let plans = swarm.plans(&args.scenario)?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number, not {}", args.speedup);
