@@ -361,3 +361,34 @@ fn stress_weights_and_method_fields() {
         "not a finite number",
     );
 }
+
+#[test]
+fn network_section_errors_name_the_field() {
+    let base = case("case1-state.toml");
+    let with = |section: &str| format!("{base}\n{section}\n");
+    expect_invalid(&with("[network]\nloss = 1.5"), "network", "loss must be in [0, 1]");
+    expect_invalid(&with("[network]\ndelay = -1"), "network.delay", "whole number");
+    expect_invalid(
+        &with("[network]\njitter_ms = -2.0"),
+        "network",
+        "jitter_ms must be finite",
+    );
+    expect_invalid(
+        &with("[network]\n[[network.link]]\nto = 12\nloss = 0.5"),
+        "network.link[0].to",
+        "agent 12 does not exist",
+    );
+    expect_invalid(
+        &with("[network]\n[[network.link]]\nfrom = 2\nloss = 2.0"),
+        "network.link[0]",
+        "loss must be in [0, 1]",
+    );
+    match Swarm::from_toml(&with("[network]\nlos = 0.1"), "broken") {
+        Err(ConfigError::Parse { message }) => assert!(message.contains("los"), "{message}"),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    let ok = Swarm::from_toml(&with("[network]\nseed = 3\nloss = 0.25"), "ok").expect("valid");
+    assert_eq!((ok.network.seed, ok.network.base.loss), (3, 0.25));
+    assert!(!ok.network.is_perfect());
+    assert!(Swarm::from_toml(&base, "c1").unwrap().network.is_perfect());
+}
