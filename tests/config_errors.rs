@@ -366,8 +366,16 @@ fn stress_weights_and_method_fields() {
 fn network_section_errors_name_the_field() {
     let base = case("case1-state.toml");
     let with = |section: &str| format!("{base}\n{section}\n");
-    expect_invalid(&with("[network]\nloss = 1.5"), "network", "loss must be in [0, 1]");
-    expect_invalid(&with("[network]\ndelay = -1"), "network.delay", "whole number");
+    expect_invalid(
+        &with("[network]\nloss = 1.5"),
+        "network",
+        "loss must be in [0, 1]",
+    );
+    expect_invalid(
+        &with("[network]\ndelay = -1"),
+        "network.delay",
+        "whole number",
+    );
     expect_invalid(
         &with("[network]\njitter_ms = -2.0"),
         "network",

@@ -112,7 +112,10 @@ fn lossy_lockstep_equals_lossy_simulate() {
     let into5 = share(&a, &|id| id == 5);
     assert!((0.05..0.15).contains(&ordinary), "loss {ordinary}");
     assert!((0.4..0.6).contains(&into5), "loss into agent 5: {into5}");
-    assert!(a.agents.iter().any(|g| g.network.as_ref().unwrap().delayed > 0));
+    assert!(a
+        .agents
+        .iter()
+        .any(|g| g.network.as_ref().unwrap().delayed > 0));
     simulate(&config("case1-state.toml"), "nominal", &perfect);
     let p = report(&perfect, "nominal");
     assert!(p.network.is_none(), "no model, no network figures");

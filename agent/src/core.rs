@@ -216,6 +216,22 @@ impl Core {
         self.node.release_due(now_ns);
     }
 
+    /// (d, m).
+    pub fn dims(&self) -> (usize, usize) {
+        (self.d, self.m)
+    }
+
+    /// A restarted agent carries on at instant `k` (see `Node::resume`).
+    pub fn resume(
+        &mut self,
+        k: u64,
+        own: Option<Sample>,
+        held: Vec<(usize, u64, Sample)>,
+        events: Vec<u64>,
+    ) {
+        self.node.resume(k, own, held, events);
+    }
+
     /// Whether every neighbour's initial sample is held.
     pub fn holds_all(&self) -> bool {
         self.node.holds_all()

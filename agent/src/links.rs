@@ -109,6 +109,11 @@ impl Outbox {
     }
 
     /// Publishes this agent's sample of instant k (`initial` for the t₀ broadcast);
+    /// A restarted agent carries on its predecessor's event count.
+    pub fn resume_events(&mut self, events: u64) {
+        self.msg.events = events;
+    }
+
     /// `batched` when an express put follows at once (see `sample_batched`).
     pub fn sample_now(
         &mut self,

@@ -29,6 +29,10 @@ use crate::AgentError;
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Settings {
     pub steps: u64,
+    /// The first instant (0, or later for a restarted agent).
+    pub first: u64,
+    /// Restarted: the first instant's broadcast is forced.
+    pub resumed: bool,
     /// Longest wait for the coordinator's `Step` after `StepDone`.
     pub idle: Duration,
     /// Longest wait for the neighbours' samples after `Step`.
@@ -85,7 +89,7 @@ impl Instants {
             out,
             files,
             settings,
-            k: 0,
+            k: settings.first,
             phase: Phase::Step,
             since: Instant::now(),
             deferred: VecDeque::new(),
@@ -93,12 +97,12 @@ impl Instants {
             need: Vec::new(),
             outcome: None,
         };
-        if settings.steps == 0 {
+        if settings.first >= settings.steps {
             run.outcome = Some(Ok(Ended::Completed));
             run.deferred = deferred;
             return run;
         }
-        run.publish(false);
+        run.publish(settings.resumed);
         run.deferred = deferred;
         run.replay_deferred();
         run
@@ -189,6 +193,10 @@ impl Instants {
                 self.phase = Phase::Samples { target_epoch };
                 self.since = Instant::now();
                 self.try_advance();
+            }
+            // A restarted agent may see the end of an instant it was not in.
+            (Phase::Step, Control::Step { k, .. }) if k < self.k => {
+                tracing::debug!("ignored Step {k} (resumed at {})", self.k);
             }
             (Phase::Step, other) => self.finish(Err(AgentError::Protocol(format!(
                 "expected Step {}, got {other:?}",

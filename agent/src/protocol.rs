@@ -50,6 +50,8 @@ pub(crate) async fn drive(
         Some(s) if s.mode == Mode::Lockstep => {
             let settings = lockstep::Settings {
                 steps: s.steps,
+                first: s.first,
+                resumed: s.resumed,
                 idle,
                 sample_wait,
             };

@@ -52,7 +52,7 @@ pub(crate) async fn run(
     let k_nbrs = core.neighbour_ids().len();
     let mut overruns = 0u64;
     let mut last_sent: Option<Instant> = None;
-    for k in 0..start.steps {
+    for k in start.first..start.steps {
         let due = t0 + Duration::from_nanos(start.period_ns.saturating_mul(k));
         sleep_until(due).await;
         if Instant::now().saturating_duration_since(due) > period {
@@ -87,7 +87,7 @@ pub(crate) async fn run(
         let forced = match core.epoch_at(k) {
             Some(e) if Some(e) != core.current_epoch() => core.use_epoch(e)?,
             _ => false,
-        };
+        } || (start.resumed && k == start.first);
         if let Some(s) = core.decide(k, forced) {
             out.sample(k, false, &s).await?;
             last_sent = Some(Instant::now());

@@ -20,6 +20,10 @@ pub(crate) struct Start {
     pub steps: u64,
     pub start_unix_ns: u64,
     pub period_ns: u64,
+    /// The first instant this process runs (0, or later for a restarted agent).
+    pub first: u64,
+    /// Restarted: the first instant's broadcast is forced.
+    pub resumed: bool,
 }
 
 /// Holds a target and acknowledges it.
@@ -33,6 +37,57 @@ pub(crate) async fn take_target(
 ) -> Result<(), AgentError> {
     core.hold_target(epoch, from_instant, target, v)?;
     out.status(&Status::TargetAck { epoch }).await
+}
+
+/// A restarted agent takes over from its predecessor (see `Control::Resume`).
+fn resume(
+    core: &mut Core,
+    out: &mut Outbox,
+    from_instant: u64,
+    own: Option<common::wire::SampleMsg>,
+    neighbours: Vec<common::wire::SampleMsg>,
+    events: Vec<u64>,
+) -> Result<(), AgentError> {
+    let (d, m) = (core.dims().0, core.dims().1);
+    let ok = |s: &common::wire::SampleMsg| s.state.len() == d && s.comp.len() == m;
+    if !own.iter().chain(&neighbours).all(ok) {
+        return Err(AgentError::Protocol(
+            "a resumed sample has the wrong dimensions".into(),
+        ));
+    }
+    let ids = core.neighbour_ids();
+    let mut held = Vec::with_capacity(neighbours.len());
+    for s in &neighbours {
+        let pos = ids
+            .iter()
+            .position(|&id| id == s.agent as usize)
+            .ok_or_else(|| {
+                AgentError::Protocol(format!(
+                    "resumed with a sample of non-neighbour {}",
+                    s.agent
+                ))
+            })?;
+        held.push((pos, s.instant, s.to_sample()));
+    }
+    if core.role() == Role::Leader {
+        let epoch = core.epoch_at(from_instant).ok_or_else(|| {
+            AgentError::Target(format!("resumed at {from_instant} without a target"))
+        })?;
+        core.use_epoch(epoch)?;
+    }
+    out.resume_events(events.len() as u64);
+    core.resume(
+        from_instant,
+        own.as_ref().map(|s| s.to_sample()),
+        held,
+        events,
+    );
+    if !core.holds_all() {
+        return Err(AgentError::Protocol(
+            "resumed without every neighbour's sample".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Runs the set-up phases. `Ok(None)`: the coordinator sent `Stop` first.
@@ -54,6 +109,28 @@ pub(crate) async fn prepare(
             } => take_target(core, out, epoch, from_instant, &target, &v).await?,
             Control::Init => break,
             Control::Stop => return Ok(None),
+            Control::Resume {
+                mode,
+                steps,
+                start_unix_ns,
+                period_ns,
+                from_instant,
+                own,
+                neighbours,
+                events,
+            } => {
+                resume(core, out, from_instant, own, neighbours, events)?;
+                return Ok(Some(Start {
+                    mode,
+                    steps,
+                    start_unix_ns,
+                    period_ns,
+                    first: from_instant,
+                    resumed: true,
+                }));
+            }
+            // A restarted agent may see the end of a lockstep instant it is not in.
+            Control::Step { k, .. } => tracing::debug!("ignored Step {k} before Init"),
             other => {
                 return Err(AgentError::Protocol(format!(
                     "unexpected {other:?} before Init"
@@ -103,6 +180,8 @@ pub(crate) async fn prepare(
                     steps,
                     start_unix_ns,
                     period_ns,
+                    first: 0,
+                    resumed: false,
                 }))
             }
             Control::Target {

@@ -158,6 +158,29 @@ impl Node {
         self.released = released;
     }
 
+    /// A restarted agent's node carries on at instant `k`: from its predecessor's last
+    /// broadcast `own` (if any), holding `held` — (position, instant of the sample,
+    /// sample) of its neighbours' latest — with its events so far. The next
+    /// [`Node::decide`] is instant `k`.
+    pub fn resume(
+        &mut self,
+        k: u64,
+        own: Option<Sample>,
+        held: Vec<(usize, u64, Sample)>,
+        events: Vec<u64>,
+    ) {
+        if let Some(own) = own {
+            self.agent.resume_from(&own);
+        }
+        self.own = self.agent.sample();
+        for (pos, _, s) in held {
+            self.inbound.note_initial(pos);
+            self.hold(pos, s);
+        }
+        self.events = events;
+        self.steps_done = k;
+    }
+
     /// What each incoming link delivered, dropped, delayed and superseded.
     pub fn link_stats(&self) -> Vec<LinkStats> {
         self.inbound.stats()

@@ -142,6 +142,12 @@ pub struct AgentWire {
     /// Memory private to the agent process at its end, KiB (Linux only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub private_kib: Option<u64>,
+    /// Times this agent's process died mid-run and was restarted.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub restarts: u32,
+    /// For each restart, ms from the death noticed to the replacement resumed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rejoin_ms: Vec<f64>,
     /// Real-time mode: ticks that started later than one period after their due time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tick_overruns: Option<u64>,
@@ -283,6 +289,10 @@ fn network_summary(swarm: &Swarm) -> NetworkSummary {
         base: net.base,
         overridden_links,
     }
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
 }
 
 /// Shortest gap, in instants, between consecutive broadcasts (t₀ counts as one).

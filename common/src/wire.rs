@@ -199,6 +199,22 @@ pub enum Control {
     },
     /// Broadcast: stop now and send the final status.
     Stop,
+    /// To one restarted agent (`--restart on-failure`), instead of `Init`: carry on
+    /// from the last sample its predecessor published (`own`; `None`: it had
+    /// published none yet, start from the slice's initial state) with the latest
+    /// samples of its neighbours as the coordinator saw them on the wire, its events
+    /// so far, and the run's timing; its first instant is `from_instant`, where it
+    /// broadcasts (forced: its neighbours must learn its new state).
+    Resume {
+        mode: Mode,
+        steps: u64,
+        start_unix_ns: u64,
+        period_ns: u64,
+        from_instant: u64,
+        own: Option<SampleMsg>,
+        neighbours: Vec<SampleMsg>,
+        events: Vec<u64>,
+    },
 }
 
 pub fn decode_control(bytes: &[u8]) -> Result<Control, WireError> {
@@ -210,6 +226,31 @@ pub fn decode_control(bytes: &[u8]) -> Result<Control, WireError> {
     if let Control::Start { period_ns, .. } = &c {
         if *period_ns == 0 {
             return Err(WireError::Invalid("period_ns 0".into()));
+        }
+    }
+    if let Control::Resume {
+        period_ns,
+        own,
+        neighbours,
+        events,
+        from_instant,
+        steps,
+        ..
+    } = &c
+    {
+        if *period_ns == 0 || from_instant > steps {
+            return Err(WireError::Invalid(format!(
+                "resume at instant {from_instant} of {steps}, period {period_ns} ns"
+            )));
+        }
+        for s in own.iter().chain(neighbours) {
+            finite("state", &s.state)?;
+            finite("comp", &s.comp)?;
+        }
+        if events.windows(2).any(|w| w[0] >= w[1]) || events.last() >= Some(from_instant) {
+            return Err(WireError::Invalid(
+                "resumed events are not ascending instants before the first one".into(),
+            ));
         }
     }
     Ok(c)

@@ -12,6 +12,7 @@ mod error;
 pub mod generate;
 mod network;
 pub mod raw;
+mod recovery;
 mod resolve;
 mod scenarios;
 mod stress;
@@ -25,6 +26,7 @@ use crate::design::{Compensation, StressDesign};
 
 pub use error::ConfigError;
 pub use network::{Network, NetworkOverrides, RawLink, RawNetwork};
+pub use recovery::{RawRecovery, Recovery};
 pub use resolve::resolve;
 
 /// Which protocol of the paper runs.
@@ -198,6 +200,8 @@ pub struct Swarm {
     pub maneuvers: Vec<Maneuver>,
     /// The channel model on every link (`[network]`; perfect when absent).
     pub network: Network,
+    /// What `run` does when an agent dies mid-run (`[recovery]`).
+    pub recovery: Recovery,
 }
 
 impl Swarm {

@@ -30,6 +30,8 @@ pub struct RawConfig {
     pub maneuvers: Vec<RawManeuver>,
     /// The channel model (`[network]`); perfect links when absent.
     pub network: Option<super::RawNetwork>,
+    /// Restart policy of `run` (`[recovery]`).
+    pub recovery: Option<super::RawRecovery>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

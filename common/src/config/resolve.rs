@@ -71,6 +71,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     let scenarios = resolve_scenarios(&raw, &nominal, &roles, &system.compensation)?;
     let maneuvers = resolve_maneuvers(&raw, &scenarios)?;
     let network = super::Network::resolve(raw.network.as_ref(), n)?;
+    let recovery = super::Recovery::resolve(raw.recovery.as_ref())?;
 
     Ok(Swarm {
         name,
@@ -94,6 +95,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         scenarios,
         maneuvers,
         network,
+        recovery,
     })
 }
 

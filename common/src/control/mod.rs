@@ -121,6 +121,25 @@ impl Agent {
         }
     }
 
+    /// Carries on from `last`, the last sample this agent broadcast before its
+    /// process was restarted: pᵢ (or zᵢ, output-based, which then also stands for the
+    /// unknown pᵢ) and a follower's ŷᵢ come from it; the adaptive parameters start
+    /// again from their initial values (they are not on the wire).
+    pub fn resume_from(&mut self, last: &Sample) {
+        let scheme = self.spec.scheme;
+        let (p, z) = match &mut self.state {
+            AgentState::Leader(l) => (&mut l.p, &mut l.z),
+            AgentState::Follower(f) => {
+                f.y = last.comp.clone();
+                (&mut f.p, &mut f.z)
+            }
+        };
+        *p = last.state.clone();
+        if scheme == Scheme::Output {
+            *z = last.state.clone();
+        }
+    }
+
     /// The leader's current target, if it is a leader with one.
     pub fn target(&self) -> Option<&DVector<f64>> {
         match &self.state {

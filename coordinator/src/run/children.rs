@@ -52,6 +52,8 @@ struct Slot {
 pub struct Children {
     slots: Arc<Mutex<Vec<Slot>>>,
     poller: Option<tokio::task::JoinHandle<()>>,
+    /// How they were started (for a restart).
+    spec: SpawnSpec,
 }
 
 fn lock(slots: &Mutex<Vec<Slot>>) -> MutexGuard<'_, Vec<Slot>> {
@@ -71,9 +73,10 @@ impl Children {
         let mut children = Children {
             slots: Arc::new(Mutex::new(Vec::with_capacity(n))),
             poller: None,
+            spec: spec.clone(),
         };
         for id in 1..=n {
-            let child = spawn_one(spec, id, &logs)
+            let child = spawn_one(spec, id, &logs.join(format!("agent-{id}.log")))
                 .with_context(|| format!("starting agent {id} ({})", spec.program.display()))?;
             let pid = child.id();
             lock(&children.slots).push(Slot {
@@ -96,6 +99,38 @@ impl Children {
             }
         }));
         Ok(children)
+    }
+
+    /// Starts a new process for agent `id`, whose previous one has exited (it is
+    /// reaped, killed first if it still runs); its log goes to
+    /// `logs/agent-<id>.restart-<n>.log`. Returns the new pid.
+    pub fn respawn(&self, id: usize, n: u32) -> Result<u32> {
+        let log = self
+            .spec
+            .dir
+            .join("logs")
+            .join(format!("agent-{id}.restart-{n}.log"));
+        let mut slots = lock(&self.slots);
+        let slot = slots
+            .iter_mut()
+            .find(|s| s.id == id)
+            .with_context(|| format!("agent {id} was never started"))?;
+        if slot.exit.is_none() {
+            let _ = slot.child.kill();
+            slot.exit = slot.child.wait().ok();
+        }
+        let child = spawn_one(&self.spec, id, &log)
+            .with_context(|| format!("restarting agent {id} ({})", self.spec.program.display()))?;
+        slot.pid = child.id();
+        slot.child = child;
+        slot.exit = None;
+        slot.reported = false;
+        Ok(slot.pid)
+    }
+
+    /// The scenario directory the agents write to.
+    pub fn dir(&self) -> &std::path::Path {
+        &self.spec.dir
     }
 
     /// Pid of agent `id` (1-based); 0 if unknown.
@@ -186,10 +221,9 @@ fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, ExitStatus)> {
     out
 }
 
-fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Child> {
-    let log_path = logs.join(format!("agent-{id}.log"));
+fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<Child> {
     let log =
-        fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
+        fs::File::create(log_path).with_context(|| format!("creating {}", log_path.display()))?;
     let mut cmd = Command::new(&spec.program);
     cmd.arg0("agent");
     if spec.subcommand {

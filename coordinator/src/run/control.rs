@@ -9,8 +9,10 @@ use common::wire::{self, Control};
 use zenoh::pubsub::Publisher;
 
 pub struct ControlOut {
+    session: zenoh::Session,
+    keys: RunKeys,
     broadcast: Publisher<'static>,
-    /// Index id − 1; leaders only.
+    /// Index id − 1; leaders from the start, others when first needed (a restart).
     direct: Vec<Option<Publisher<'static>>>,
     pub sent: u64,
     pub bytes: u64,
@@ -28,6 +30,8 @@ impl ControlOut {
             });
         }
         Ok(ControlOut {
+            session: session.clone(),
+            keys: keys.clone(),
             broadcast,
             direct,
             sent: 0,
@@ -46,13 +50,16 @@ impl ControlOut {
             .context("publishing a control message")
     }
 
-    /// To agent `id` (1-based), which must be a leader.
+    /// To agent `id` (1-based) alone.
     pub async fn send_to(&mut self, id: usize, c: &Control) -> Result<()> {
-        let publisher = self
+        let slot = self
             .direct
-            .get(id.wrapping_sub(1))
-            .and_then(Option::as_ref)
-            .with_context(|| format!("agent {id} has no control key (not a leader)"))?;
+            .get_mut(id.wrapping_sub(1))
+            .with_context(|| format!("agent {id} does not exist"))?;
+        if slot.is_none() {
+            *slot = Some(net::declare_publisher(&self.session, self.keys.control_for(id)).await?);
+        }
+        let publisher = slot.as_ref().context("a declared publisher")?;
         let bytes = wire::encode(c);
         self.sent += 1;
         self.bytes += bytes.len() as u64;

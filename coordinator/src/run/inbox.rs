@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use anyhow::{anyhow, Result};
 use common::keys::{parse_agent_key, parse_alive_agent, RunKeys};
-use common::wire::{self, Status};
+use common::wire::{self, SampleMsg, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use zenoh::pubsub::Subscriber;
@@ -102,6 +102,17 @@ impl Heard {
         }
     }
 
+    /// Agent `id` counts as heard at `at` (a restarted agent rejoining).
+    pub fn touch(&self, id: usize, at: Instant) {
+        let ns = at
+            .into_std()
+            .saturating_duration_since(self.base)
+            .as_nanos() as u64;
+        if let Some(slot) = id.checked_sub(1).and_then(|i| self.at.get(i)) {
+            slot.fetch_max(ns, Ordering::Relaxed);
+        }
+    }
+
     /// How long agent `id` has been silent at `now`.
     pub fn silence(&self, id: usize, now: Instant) -> Duration {
         let at = id
@@ -122,6 +133,9 @@ pub struct Inbox {
     n: usize,
     pub wire: WireCounts,
     pub heard: Heard,
+    /// The last valid sample of each agent (index id − 1): what a restarted agent
+    /// resumes from, and its neighbours' latest.
+    pub last: Vec<Option<SampleMsg>>,
 }
 
 impl Inbox {
@@ -194,6 +208,7 @@ impl Inbox {
                 latencies_ns: Vec::new(),
             },
             heard,
+            last: vec![None; n],
         })
     }
 
@@ -224,6 +239,7 @@ impl Inbox {
         } else {
             self.wire.events[i].push(msg.instant);
         }
+        self.last[i] = Some(msg);
     }
 
     /// The next event before `deadline` (`None` when it passed). Samples are counted

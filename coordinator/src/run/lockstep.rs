@@ -27,6 +27,7 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     let mut done = vec![false; n];
     let mut triggered: Vec<u32> = Vec::new();
     let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
+    run.running = true;
     for k in 0..steps {
         if k % 16 == 0 {
             bar.set_position(k);
@@ -53,6 +54,15 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                         }
                     }
                 }
+                // A dead agent's replacement is resumed at k + 1: instant k goes
+                // on without it (it did not trigger at k unless it said so).
+                Some(Heard::Restarted(id)) => {
+                    if !done[id - 1] {
+                        done[id - 1] = true;
+                        count += 1;
+                    }
+                }
+                Some(Heard::Status(_, Status::TargetAck { .. })) => {}
                 Some(Heard::Status(id, s)) => {
                     return Err(RunFailure::Protocol {
                         id,
@@ -74,6 +84,10 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             }
         }
         triggered.sort_unstable();
+        if run.restarts.any_pending() {
+            // Every other StepDone of k is in, so the samples of k are all seen.
+            run.resume_pending_lockstep(k + 1, period_ns).await?;
+        }
         let next = (k + 1) as usize;
         let target_epoch = run
             .plan
@@ -89,6 +103,7 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             })
             .await?;
     }
+    run.running = false;
     run.collect_finals(hang * 5).await?;
     Ok(())
 }

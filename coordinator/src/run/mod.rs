@@ -15,6 +15,7 @@ mod inbox;
 mod lockstep;
 mod plan;
 mod realtime;
+mod restart;
 mod results;
 mod router;
 mod sequence;
@@ -82,6 +83,22 @@ pub struct RunArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub network: crate::network_args::NetworkArgs,
+    /// What to do when an agent process dies mid-run: `never` restart it (the run
+    /// fails, naming it) or restart it `on-failure` for the same id, resuming from its
+    /// last published sample (default: the scenario's recovery.restart, else never).
+    #[arg(long, value_enum)]
+    pub restart: Option<RestartArg>,
+    /// Restarts allowed per agent with `--restart on-failure` (default: the
+    /// scenario's recovery.max_restarts, else 3).
+    #[arg(long)]
+    pub max_restarts: Option<u32>,
+}
+
+/// `--restart`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RestartArg {
+    Never,
+    OnFailure,
 }
 
 /// A validated `run` command: everything checked before any process or socket.
@@ -116,6 +133,15 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     if args.hang_timeout_ms == 0 {
         bail!("--hang-timeout-ms must be positive");
     }
+    let on_failure = match args.restart {
+        Some(r) => r == RestartArg::OnFailure,
+        None => swarm.recovery.restart_on_failure,
+    };
+    let max_restarts = if on_failure {
+        args.max_restarts.unwrap_or(swarm.recovery.max_restarts)
+    } else {
+        0
+    };
     let base_run_id = args.run_id.clone().unwrap_or_else(router::default_run_id);
     RunKeys::new(&base_run_id).map_err(anyhow::Error::msg)?;
     let mode = match args.mode {
@@ -152,6 +178,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             speedup: args.speedup,
             hang: Duration::from_millis(args.hang_timeout_ms),
             ready_timeout: Duration::from_millis(args.ready_timeout_ms),
+            max_restarts,
             quiet: args.quiet,
         },
     })

@@ -37,6 +37,8 @@ pub struct Options {
     pub speedup: f64,
     pub hang: Duration,
     pub ready_timeout: Duration,
+    /// Restarts allowed per agent mid-run (`--restart on-failure`); 0: fail fast.
+    pub max_restarts: u32,
     /// No progress bar (and nothing printed but errors).
     pub quiet: bool,
 }
@@ -46,6 +48,8 @@ pub struct Options {
 pub enum Heard {
     Status(usize, Status),
     Ready,
+    /// The agent's process died mid-run and a replacement was started.
+    Restarted(usize),
 }
 
 /// A plan in progress.
@@ -60,6 +64,9 @@ pub struct PlanRun<'a> {
     /// Agents whose final status arrived (their exit is expected from then on).
     pub finished: Vec<bool>,
     pub finals: Vec<Option<FinalStatus>>,
+    /// Whether the instants are running (restarts happen only then).
+    pub running: bool,
+    pub restarts: super::restart::Restarts,
 }
 
 impl PlanRun<'_> {
@@ -91,10 +98,20 @@ impl PlanRun<'_> {
                     return Ok(Some(Heard::Ready));
                 }
                 Event::Alive { id, up: false } if !self.finished[id - 1] => {
-                    return Err(self.explain_loss(id).await)
+                    if self.running && self.restarts.max > 0 {
+                        // The process's exit follows (then it is restarted), or the
+                        // hang timeout catches a live process without a session.
+                        tracing::debug!("agent {id}'s liveliness token went away");
+                        continue;
+                    }
+                    return Err(self.explain_loss(id).await);
                 }
                 Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
-                    return Err(self.explain_loss(id).await)
+                    if self.running && !self.finished[id - 1] && self.restarts.allowed(id) {
+                        self.restart(id, &describe(status))?;
+                        return Ok(Some(Heard::Restarted(id)));
+                    }
+                    return Err(self.explain_loss(id).await);
                 }
                 Event::Alive { .. } | Event::Exited { .. } => {}
             }
@@ -249,6 +266,8 @@ pub async fn execute(
         ready: vec![false; swarm.n],
         finished: vec![false; swarm.n],
         finals: vec![None; swarm.n],
+        running: false,
+        restarts: super::restart::Restarts::new(swarm.n, opts.max_restarts),
     };
     setup::wait_ready(&mut run).await?;
     let ready = spawned.elapsed();

@@ -41,6 +41,7 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
     run.inbox.heard.reset(start);
     let tick = Duration::from_millis(50);
     let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
+    run.running = true;
     while run.finished.iter().any(|f| !f) {
         let now = Instant::now();
         let due = now.saturating_duration_since(start).as_nanos() / u128::from(period_ns);
@@ -59,14 +60,29 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         }
         match run.next((now + tick).min(end)).await? {
             Some(Heard::Status(id, Status::Final(f))) => run.take_final(id, *f),
-            Some(Heard::Status(_, Status::Heartbeat { .. })) => {}
+            Some(Heard::Status(_, Status::Heartbeat { .. } | Status::TargetAck { .. })) => {}
             Some(Heard::Status(id, s)) => tracing::warn!("agent {id} sent {s:?} during the run"),
-            Some(Heard::Ready) | None => {}
+            Some(Heard::Ready) => {
+                // A replacement is up: it joins two ticks from now, the others
+                // having carried on meanwhile with the samples they hold.
+                let up: Vec<usize> = (1..=n)
+                    .filter(|&id| run.restarts.is_pending(id) && run.ready[id - 1])
+                    .collect();
+                for id in up {
+                    let elapsed = net::unix_ns().saturating_sub(start_unix_ns) / period_ns;
+                    let from = (elapsed + 2).min(steps);
+                    run.resume(id, Mode::Realtime, start_unix_ns, period_ns, from)
+                        .await?;
+                }
+            }
+            Some(Heard::Restarted(_)) | None => {}
         }
         let now = Instant::now();
-        if let Some(id) =
-            (1..=n).find(|&id| !run.finished[id - 1] && run.inbox.heard.silence(id, now) > hang)
-        {
+        if let Some(id) = (1..=n).find(|&id| {
+            !run.finished[id - 1]
+                && !run.restarts.is_pending(id)
+                && run.inbox.heard.silence(id, now) > hang
+        }) {
             return Err(RunFailure::Hung {
                 id,
                 pid: run.pid(id),

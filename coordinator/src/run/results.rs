@@ -53,6 +53,11 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             cpu_setup_s: f.cpu_setup_s,
             max_rss_kib: f.max_rss_kib,
             private_kib: f.private_kib,
+            restarts: run.restarts.count[i],
+            rejoin_ms: run.restarts.rejoin[i]
+                .iter()
+                .map(|d| d.as_secs_f64() * 1e3)
+                .collect(),
             tick_overruns: f.tick_overruns,
             latency_p50_us: f.latency_p50_us,
             latency_p99_us: f.latency_p99_us,
@@ -104,6 +109,23 @@ pub fn write(
             .map(std::io::BufReader::new)
             .with_context(|| format!("opening agent {}'s trace {}", i + 1, path.display()))
     };
+    let restarted: Vec<usize> = report
+        .agents
+        .iter()
+        .filter(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0))
+        .map(|a| a.id)
+        .collect();
+    if !restarted.is_empty() {
+        // A restarted agent's trace is in pieces (`agent-<id>.before-restart-<n>.csv`
+        // up to its death, `agent-<id>.csv` from its resumption): no merged trace and
+        // no trace figures, rather than a stitched one with a gap.
+        tracing::warn!(
+            "agents {restarted:?} were restarted: trace.csv and the trace figures are not \
+             written; see {}",
+            dir.join("trace").display()
+        );
+        return Ok(Vec::new());
+    }
     if swarm.n <= MERGE_LIMIT {
         let mut parts = Vec::with_capacity(swarm.n);
         for i in 0..swarm.n {

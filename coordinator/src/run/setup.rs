@@ -19,7 +19,7 @@ pub async fn wait_ready(run: &mut PlanRun<'_>) -> Result<(), RunFailure> {
     let deadline = Instant::now() + wait;
     while run.ready.iter().any(|r| !r) {
         match run.next(deadline).await? {
-            Some(Heard::Ready) => {}
+            Some(Heard::Ready | Heard::Restarted(_)) => {}
             Some(Heard::Status(id, s)) => tracing::warn!("agent {id} sent {s:?} before the run"),
             None => {
                 let missing: Vec<usize> =
@@ -39,29 +39,37 @@ fn setup_wait(run: &PlanRun<'_>) -> Duration {
     Duration::from_secs(10).max(run.opts.hang) + Duration::from_millis(20 * run.swarm.n as u64)
 }
 
+/// Leader `i`'s (0-based) targets, one per segment (epoch) of the plan.
+pub fn target_messages(run: &PlanRun<'_>, i: usize) -> Result<Vec<Control>> {
+    let mut msgs = Vec::with_capacity(run.plan.segments.len());
+    for (epoch, seg) in run.plan.segments.iter().enumerate() {
+        let epoch = u32::try_from(epoch)?;
+        let target = run.swarm.scenarios[seg.scenario].targets[i]
+            .iter()
+            .copied()
+            .collect();
+        let v = common::sim::leader_compensation(run.swarm, seg.scenario, i)?
+            .iter()
+            .copied()
+            .collect();
+        msgs.push(Control::Target {
+            epoch,
+            from_instant: seg.start_step as u64,
+            target,
+            v,
+        });
+    }
+    Ok(msgs)
+}
+
 /// Sends every leader its targets, one per segment (epoch), and waits for each ack.
 pub async fn send_targets(run: &mut PlanRun<'_>) -> Result<()> {
     let mut pending = BTreeSet::new();
     let leaders: Vec<usize> = run.swarm.leaders().collect();
     for &i in &leaders {
-        for (epoch, seg) in run.plan.segments.iter().enumerate() {
-            let epoch = u32::try_from(epoch)?;
-            let target = run.swarm.scenarios[seg.scenario].targets[i]
-                .iter()
-                .copied()
-                .collect();
-            let v = common::sim::leader_compensation(run.swarm, seg.scenario, i)?
-                .iter()
-                .copied()
-                .collect();
-            let msg = Control::Target {
-                epoch,
-                from_instant: seg.start_step as u64,
-                target,
-                v,
-            };
+        for (epoch, msg) in target_messages(run, i)?.into_iter().enumerate() {
             run.control.send_to(i + 1, &msg).await?;
-            pending.insert((i + 1, epoch));
+            pending.insert((i + 1, epoch as u32));
         }
     }
     let wait = setup_wait(run);
@@ -74,7 +82,7 @@ pub async fn send_targets(run: &mut PlanRun<'_>) -> Result<()> {
             Some(Heard::Status(id, s)) => {
                 tracing::warn!("agent {id} sent {s:?} while taking targets")
             }
-            Some(Heard::Ready) => {}
+            Some(Heard::Ready | Heard::Restarted(_)) => {}
             None => {
                 let missing: Vec<usize> = pending.iter().map(|&(id, _)| id).collect();
                 return Err(RunFailure::Deadline {
@@ -104,7 +112,7 @@ pub async fn initialize(run: &mut PlanRun<'_>) -> Result<()> {
             Some(Heard::Status(id, s)) => {
                 tracing::warn!("agent {id} sent {s:?} while initializing")
             }
-            Some(Heard::Ready) => {}
+            Some(Heard::Ready | Heard::Restarted(_)) => {}
             None => {
                 let missing: Vec<usize> = (1..=n).filter(|&id| !done[id - 1]).collect();
                 return Err(RunFailure::Deadline {

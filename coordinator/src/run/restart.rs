@@ -1,0 +1,184 @@
+//! `--restart on-failure`: an agent process that dies mid-run is started again for
+//! the same id, and carries on from the last sample its predecessor published.
+//!
+//! How the replacement learns where to resume: one `Control::Resume` from the
+//! coordinator, on the agent's own control key, once its liveliness token shows its
+//! subscribers are in place. It holds the predecessor's last sample, the latest sample
+//! of each neighbour and the predecessor's events, all as the coordinator saw them on
+//! the wire: the coordinator already decodes and validates every sample to count it,
+//! so it holds the latest of each agent at no extra cost, and the whole resume point
+//! arrives in one message that is consistent by construction (in lockstep, it is sent
+//! when every other agent's `StepDone` of the instant is in, so no sample of it can
+//! still be on its way). zenoh-ext's publisher caches would do the same with a cache,
+//! heartbeats and a late-joiner query per agent — extra keys and traffic on every
+//! agent of a 1,000-agent swarm for an event that is rare.
+//!
+//! In lockstep the swarm waits for the replacement (no `Step` goes out meanwhile); in
+//! real time the others carry on with the samples they hold.
+
+use std::time::Duration;
+
+use anyhow::Result;
+use common::wire::{Control, Mode};
+use tokio::time::Instant;
+
+use super::failure::RunFailure;
+use super::plan::{Heard, PlanRun};
+
+/// Restart bookkeeping of one plan.
+#[derive(Debug, Clone)]
+pub struct Restarts {
+    /// Restarts allowed per agent (0: fail fast, the default).
+    pub max: u32,
+    /// Restarts so far, per agent (index id − 1).
+    pub count: Vec<u32>,
+    /// When the current replacement's predecessor was found dead (until resumed).
+    pub pending: Vec<Option<Instant>>,
+    /// Per agent, from death noticed to `Resume` sent, for each restart.
+    pub rejoin: Vec<Vec<Duration>>,
+}
+
+impl Restarts {
+    pub fn new(n: usize, max: u32) -> Restarts {
+        Restarts {
+            max,
+            count: vec![0; n],
+            pending: vec![None; n],
+            rejoin: vec![Vec::new(); n],
+        }
+    }
+
+    /// Whether agent `id` may be restarted once more.
+    pub fn allowed(&self, id: usize) -> bool {
+        self.count.get(id - 1).is_some_and(|&c| c < self.max)
+    }
+
+    pub fn is_pending(&self, id: usize) -> bool {
+        self.pending.get(id - 1).is_some_and(Option::is_some)
+    }
+
+    pub fn any_pending(&self) -> bool {
+        self.pending.iter().any(Option::is_some)
+    }
+}
+
+impl PlanRun<'_> {
+    /// Starts a replacement for agent `id`, whose process died (`how`): its trace so far
+    /// is kept as `trace/agent-<id>.before-restart-<n>.csv`.
+    pub fn restart(&mut self, id: usize, how: &str) -> Result<(), RunFailure> {
+        let n = self.restarts.count[id - 1] + 1;
+        let old_pid = self.pid(id);
+        let dir = self.children.dir().to_path_buf();
+        let trace = dir.join("trace").join(format!("agent-{id}.csv"));
+        if trace.exists() {
+            let kept = dir
+                .join("trace")
+                .join(format!("agent-{id}.before-restart-{n}.csv"));
+            if let Err(e) = std::fs::rename(&trace, &kept) {
+                tracing::warn!("keeping {}: {e}", trace.display());
+            }
+        }
+        let pid = self
+            .children
+            .respawn(id, n)
+            .map_err(|e| RunFailure::Failed {
+                id,
+                pid: old_pid,
+                message: format!("{how}, and could not be restarted: {e:#}"),
+            })?;
+        self.restarts.count[id - 1] = n;
+        self.restarts.pending[id - 1] = Some(Instant::now());
+        self.ready[id - 1] = false;
+        if !self.opts.quiet {
+            eprintln!(
+                "coordinator: agent {id} (pid {old_pid}) {how}; restarted as pid {pid} ({n}/{})",
+                self.restarts.max
+            );
+        }
+        tracing::warn!("agent {id} (pid {old_pid}) {how}; restarted as pid {pid}");
+        Ok(())
+    }
+
+    /// Sends replacement `id` its targets (leaders) and `Resume` at `from_instant`.
+    pub async fn resume(
+        &mut self,
+        id: usize,
+        mode: Mode,
+        start_unix_ns: u64,
+        period_ns: u64,
+        from_instant: u64,
+    ) -> Result<()> {
+        let i = id - 1;
+        if self.swarm.roles[i] == common::config::Role::Leader {
+            for msg in super::setup::target_messages(self, i)? {
+                self.control.send_to(id, &msg).await?;
+            }
+        }
+        let neighbours = self.swarm.neighbours[i]
+            .iter()
+            .filter_map(|nb| self.inbox.last[nb.index].clone())
+            .collect();
+        // Events strictly before the first instant of the replacement.
+        let events: Vec<u64> = self.inbox.wire.events[i]
+            .iter()
+            .copied()
+            .filter(|&k| k < from_instant)
+            .collect();
+        let resume = Control::Resume {
+            mode,
+            steps: self.plan.steps as u64,
+            start_unix_ns,
+            period_ns,
+            from_instant,
+            own: self.inbox.last[i].clone(),
+            neighbours,
+            events,
+        };
+        self.control.send_to(id, &resume).await?;
+        if let Some(since) = self.restarts.pending[i].take() {
+            self.restarts.rejoin[i].push(since.elapsed());
+        }
+        self.inbox.heard.touch(id, Instant::now());
+        Ok(())
+    }
+
+    /// Lockstep: waits until every pending replacement is up (its token seen), then
+    /// resumes each at `from_instant`. Other statuses meanwhile are target
+    /// acknowledgements (ignored) or errors.
+    pub async fn resume_pending_lockstep(
+        &mut self,
+        from_instant: u64,
+        period_ns: u64,
+    ) -> Result<()> {
+        let wait = self.opts.ready_timeout;
+        let deadline = Instant::now() + wait;
+        while let Some(i) = (0..self.swarm.n).find(|&i| self.restarts.pending[i].is_some()) {
+            let id = i + 1;
+            if self.ready[i] {
+                self.resume(id, Mode::Lockstep, net::unix_ns(), period_ns, from_instant)
+                    .await?;
+                continue;
+            }
+            match self.next(deadline).await? {
+                Some(Heard::Ready) | Some(Heard::Restarted(_)) => {}
+                Some(Heard::Status(_, common::wire::Status::TargetAck { .. })) => {}
+                Some(Heard::Status(from, s)) => {
+                    return Err(RunFailure::Protocol {
+                        id: from,
+                        pid: self.pid(from),
+                        what: format!("sent {s:?} while agent {id} was restarting"),
+                    }
+                    .into())
+                }
+                None => {
+                    return Err(RunFailure::Deadline {
+                        what: format!("the liveliness token of restarted agent {id}"),
+                        ms: wait.as_millis() as u64,
+                    }
+                    .into())
+                }
+            }
+        }
+        Ok(())
+    }
+}
