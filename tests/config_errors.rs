@@ -400,3 +400,28 @@ fn network_section_errors_name_the_field() {
     assert!(!ok.network.is_perfect());
     assert!(Swarm::from_toml(&base, "c1").unwrap().network.is_perfect());
 }
+
+#[test]
+fn recovery_section_errors_name_the_field() {
+    let base = case("case1-state.toml");
+    let with = |section: &str| format!("{base}\n{section}\n");
+    expect_invalid(
+        &with("[recovery]\nrestart = \"always\""),
+        "recovery.restart",
+        "\"always\" is not",
+    );
+    expect_invalid(
+        &with("[recovery]\nrestart = \"on-failure\"\nmax_restarts = -1"),
+        "recovery.max_restarts",
+        "must be in 0..=1000",
+    );
+    let ok = Swarm::from_toml(&with("[recovery]\nrestart = \"on-failure\""), "ok").expect("valid");
+    assert!(ok.recovery.restart_on_failure);
+    assert_eq!(ok.recovery.max_restarts, 3);
+    assert!(
+        !Swarm::from_toml(&base, "c1")
+            .unwrap()
+            .recovery
+            .restart_on_failure
+    );
+}
