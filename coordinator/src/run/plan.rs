@@ -281,6 +281,8 @@ pub async fn execute(
         Mode::Realtime => realtime::run(&mut run).await?,
     }
     let run_time = run_started.elapsed();
+    // Restarted agents have new pids.
+    info.agent_pids = run.children.pids();
     info.state = "finished";
     write_run_json(out, info)?;
     run.control.broadcast(&Control::Stop).await?;

@@ -143,8 +143,9 @@ impl PlanRun<'_> {
     }
 
     /// Lockstep: waits until every pending replacement is up (its token seen), then
-    /// resumes each at `from_instant`. Other statuses meanwhile are target
-    /// acknowledgements (ignored) or errors.
+    /// resumes them all at `from_instant` (all at the end: a resumed agent's
+    /// `StepDone` of `from_instant` belongs to the next instant's count). Other
+    /// statuses meanwhile are target acknowledgements (ignored) or errors.
     pub async fn resume_pending_lockstep(
         &mut self,
         from_instant: u64,
@@ -152,13 +153,10 @@ impl PlanRun<'_> {
     ) -> Result<()> {
         let wait = self.opts.ready_timeout;
         let deadline = Instant::now() + wait;
-        while let Some(i) = (0..self.swarm.n).find(|&i| self.restarts.pending[i].is_some()) {
+        while let Some(i) =
+            (0..self.swarm.n).find(|&i| self.restarts.pending[i].is_some() && !self.ready[i])
+        {
             let id = i + 1;
-            if self.ready[i] {
-                self.resume(id, Mode::Lockstep, net::unix_ns(), period_ns, from_instant)
-                    .await?;
-                continue;
-            }
             match self.next(deadline).await? {
                 Some(Heard::Ready) | Some(Heard::Restarted(_)) => {}
                 Some(Heard::Status(_, common::wire::Status::TargetAck { .. })) => {}
@@ -178,6 +176,13 @@ impl PlanRun<'_> {
                     .into())
                 }
             }
+        }
+        let up: Vec<usize> = (1..=self.swarm.n)
+            .filter(|&id| self.restarts.is_pending(id))
+            .collect();
+        for id in up {
+            self.resume(id, Mode::Lockstep, net::unix_ns(), period_ns, from_instant)
+                .await?;
         }
         Ok(())
     }
