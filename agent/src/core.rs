@@ -259,6 +259,7 @@ impl Core {
             dropped_samples: wire.dropped_samples,
             p_final: self.node.agent().p().iter().copied().collect(),
             adaptive: self.node.agent().adaptive(),
+            vehicle: self.node.agent().vehicle(),
             steps_done: self.node.steps_done(),
             tick_overruns: wire.tick_overruns,
             latency_p50_us: wire.latency_p50_us,

@@ -12,6 +12,7 @@ pub mod control;
 pub mod design;
 pub mod keys;
 pub mod node;
+pub mod plant;
 pub mod report;
 pub mod sim;
 pub mod slice;

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{Role, Swarm};
 use crate::control::Adaptive;
+use crate::plant::Vehicle;
 
 /// Formation errors at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,9 +68,40 @@ pub struct AgentReport {
     pub adaptive: Adaptive,
     /// Final true state pᵢ(T).
     pub final_state: Vec<f64>,
+    /// Unicycle plant only: final heading and speed, and how often the singularity
+    /// guard was active.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleReport>,
     /// Wire figures, `run` only.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub wire: Option<AgentWire>,
+}
+
+/// One unicycle at the end of a run (`crate::plant::unicycle`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VehicleReport {
+    /// θᵢ(T), rad, in [−π, π).
+    pub final_heading_rad: f64,
+    /// v̄ᵢ(T), signed.
+    pub final_speed: f64,
+    /// Euler steps with |v̄ᵢ| below the minimum speed (the guard replaced v̄ᵢ in the
+    /// inverse of the decoupling matrix).
+    pub guard_steps: u64,
+    /// guard_steps / steps.
+    pub guard_fraction: f64,
+    /// Largest turn rate |ωᵢ| commanded, rad/s.
+    pub max_turn_rate: f64,
+}
+
+/// The same plan on the linear plant (1), for a run on another plant: the errors
+/// the linearization promised, beside those the vehicles reached.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LinearComparison {
+    pub final_leader_error: f64,
+    pub final_follower_error: f64,
+    pub final_stress_error: f64,
+    /// Total events of the linear run.
+    pub events: u64,
 }
 
 /// What `run` measured of one agent on the wire.
@@ -133,6 +165,12 @@ pub struct Report {
     pub final_follower_error: f64,
     pub final_stress_error: f64,
     pub initial_error: Errors,
+    /// The true plant: "linear" or "unicycle".
+    #[serde(default)]
+    pub plant: String,
+    /// Non-linear plants: the same plan on the linear plant (set by the coordinator).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_plant: Option<LinearComparison>,
     pub agents: Vec<AgentReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control: Option<ControlTotals>,
@@ -155,6 +193,8 @@ pub struct AgentOutcome {
     /// pᵢ(T).
     pub p_final: DVector<f64>,
     pub adaptive: Adaptive,
+    /// Unicycle plant: θᵢ(T), v̄ᵢ(T) and the guard count.
+    pub vehicle: Option<Vehicle>,
 }
 
 /// Builds the common part of a report. `wire` is per agent, `run` only.
@@ -191,6 +231,13 @@ pub fn build_report(
             min_inter_event_s: min_inter_event(&o.events).map(|k| k as f64 * swarm.dt),
             adaptive: o.adaptive,
             final_state: o.p_final.iter().copied().collect(),
+            vehicle: o.vehicle.map(|v| VehicleReport {
+                final_heading_rad: v.heading,
+                final_speed: v.speed,
+                guard_steps: v.guard_steps,
+                guard_fraction: v.guard_steps as f64 / plan.steps.max(1) as f64,
+                max_turn_rate: v.max_turn_rate,
+            }),
             wire: wire.as_mut().and_then(|w| w.next()),
         })
         .collect();
@@ -208,6 +255,8 @@ pub fn build_report(
         final_follower_error: fin.follower,
         final_stress_error: fin.stress,
         initial_error,
+        plant: swarm.plant.name().to_owned(),
+        linear_plant: None,
         agents,
         control,
         wall_s,
@@ -282,6 +331,20 @@ pub fn event_table(report: &Report) -> String {
         }
         let _ = writeln!(s);
     }
+    if report.agents.iter().any(|a| a.vehicle.is_some()) {
+        let _ = write!(s, "{:<10}", "guard %");
+        for a in &report.agents {
+            match &a.vehicle {
+                Some(v) => {
+                    let _ = write!(s, "{:>7.1}", 100.0 * v.guard_fraction);
+                }
+                None => {
+                    let _ = write!(s, "{:>7}", "-");
+                }
+            }
+        }
+        let _ = writeln!(s);
+    }
     let _ = writeln!(
         s,
         "final error: leaders {:.2e}, followers {:.2e}, stress {:.2e} (initial {:.2e} / {:.2e})",
@@ -291,5 +354,23 @@ pub fn event_table(report: &Report) -> String {
         report.initial_error.leader,
         report.initial_error.follower
     );
+    if let Some(l) = &report.linear_plant {
+        let guard: u64 = report
+            .agents
+            .iter()
+            .filter_map(|a| a.vehicle.map(|v| v.guard_steps))
+            .sum();
+        let _ = writeln!(
+            s,
+            "{} plant (singularity guard on {guard} of {} agent-steps); the linear plant: \
+             leaders {:.2e}, followers {:.2e}, stress {:.2e}, {} events",
+            report.plant,
+            report.steps * report.agents.len(),
+            l.final_leader_error,
+            l.final_follower_error,
+            l.final_stress_error,
+            l.events
+        );
+    }
     s
 }

@@ -176,6 +176,7 @@ impl<'a> Reference<'a> {
                 events: n.events().to_vec(),
                 p_final: n.agent().p().clone(),
                 adaptive: n.agent().adaptive(),
+                vehicle: n.agent().vehicle(),
             })
             .collect()
     }

@@ -15,6 +15,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{AdaptiveInit, Neighbour, Role, Scheme, Swarm, TriggerParams};
+use crate::plant::PlantModel;
 
 /// A dense matrix as plain data: `rows × cols`, row-major.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -100,6 +101,8 @@ pub struct AgentSlice {
     /// p(0) and z(0), length d.
     pub p0: Vec<f64>,
     pub z0: Vec<f64>,
+    /// The true plant pᵢ follows (linear, or the unicycle (56) with its guard).
+    pub plant: PlantModel,
 }
 
 /// Why a slice is not usable.
@@ -184,6 +187,7 @@ impl AgentSlice {
             d0,
             p0: init.p.iter().copied().collect(),
             z0: init.z.iter().copied().collect(),
+            plant: swarm.plant,
         }
     }
 
@@ -271,6 +275,9 @@ impl AgentSlice {
         }
         finite("p0", &self.p0)?;
         finite("z0", &self.z0)?;
+        self.plant
+            .check(&self.a.to_matrix(), &self.b.to_matrix())
+            .map_err(|m| invalid("plant", m))?;
         let mut last = 0u32;
         for nb in &self.neighbours {
             if nb.id == 0 || nb.id > self.n || nb.id == self.id || nb.id <= last {
@@ -368,8 +375,15 @@ mod tests {
         let mut s = good.clone();
         s.d0 = 1.0;
         assert!(s.check().is_err());
-        let mut s = good;
+        let mut s = good.clone();
         s.id = 11;
         assert!(s.check().is_err());
+        // Case 1's plant is not the double integrator a unicycle is linearized to.
+        let mut s = good;
+        s.plant = PlantModel::Unicycle(crate::plant::UnicycleParams { min_speed: 0.1 });
+        assert!(matches!(
+            s.check(),
+            Err(SliceError::Invalid { field: "plant", .. })
+        ));
     }
 }

@@ -3,8 +3,9 @@
 //! One [`AgentTrace`] per agent, recorded by whoever runs that agent (the simulator
 //! for all of them, an agent process for itself), written as CSV and read back for
 //! the figures. Columns of an agent's CSV: `k, t, p0..p{d-1}, z0.., y0.., gamma |
-//! varphi, phi, d, event`; `z` only in the output-based scheme, `y` only for
-//! followers; `event` is the number of events since the previous row (0 or 1 when
+//! varphi, phi, d, [theta, speed,] event`; `z` only in the output-based scheme, `y`
+//! only for followers, `theta` and `speed` (heading θ and speed v̄) only on the
+//! unicycle plant; `event` is the number of events since the previous row (0 or 1 when
 //! every instant is recorded). The swarm CSV puts every agent's columns side by
 //! side, prefixed `a<id>.`.
 //!
@@ -17,6 +18,7 @@ use std::io::Read;
 
 use crate::config::{Role, Scheme, Swarm};
 use crate::control::Agent;
+use crate::plant::PlantModel;
 use crate::slice::AgentSlice;
 
 pub use record::{merge_agent_csvs, AgentCsv, Recorder, SwarmCsv, FIGURE_ROWS};
@@ -31,6 +33,8 @@ pub struct TraceMeta {
     pub d: usize,
     pub m: usize,
     pub dt: f64,
+    /// The unicycle plant: heading and speed columns.
+    pub vehicle: bool,
 }
 
 impl TraceMeta {
@@ -42,6 +46,7 @@ impl TraceMeta {
             d: swarm.system.dim(),
             m: swarm.system.inputs(),
             dt: swarm.dt,
+            vehicle: swarm.plant != PlantModel::Linear,
         }
     }
 
@@ -53,6 +58,7 @@ impl TraceMeta {
             d: slice.dim(),
             m: slice.inputs(),
             dt: slice.dt,
+            vehicle: slice.plant != PlantModel::Linear,
         }
     }
 
@@ -79,6 +85,10 @@ impl TraceMeta {
         } else {
             c.push(format!("{prefix}gamma"));
         }
+        if self.vehicle {
+            c.push(format!("{prefix}theta"));
+            c.push(format!("{prefix}speed"));
+        }
         c.push(format!("{prefix}event"));
         c
     }
@@ -101,8 +111,20 @@ impl TraceMeta {
                 }
             }
         }
+        if self.vehicle {
+            let (h, v) = vehicle_of(agent);
+            out.push(h.to_string());
+            out.push(v.to_string());
+        }
         out.push(events.to_string());
     }
+}
+
+/// θ and v̄ of a unicycle agent (NaN for a linear plant).
+fn vehicle_of(agent: &Agent) -> (f64, f64) {
+    agent
+        .vehicle()
+        .map_or((f64::NAN, f64::NAN), |v| (v.heading, v.speed))
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -134,9 +156,13 @@ pub struct AgentTrace {
     pub y: Vec<f64>,
     /// Leaders: γ. Followers: φ, ϕ, d (steps × 3).
     pub adaptive: Vec<f64>,
+    /// Unicycle plant: θ, v̄ (steps × 2), else empty.
+    pub vehicle: Vec<f64>,
     /// Whether the agent broadcast an event at that instant (decimated: since the
     /// previous row).
     pub event: Vec<bool>,
+    /// Whether `vehicle` is recorded (the unicycle plant).
+    pub has_vehicle: bool,
 }
 
 impl AgentTrace {
@@ -153,7 +179,9 @@ impl AgentTrace {
             z: Vec::new(),
             y: Vec::new(),
             adaptive: Vec::new(),
+            vehicle: Vec::new(),
             event: Vec::new(),
+            has_vehicle: meta.vehicle,
         }
     }
 
@@ -165,6 +193,7 @@ impl AgentTrace {
             d: self.d,
             m: self.m,
             dt: self.dt,
+            vehicle: self.has_vehicle,
         }
     }
 
@@ -203,6 +232,10 @@ impl AgentTrace {
                 self.adaptive.push(a.d.unwrap_or(f64::NAN));
             }
         }
+        if self.has_vehicle {
+            let (h, v) = vehicle_of(agent);
+            self.vehicle.extend([h, v]);
+        }
         self.event.push(event);
     }
 
@@ -216,6 +249,11 @@ impl AgentTrace {
 
     pub fn y_at(&self, r: usize) -> Option<&[f64]> {
         (!self.y.is_empty()).then(|| &self.y[r * self.m..(r + 1) * self.m])
+    }
+
+    /// (θ, v̄) of row r on the unicycle plant.
+    pub fn vehicle_at(&self, r: usize) -> Option<&[f64]> {
+        self.vehicle.get(2 * r..2 * r + 2)
     }
 
     pub fn adaptive_at(&self, r: usize) -> &[f64] {
@@ -280,6 +318,9 @@ impl AgentTrace {
         }
         let w = self.meta().adaptive_width();
         self.adaptive.extend(it.by_ref().take(w));
+        if self.has_vehicle {
+            self.vehicle.extend(it.by_ref().take(2));
+        }
         self.event.push(event);
     }
 }

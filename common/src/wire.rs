@@ -9,10 +9,11 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Adaptive, Sample};
+use crate::plant::Vehicle;
 use crate::slice::AgentSlice;
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;
@@ -227,6 +228,8 @@ pub struct FinalStatus {
     pub dropped_samples: u64,
     pub p_final: Vec<f64>,
     pub adaptive: Adaptive,
+    /// Final heading, speed and singularity-guard count of a unicycle plant.
+    pub vehicle: Option<Vehicle>,
     /// Instants completed.
     pub steps_done: u64,
     pub tick_overruns: Option<u64>,
@@ -281,6 +284,9 @@ pub fn decode_status(bytes: &[u8]) -> Result<Status, WireError> {
     let s: Status = decode(bytes)?;
     if let Status::Final(f) = &s {
         finite("p_final", &f.p_final)?;
+        if let Some(v) = &f.vehicle {
+            finite("vehicle", &[v.heading, v.speed, v.max_turn_rate])?;
+        }
     }
     Ok(s)
 }
@@ -372,9 +378,20 @@ mod tests {
             decode_slice(&encode(&bad)),
             Err(WireError::Invalid(_))
         ));
-        let mut bad = s;
+        let mut bad = s.clone();
         bad.a.data[0] = f64::INFINITY;
         assert!(decode_slice(&encode(&bad)).is_err());
+        // A unicycle slice travels, and its minimum speed is checked on arrival.
+        let params = crate::plant::UnicycleParams { min_speed: 0.1 };
+        let mut uni = s;
+        uni.plant = crate::plant::PlantModel::Unicycle(params);
+        assert_eq!(decode_slice(&encode(&uni)).unwrap(), uni);
+        uni.plant =
+            crate::plant::PlantModel::Unicycle(crate::plant::UnicycleParams { min_speed: -1.0 });
+        assert!(matches!(
+            decode_slice(&encode(&uni)),
+            Err(WireError::Invalid(_))
+        ));
     }
 
     #[test]

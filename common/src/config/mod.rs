@@ -10,6 +10,7 @@
 
 mod error;
 pub mod generate;
+mod plant;
 pub mod raw;
 mod resolve;
 mod scenarios;
@@ -21,6 +22,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::design::{Compensation, StressDesign};
+use crate::plant::PlantModel;
 
 pub use error::ConfigError;
 pub use resolve::resolve;
@@ -187,6 +189,8 @@ pub struct Swarm {
     pub trigger_leader: TriggerParams,
     pub trigger_follower: TriggerParams,
     pub adaptive: AdaptiveInit,
+    /// The true plant of every agent (`[plant]`; linear by default).
+    pub plant: PlantModel,
     pub dt: f64,
     pub duration: f64,
     /// Instants per scenario: N = duration / dt.
@@ -267,6 +271,15 @@ impl Swarm {
             .collect::<Vec<_>>()
             .join("+");
         Ok(vec![self.chain_plan(name, &seq)])
+    }
+
+    /// The same swarm on another plant (the controller and design unchanged): the
+    /// linear model a unicycle run is compared with.
+    pub fn with_plant(&self, plant: PlantModel) -> Swarm {
+        Swarm {
+            plant,
+            ..self.clone()
+        }
     }
 
     fn known_names(&self) -> Vec<String> {

@@ -20,6 +20,9 @@ pub struct RawConfig {
     pub trigger: RawTrigger,
     pub adaptive: RawAdaptive,
     pub simulation: RawSimulation,
+    /// The true plant (default: the linear system itself).
+    #[serde(default)]
+    pub plant: Option<RawPlant>,
     #[serde(default)]
     pub initial: Option<RawInitial>,
     /// Named target transformations (Table 1 of the paper).
@@ -107,6 +110,16 @@ pub struct RawSimulation {
     pub dt: f64,
     /// Duration of one scenario in seconds.
     pub duration: f64,
+}
+
+/// `[plant]`: which true plant the agents' states follow (`crate::plant`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlant {
+    /// "linear" (ṗ = Ap + Bu, the default) or "unicycle" (56), feedback-linearized.
+    pub model: String,
+    /// Unicycle only: the speed v_min > 0 below which the singularity guard acts.
+    pub min_speed: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -54,6 +54,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     let trigger_leader = trigger_params("trigger.leader", &raw.trigger.leader)?;
     let trigger_follower = trigger_params("trigger.follower", &raw.trigger.follower)?;
     let adaptive = resolve_adaptive(&raw)?;
+    let plant = super::plant::resolve_plant(raw.plant.as_ref(), &system)?;
     let dt = positive("simulation.dt", raw.simulation.dt)?;
     let duration = positive("simulation.duration", raw.simulation.duration)?;
     let steps_f = duration / dt;
@@ -86,6 +87,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         trigger_leader,
         trigger_follower,
         adaptive,
+        plant,
         dt,
         duration,
         steps,

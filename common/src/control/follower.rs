@@ -3,9 +3,10 @@
 
 use nalgebra::DVector;
 
-use super::linalg::{euler, matvec, norm2, plant_derivatives};
+use super::linalg::{euler, matvec, norm2, observer_derivative};
 use super::{dist2, AgentSpec, Sample};
 use crate::config::{AdaptiveInit, Scheme};
+use crate::plant::Plant;
 
 #[derive(Debug, Clone)]
 pub struct FollowerState {
@@ -83,6 +84,7 @@ impl FollowerState {
     pub(crate) fn advance(
         &mut self,
         spec: &AgentSpec,
+        plant: &mut Plant,
         dt: f64,
         own: &Sample,
         neighbours: &[&Sample],
@@ -102,8 +104,9 @@ impl FollowerState {
         // φ̇ᵢ = ‖ε_p‖² (7.2), ϕ̇ᵢ = dᵢ‖ε_y‖² (7.3).
         let dvarphi = dist2(&own.state, self.measured(spec));
         let dphi = self.d * dist2(&own.comp, &self.y);
-        let (dp, dz) = plant_derivatives(spec, &self.p, &self.z, &u);
-        euler(&mut self.p, dt, &dp);
+        // ż (40) with pᵢ(tₖ), then the plant's step of pᵢ (`crate::plant`).
+        let dz = observer_derivative(spec, &self.p, &self.z, &u);
+        plant.step(dt, &u, &mut self.p);
         if let Some(dz) = dz {
             euler(&mut self.z, dt, &dz);
         }

@@ -2,9 +2,10 @@
 
 use nalgebra::DVector;
 
-use super::linalg::{euler, matvec, plant_derivatives};
+use super::linalg::{euler, matvec, observer_derivative};
 use super::{dist2, AgentSpec, Sample};
 use crate::config::Scheme;
+use crate::plant::Plant;
 
 #[derive(Debug, Clone)]
 pub struct LeaderState {
@@ -48,7 +49,7 @@ impl LeaderState {
         self.gamma * eps2 - off_target - spec.trigger.mu * (-spec.trigger.varpi * t).exp()
     }
 
-    pub(crate) fn advance(&mut self, spec: &AgentSpec, dt: f64, own: &Sample) {
+    pub(crate) fn advance(&mut self, spec: &AgentSpec, plant: &mut Plant, dt: f64, own: &Sample) {
         // uᵢ = K p̂ᵢ + vᵢ (2), or K ẑᵢ + vᵢ (40).
         let mut u = matvec(&spec.k_gain, &own.state);
         for i in 0..u.len() {
@@ -56,8 +57,9 @@ impl LeaderState {
         }
         // γ̇ᵢ = ‖ε‖² (7.1)/(43.1), with the values at tₖ.
         let dgamma = dist2(&own.state, self.measured(spec));
-        let (dp, dz) = plant_derivatives(spec, &self.p, &self.z, &u);
-        euler(&mut self.p, dt, &dp);
+        // ż (40) with pᵢ(tₖ), then the plant's step of pᵢ (`crate::plant`).
+        let dz = observer_derivative(spec, &self.p, &self.z, &u);
+        plant.step(dt, &u, &mut self.p);
         if let Some(dz) = dz {
             euler(&mut self.z, dt, &dz);
         }

@@ -40,32 +40,26 @@ pub(crate) fn norm2(x: &DVector<f64>) -> f64 {
     s
 }
 
-/// The plant and observer derivatives shared by leaders and followers:
-/// ṗ = Ap + Bu (1) and, output-based, ż = Az + Bu + F(Cz − Cp) (40).
-pub(crate) fn plant_derivatives(
+/// The observer derivative of the output-based scheme, ż = Az + Bu + F(Cz − Cp)
+/// (40), with q = Cp measured from the true state; None in the state-based scheme.
+/// (The plant's own step is `crate::plant`'s.)
+pub(crate) fn observer_derivative(
     spec: &super::AgentSpec,
     p: &DVector<f64>,
     z: &DVector<f64>,
     u: &DVector<f64>,
-) -> (DVector<f64>, Option<DVector<f64>>) {
-    let mut bu = matvec(&spec.b, u);
-    let mut dp = matvec(&spec.a, p);
-    for i in 0..dp.len() {
-        dp[i] += bu[i];
-    }
-    let dz = match (&spec.c, &spec.f_gain) {
-        (Some(c), Some(f)) => {
-            // Cz − q with q = Cp.
-            let mut innov = matvec(c, z);
-            let q = matvec(c, p);
-            for i in 0..innov.len() {
-                innov[i] -= q[i];
-            }
-            matvec_add(&mut bu, &spec.a, z);
-            matvec_add(&mut bu, f, &innov);
-            Some(bu)
-        }
-        _ => None,
+) -> Option<DVector<f64>> {
+    let (Some(c), Some(f)) = (&spec.c, &spec.f_gain) else {
+        return None;
     };
-    (dp, dz)
+    let mut bu = matvec(&spec.b, u);
+    // Cz − q with q = Cp.
+    let mut innov = matvec(c, z);
+    let q = matvec(c, p);
+    for i in 0..innov.len() {
+        innov[i] -= q[i];
+    }
+    matvec_add(&mut bu, &spec.a, z);
+    matvec_add(&mut bu, f, &innov);
+    Some(bu)
 }

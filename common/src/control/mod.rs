@@ -14,11 +14,12 @@
 
 mod follower;
 mod leader;
-mod linalg;
+pub(crate) mod linalg;
 
 use nalgebra::DVector;
 
 use crate::config::{Neighbour, Role, Scheme, TriggerParams};
+use crate::plant::Plant;
 use crate::slice::AgentSlice;
 
 pub use follower::FollowerState;
@@ -72,6 +73,8 @@ pub enum AgentState {
 pub struct Agent {
     pub spec: AgentSpec,
     pub state: AgentState,
+    /// The true plant pᵢ follows (`crate::plant`): linear (1) or the unicycle (56).
+    pub plant: Plant,
 }
 
 impl Agent {
@@ -92,18 +95,17 @@ impl Agent {
             f_gain: slice.f_gain.as_ref().map(|f| f.to_matrix()),
         };
         let m = slice.inputs();
+        let (plant, p0) = Plant::new(&slice.plant, &spec.a, &spec.b, slice.p0());
         let state = match spec.role {
-            Role::Leader => {
-                AgentState::Leader(LeaderState::new(slice.p0(), slice.z0(), slice.gamma0, m))
-            }
+            Role::Leader => AgentState::Leader(LeaderState::new(p0, slice.z0(), slice.gamma0, m)),
             Role::Follower => AgentState::Follower(FollowerState::new(
-                slice.p0(),
+                p0,
                 slice.z0(),
                 DVector::zeros(m),
                 &slice.adaptive(),
             )),
         };
-        Agent { spec, state }
+        Agent { spec, state, plant }
     }
 
     pub fn role(&self) -> Role {
@@ -178,9 +180,10 @@ impl Agent {
     pub fn advance(&mut self, dt: f64, own: &Sample, neighbours: &[&Sample]) {
         debug_assert_eq!(neighbours.len(), self.spec.neighbours.len());
         let spec = &self.spec;
+        let plant = &mut self.plant;
         match &mut self.state {
-            AgentState::Leader(l) => l.advance(spec, dt, own),
-            AgentState::Follower(f) => f.advance(spec, dt, own, neighbours),
+            AgentState::Leader(l) => l.advance(spec, plant, dt, own),
+            AgentState::Follower(f) => f.advance(spec, plant, dt, own, neighbours),
         }
     }
 
@@ -200,6 +203,11 @@ impl Agent {
                 d: Some(f.d),
             },
         }
+    }
+
+    /// Heading, speed and guard count of a unicycle plant (None for the linear one).
+    pub fn vehicle(&self) -> Option<crate::plant::Vehicle> {
+        self.plant.vehicle()
     }
 
     /// The compensation estimate yᵢ of a follower (None for leaders).

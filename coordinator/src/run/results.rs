@@ -41,6 +41,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             events: f.event_steps.clone(),
             p_final: DVector::from_column_slice(&f.p_final),
             adaptive: f.adaptive,
+            vehicle: f.vehicle,
         });
         wire.push(AgentWire {
             events_counted: run.inbox.wire.events[i].len() as u64,
