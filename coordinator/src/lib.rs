@@ -7,6 +7,7 @@
 pub mod design_cmd;
 pub mod figures;
 pub mod generate_cmd;
+pub mod linear_plant;
 pub mod monitor;
 pub mod output;
 pub mod progress;

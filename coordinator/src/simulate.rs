@@ -127,11 +127,18 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
         let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
         let dir = output::scenario_dir(&out, &plan.name)?;
         let trace = dir.join("trace.csv");
-        let sim = simulate_plan_with(&swarm, plan, &bar, Some((&trace, args.trace_every)))?;
+        let mut sim = simulate_plan_with(&swarm, plan, &bar, Some((&trace, args.trace_every)))?;
+        let linear = crate::linear_plant::compare(&swarm, plan, &mut sim.report)?;
         output::write_report(&dir, &sim.report)?;
         output::write_events(&dir, &sim.events, swarm.dt)?;
-        let figures =
-            crate::figures::write_scenario_figures(&dir, &swarm, plan, &sim.report, &sim.traces)?;
+        let figures = crate::figures::write_scenario_figures_with(
+            &dir,
+            &swarm,
+            plan,
+            &sim.report,
+            &sim.traces,
+            linear.as_deref(),
+        )?;
         entries.push(crate::figures::SummaryEntry {
             report: sim.report.clone(),
             figures,

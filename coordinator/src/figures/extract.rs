@@ -230,6 +230,16 @@ fn positions(swarm: &Swarm, plan: &Plan, views: &[Option<View<'_>>]) -> Position
             .filter(|&(i, j)| i < swarm.n && j < swarm.n)
             .collect(),
         target_name: last.map(|s| s.name.clone()).unwrap_or_default(),
+        headings: views
+            .iter()
+            .map(|v| match v {
+                Some(v) if v.tr.has_vehicle => (0..v.rows())
+                    .filter(|&r| v.p(r).is_some())
+                    .map(|r| v.tr.vehicle_at(r).map_or(f64::NAN, |h| h[0]))
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect(),
     }
 }
 

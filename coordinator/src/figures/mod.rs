@@ -9,7 +9,9 @@
 //! * `errors` (Figs. 4 and 8): leaders' ‖pᵢ − p*ᵢ‖, followers' ‖ξᵢ‖ (state
 //!   scheme) or ‖ηᵢ‖ (output scheme), and the observer errors ‖δᵢ‖, log scale;
 //! * `adaptive` (Figs. 5 and 9): γᵢ of the leaders, φᵢ, ϕᵢ, dᵢ of the followers;
-//! * `event-counts` (Tables 2 and 3): events per agent beside the paper's.
+//! * `event-counts` (Tables 2 and 3): events per agent beside the paper's;
+//! * `vehicles` (unicycle plant only): formation errors on the unicycles beside the
+//!   linear plant's, headings and speeds; the trajectories then carry heading marks.
 //!
 //! `extract` turns a run into plain data (`model`); one module per figure draws it
 //! through `canvas` onto both backends; `summary` writes the page.
@@ -25,6 +27,7 @@ mod style;
 mod summary;
 mod timeseries;
 mod trajectories;
+mod vehicles;
 
 use std::path::{Path, PathBuf};
 
@@ -50,6 +53,9 @@ pub const FIGURES: [&str; 5] = [
     "event-counts",
 ];
 
+/// The figure written beside [`FIGURES`] for runs on the unicycle plant.
+pub const VEHICLE_FIGURE: &str = "vehicles";
+
 /// Writes every figure of one scenario into `dir` (PNG and SVG of each) and returns their paths.
 pub fn write_scenario_figures(
     dir: &Path,
@@ -57,6 +63,19 @@ pub fn write_scenario_figures(
     plan: &Plan,
     report: &Report,
     traces: &[AgentTrace],
+) -> Result<Vec<PathBuf>> {
+    write_scenario_figures_with(dir, swarm, plan, report, traces, None)
+}
+
+/// [`write_scenario_figures`], and on the unicycle plant the `vehicles` figure,
+/// with the errors of the linear plant's run (`linear`, its traces) when given.
+pub fn write_scenario_figures_with(
+    dir: &Path,
+    swarm: &Swarm,
+    plan: &Plan,
+    report: &Report,
+    traces: &[AgentTrace],
+    linear: Option<&[AgentTrace]>,
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let data = extract::extract(swarm, plan, report, traces);
@@ -107,5 +126,18 @@ pub fn write_scenario_figures(
             counts: &data.counts,
         },
     )?);
+    let panels = vehicles::panels(swarm, plan, traces, linear);
+    if !panels.is_empty() {
+        paths.extend(render(
+            dir,
+            &TimeSeries {
+                stem: VEHICLE_FIGURE,
+                title: format!("{}: unicycles against the linear plant", meta.title),
+                meta,
+                panels,
+                cols: 2,
+            },
+        )?);
+    }
     Ok(paths)
 }

@@ -76,6 +76,9 @@ pub struct Positions {
     pub edges: Vec<(usize, usize)>,
     /// Name of the final scenario.
     pub target_name: String,
+    /// Unicycle plant: per agent, per recorded instant (as `paths`), the heading θ
+    /// in the x–y plane; empty otherwise.
+    pub headings: Vec<Vec<f64>>,
 }
 
 /// Triggering instants of every agent.

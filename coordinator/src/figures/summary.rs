@@ -156,11 +156,31 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
         sci(r.initial_error.leader),
         sci(r.initial_error.follower),
     );
+    if let Some(l) = &r.linear_plant {
+        let guard: u64 = r
+            .agents
+            .iter()
+            .filter_map(|a| a.vehicle.map(|v| v.guard_steps))
+            .sum();
+        let slots = (r.steps * r.agents.len()).max(1);
+        let _ = writeln!(
+            s,
+            "Plant: {}. The singularity guard (|v̄ᵢ| below the minimum speed) was active on \
+             {guard} of {slots} agent-steps ({} %). The same run on the linear plant (1) ends at \
+             leaders {}, followers {}, stress {}, with {} events.\n",
+            r.plant,
+            pct(guard as f64 / slots as f64),
+            sci(l.final_leader_error),
+            sci(l.final_follower_error),
+            sci(l.final_stress_error),
+            l.events
+        );
+    }
     let links = figure_links(out, &e.figures);
     if !links.is_empty() {
         let _ = writeln!(s, "Figures: {}\n", links.join(" · "));
     }
-    for stem in ["trajectories", "errors"] {
+    for stem in ["trajectories", "errors", super::VEHICLE_FIGURE] {
         if let Some(png) = e
             .figures
             .iter()

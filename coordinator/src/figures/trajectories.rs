@@ -3,9 +3,11 @@
 //! (follower) at the end, over the nominal formation (grey, dashed) and the target
 //! formation Γaᵢ + b of the final scenario (black) drawn with the graph's edges.
 //! Three position components give three projections (x–y, x–z, y–z) on equal
-//! scales; two give the plane.
+//! scales; two give the plane. On the unicycle plant every path carries heading
+//! marks: arrows along θᵢ at evenly spaced instants and at the end.
 
 use anyhow::Result;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
@@ -22,6 +24,10 @@ const MAX_POINTS: usize = 1500;
 const PANEL_HEAD: u32 = 34;
 /// Width of the legend column (plane figures).
 const LEGEND_W: u32 = 300;
+/// Heading marks per trajectory (besides the one at the end).
+const HEADING_MARKS: usize = 10;
+/// Length of a heading mark, as a fraction of the plot's span.
+const HEADING_LEN: f64 = 0.04;
 
 pub struct TrajectoriesFigure<'a> {
     pub meta: &'a Meta,
@@ -59,6 +65,11 @@ impl TrajectoriesFigure<'_> {
                         .zip(b)
                         .all(|(x, y)| (x - y).abs() <= 1e-9 * (1.0 + x.abs()))
             })
+    }
+
+    /// Heading marks are drawn: a unicycle run in the plane.
+    fn has_headings(&self) -> bool {
+        self.dims() == 2 && self.positions.headings.iter().any(|h| !h.is_empty())
     }
 
     fn legend(&self) -> Vec<Entry> {
@@ -105,6 +116,16 @@ impl TrajectoriesFigure<'_> {
                     shape: Shape::Square,
                     colour: black,
                     filled: true,
+                },
+            ));
+        }
+        if self.has_headings() {
+            e.push(Entry::new(
+                "heading θᵢ",
+                Swatch::Line {
+                    colour: black,
+                    width: style::LINE,
+                    dashed: false,
                 },
             ));
         }
@@ -169,6 +190,46 @@ impl Figure for TrajectoriesFigure<'_> {
 }
 
 impl TrajectoriesFigure<'_> {
+    /// Arrows of length `len` along every agent's heading at evenly spaced rows and
+    /// at its last row.
+    fn heading_marks<DB: DrawingBackend>(
+        &self,
+        chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        len: f64,
+    ) -> Result<()> {
+        let pos = self.positions;
+        for (i, (path, heads)) in pos.paths.iter().zip(&pos.headings).enumerate() {
+            let colour = style::agent_colour(&self.meta.agents, i).mix(0.9);
+            let rows = path.len().min(heads.len());
+            if rows == 0 {
+                continue;
+            }
+            let stride = (rows / HEADING_MARKS).max(1);
+            let marks = (0..rows).step_by(stride).chain(std::iter::once(rows - 1));
+            for r in marks {
+                let (Some(&x), Some(&y), th) = (path[r].first(), path[r].get(1), heads[r]) else {
+                    continue;
+                };
+                if !(x.is_finite() && y.is_finite() && th.is_finite()) {
+                    continue;
+                }
+                let tip = (x + len * th.cos(), y + len * th.sin());
+                let barb = |a: f64| {
+                    let b = th + std::f64::consts::PI + a;
+                    (tip.0 + 0.4 * len * b.cos(), tip.1 + 0.4 * len * b.sin())
+                };
+                let stroke = colour.stroke_width(2);
+                chart
+                    .draw_series(LineSeries::new(vec![(x, y), tip], stroke))
+                    .map_err(de)?;
+                chart
+                    .draw_series(LineSeries::new(vec![barb(0.5), tip, barb(-0.5)], stroke))
+                    .map_err(de)?;
+            }
+        }
+        Ok(())
+    }
+
     /// One projection onto components `a` (across) and `b` (up).
     fn panel<DB: DrawingBackend>(
         &self,
@@ -279,6 +340,11 @@ impl TrajectoriesFigure<'_> {
                         .map_err(de)?;
                 }
             }
+        }
+
+        if self.has_headings() {
+            let span = (xr.end - xr.start).max(yr.end - yr.start);
+            self.heading_marks(&mut chart, HEADING_LEN * span)?;
         }
 
         // Target formation: black edges and diamonds, over the trajectories.

@@ -274,7 +274,8 @@ pub async fn execute(
     let pids = run.children.pids();
     let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
-    let report = results::assemble(&run, &pids, wall.as_secs_f64())?;
+    let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
+    let linear = crate::linear_plant::compare(swarm, run.plan, &mut report)?;
     let figures = results::write(
         dir,
         swarm,
@@ -282,6 +283,7 @@ pub async fn execute(
         &report,
         &run.inbox.wire,
         opts.trace_every,
+        linear.as_deref(),
     )?;
     drop(run);
     Ok((

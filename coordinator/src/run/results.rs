@@ -86,7 +86,8 @@ pub const MERGE_LIMIT: usize = 200;
 
 /// Writes `report.json`, `events.csv` (as seen on the wire), `trace.csv` (streamed
 /// from the agents' own trace files) and the figures (from a decimated read of
-/// them); returns the figures' paths. Memory does not grow with the run's length.
+/// them, with the linear plant's traces beside a unicycle run's); returns the
+/// figures' paths. Memory does not grow with the run's length.
 pub fn write(
     dir: &Path,
     swarm: &Swarm,
@@ -94,6 +95,7 @@ pub fn write(
     report: &Report,
     wire: &WireCounts,
     trace_every: u64,
+    linear: Option<&[AgentTrace]>,
 ) -> Result<Vec<PathBuf>> {
     output::write_report(dir, report)?;
     output::write_events(dir, &wire.events, swarm.dt)?;
@@ -122,7 +124,7 @@ pub fn write(
             .with_context(|| format!("reading {}", path_of(i).display()))?;
         traces.push(trace);
     }
-    crate::figures::write_scenario_figures(dir, swarm, plan, report, &traces)
+    crate::figures::write_scenario_figures_with(dir, swarm, plan, report, &traces, linear)
 }
 
 /// The rows to keep of a trace written every `every` instants so that about
