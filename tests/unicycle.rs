@@ -80,9 +80,10 @@ fn plant_errors_name_the_field() {
 /// - followers ‖pᵢ − (Γaᵢ + b)‖ < 0.1 and within 5 % (+1e-3) of the linear plant's:
 ///   measured 1.7–6.7e-2 on both plants (the design's slow follower mode sets it,
 ///   not the vehicles; Case 2 on the linear plant is at the same values).
-/// - every vehicle has come to rest (|v̄ᵢ(T)| < v_min, measured ≤ 1.2e-2), so every
-///   one went through the guard, and spent at most 90 % of the run in it (measured
-///   30–69 %).
+/// - every vehicle has come to rest (|v̄ᵢ(T)| < v_min, measured ≤ 1.2e-2) and stays in
+///   the guard from then on, by t = 20 s (measured 7.7–17.4 s); on the way it passed
+///   through low speed for at most 250 steps (10 % of the run; measured 0–118, in
+///   1–3 guard episodes in all), so the guard acts almost only at the final rest.
 #[test]
 fn unicycles_converge_on_all_six_rows() {
     let tmp = tempfile::tempdir().expect("tempdir");
@@ -121,11 +122,11 @@ fn unicycles_converge_on_all_six_rows() {
             );
             assert!(v.final_speed.abs() < 0.05, "{row}: agent {} {v:?}", a.id);
             assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&v.final_heading_rad));
-            assert!(
-                v.guard_steps > 0 && v.guard_fraction < 0.9,
-                "{row}: agent {} {v:?}",
-                a.id
-            );
+            let rest = v.at_rest_from_s.expect("at rest at the end, in the guard");
+            assert!(rest < 20.0, "{row}: agent {} {v:?}", a.id);
+            let at_rest = r.steps - (rest / r.dt).round() as usize;
+            let on_the_way = v.guard_steps as usize - at_rest;
+            assert!(on_the_way <= 250, "{row}: agent {} {v:?}", a.id);
             assert!(v.max_turn_rate.is_finite(), "{row}: agent {}", a.id);
             assert!(a.events > 0, "{row}: agent {} never triggered", a.id);
         }
@@ -164,6 +165,11 @@ fn lockstep_on_unicycles_equals_simulate() {
             );
             let (vx, vy) = (x.vehicle.expect("vehicle"), y.vehicle.expect("vehicle"));
             assert_eq!(vx.guard_steps, vy.guard_steps, "{row}: agent {}", x.id);
+            assert_eq!(
+                vx.at_rest_from_s, vy.at_rest_from_s,
+                "{row}: agent {}",
+                x.id
+            );
             assert_eq!(
                 vx.final_heading_rad.to_bits(),
                 vy.final_heading_rad.to_bits()

@@ -89,6 +89,12 @@ pub struct VehicleReport {
     pub guard_steps: u64,
     /// guard_steps / steps.
     pub guard_fraction: f64,
+    /// Times the guard switched on.
+    pub guard_entries: u64,
+    /// When the guard episode still in force at the end began, s: the vehicle at
+    /// rest from then on (null if it ended moving). `guard_steps` minus the steps
+    /// since then were spent passing through low speed on the way.
+    pub at_rest_from_s: Option<f64>,
     /// Largest turn rate |ωᵢ| commanded, rad/s.
     pub max_turn_rate: f64,
 }
@@ -236,6 +242,8 @@ pub fn build_report(
                 final_speed: v.speed,
                 guard_steps: v.guard_steps,
                 guard_fraction: v.guard_steps as f64 / plan.steps.max(1) as f64,
+                guard_entries: v.guard_entries,
+                at_rest_from_s: v.guard_since.map(|k| k as f64 * swarm.dt),
                 max_turn_rate: v.max_turn_rate,
             }),
             wire: wire.as_mut().and_then(|w| w.next()),
@@ -337,6 +345,18 @@ pub fn event_table(report: &Report) -> String {
             match &a.vehicle {
                 Some(v) => {
                     let _ = write!(s, "{:>7.1}", 100.0 * v.guard_fraction);
+                }
+                None => {
+                    let _ = write!(s, "{:>7}", "-");
+                }
+            }
+        }
+        let _ = writeln!(s);
+        let _ = write!(s, "{:<10}", "rest s");
+        for a in &report.agents {
+            match a.vehicle.and_then(|v| v.at_rest_from_s) {
+                Some(t) => {
+                    let _ = write!(s, "{:>7.2}", t);
                 }
                 None => {
                     let _ = write!(s, "{:>7}", "-");

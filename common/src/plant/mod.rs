@@ -66,6 +66,10 @@ pub struct Vehicle {
     /// Euler steps in which the singularity guard was active (|v̄| below the
     /// minimum speed in the inverse of the decoupling matrix).
     pub guard_steps: u64,
+    /// Times the guard switched on (passages through low speed, and the final rest).
+    pub guard_entries: u64,
+    /// The step the guard episode in force began, if the guard is active now.
+    pub guard_since: Option<u64>,
     /// Largest turn rate |ω| commanded so far, rad/s (at most ‖u‖/v_min).
     pub max_turn_rate: f64,
 }

@@ -36,7 +36,9 @@
 //! state; a regularized inverse ω ∝ v̄/(v̄² + v_min²) vanishes at v̄ = 0 and leaves a
 //! vehicle at rest, heading across its command, stuck at a spurious equilibrium,
 //! which the minimum speed does not (at rest, ω ≠ 0 unless u is along the heading).
-//! Every step with |v̄| < v_min is counted ([`Vehicle::guard_steps`]).
+//! Every step with |v̄| < v_min is counted ([`Vehicle::guard_steps`]), and so are
+//! the episodes (entries into the guard) and the step the last one began, so a
+//! report tells the passages through v̄ = 0 on the way from the final rest.
 //!
 //! Each instant is one forward-Euler step of (x, y, θ, v̄) with (a, ω) held, as every
 //! plant of the project; it matches the linear plant's Euler step of p to O(dt²) per
@@ -117,6 +119,12 @@ pub struct Unicycle {
     pub speed: f64,
     pub params: UnicycleParams,
     pub guard_steps: u64,
+    /// Times the guard switched on.
+    pub guard_entries: u64,
+    /// The step the current guard episode began (None outside the guard).
+    pub guard_since: Option<u64>,
+    /// Steps taken.
+    pub steps: u64,
     /// Largest |ω| commanded so far, rad/s.
     pub max_turn_rate: f64,
 }
@@ -141,6 +149,9 @@ impl Unicycle {
             speed,
             params,
             guard_steps: 0,
+            guard_entries: 0,
+            guard_since: None,
+            steps: 0,
             max_turn_rate: 0.0,
         }
     }
@@ -186,7 +197,14 @@ impl Unicycle {
         self.y += dt * d[1];
         self.theta = wrap(self.theta + dt * d[2]);
         self.speed += dt * d[3];
+        if !inputs.guarded {
+            self.guard_since = None;
+        } else if self.guard_since.is_none() {
+            self.guard_since = Some(self.steps);
+            self.guard_entries += 1;
+        }
         self.guard_steps += u64::from(inputs.guarded);
+        self.steps += 1;
         self.max_turn_rate = self.max_turn_rate.max(inputs.omega.abs());
     }
 
@@ -195,6 +213,8 @@ impl Unicycle {
             heading: self.theta,
             speed: self.speed,
             guard_steps: self.guard_steps,
+            guard_entries: self.guard_entries,
+            guard_since: self.guard_since,
             max_turn_rate: self.max_turn_rate,
         }
     }
@@ -237,6 +257,9 @@ mod tests {
                     speed,
                     params: PARAMS,
                     guard_steps: 0,
+                    guard_entries: 0,
+                    guard_since: None,
+                    steps: 0,
                     max_turn_rate: 0.0,
                 };
                 let u = [1.7 - 0.3 * k as f64, -0.9 + 0.2 * k as f64];
