@@ -354,4 +354,33 @@ mod tests {
         assert_eq!(kept.ks, vec![0, 6, 7]);
         assert_eq!(kept.event, vec![false, true, false]);
     }
+
+    #[test]
+    fn a_unicycle_trace_carries_heading_and_speed() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../configs/case2-unicycle.toml"
+        );
+        let swarm = Swarm::load(std::path::Path::new(path)).unwrap();
+        let mut node = Node::new(&AgentSlice::of(&swarm, 0));
+        let meta = TraceMeta::of_swarm(&swarm, 0);
+        assert!(meta
+            .columns("")
+            .ends_with(&["theta".into(), "speed".into(), "event".into()]));
+        let mut bytes = Vec::new();
+        let mut csv = AgentCsv::new(meta, 1, &mut bytes).unwrap();
+        for k in 0..3 {
+            csv.record(k, node.agent(), false, k == 2).unwrap();
+            node.advance();
+        }
+        csv.finish().unwrap();
+        let t = AgentTrace::read_csv(&meta, 1, bytes.as_slice()).unwrap();
+        assert_eq!(t.ks, vec![0, 1, 2]);
+        // Every row's heading and speed give its p's velocity components.
+        for r in 0..3 {
+            let (p, hv) = (t.p_at(r), t.vehicle_at(r).unwrap());
+            assert!((hv[1] * hv[0].cos() - p[1]).abs() < 1e-12);
+            assert!((hv[1] * hv[0].sin() - p[3]).abs() < 1e-12);
+        }
+    }
 }

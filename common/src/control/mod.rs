@@ -10,7 +10,8 @@
 //! 1. [`Agent::trigger_value`] with the samples broadcast before tₖ; `> 0` is an event;
 //! 2. on an event, [`Agent::sample`] is the new broadcast;
 //! 3. [`Agent::advance`] with the samples including those of tₖ: one forward-Euler
-//!    step of every state of the agent.
+//!    step of every state of the agent, the true state pᵢ through its plant
+//!    (`crate::plant`: linear (1), or the unicycle (56) in its own coordinates).
 
 mod follower;
 mod leader;
