@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::channel::{LinkModel, LinkStats};
 use crate::config::{Role, Swarm};
 use crate::control::Adaptive;
+use crate::plant::Vehicle;
 
 /// Formation errors at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -72,6 +73,10 @@ pub struct AgentReport {
     /// the swarm has a `[network]` model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<AgentNetwork>,
+    /// Unicycle plant only: final heading and speed, and how often the singularity
+    /// guard was active.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleReport>,
     /// Wire figures, `run` only.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub wire: Option<AgentWire>,
@@ -116,6 +121,39 @@ pub struct NetworkSummary {
     pub base: LinkModel,
     /// Links whose model differs from `base`.
     pub overridden_links: usize,
+}
+
+/// One unicycle at the end of a run (`crate::plant::unicycle`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VehicleReport {
+    /// θᵢ(T), rad, in [−π, π).
+    pub final_heading_rad: f64,
+    /// v̄ᵢ(T), signed.
+    pub final_speed: f64,
+    /// Euler steps with |v̄ᵢ| below the minimum speed (the guard replaced v̄ᵢ in the
+    /// inverse of the decoupling matrix).
+    pub guard_steps: u64,
+    /// guard_steps / steps.
+    pub guard_fraction: f64,
+    /// Times the guard switched on.
+    pub guard_entries: u64,
+    /// When the guard episode still in force at the end began, s: the vehicle at
+    /// rest from then on (null if it ended moving). `guard_steps` minus the steps
+    /// since then were spent passing through low speed on the way.
+    pub at_rest_from_s: Option<f64>,
+    /// Largest turn rate |ωᵢ| commanded, rad/s.
+    pub max_turn_rate: f64,
+}
+
+/// The same plan on the linear plant (1), for a run on another plant: the errors
+/// the linearization promised, beside those the vehicles reached.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LinearComparison {
+    pub final_leader_error: f64,
+    pub final_follower_error: f64,
+    pub final_stress_error: f64,
+    /// Total events of the linear run.
+    pub events: u64,
 }
 
 /// What `run` measured of one agent on the wire.
@@ -185,6 +223,12 @@ pub struct Report {
     pub final_follower_error: f64,
     pub final_stress_error: f64,
     pub initial_error: Errors,
+    /// The true plant: "linear" or "unicycle".
+    #[serde(default)]
+    pub plant: String,
+    /// Non-linear plants: the same plan on the linear plant (set by the coordinator).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_plant: Option<LinearComparison>,
     pub agents: Vec<AgentReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control: Option<ControlTotals>,
@@ -212,6 +256,8 @@ pub struct AgentOutcome {
     pub adaptive: Adaptive,
     /// What each incoming link did (neighbour ascending).
     pub links: Vec<LinkStats>,
+    /// Unicycle plant: θᵢ(T), v̄ᵢ(T) and the guard count.
+    pub vehicle: Option<Vehicle>,
 }
 
 /// Builds the common part of a report. `wire` is per agent, `run` only.
@@ -250,6 +296,15 @@ pub fn build_report(
             adaptive: o.adaptive,
             final_state: o.p_final.iter().copied().collect(),
             network: lossy.then(|| AgentNetwork::of(&o.links)),
+            vehicle: o.vehicle.map(|v| VehicleReport {
+                final_heading_rad: v.heading,
+                final_speed: v.speed,
+                guard_steps: v.guard_steps,
+                guard_fraction: v.guard_steps as f64 / plan.steps.max(1) as f64,
+                guard_entries: v.guard_entries,
+                at_rest_from_s: v.guard_since.map(|k| k as f64 * swarm.dt),
+                max_turn_rate: v.max_turn_rate,
+            }),
             wire: wire.as_mut().and_then(|w| w.next()),
         })
         .collect();
@@ -267,6 +322,8 @@ pub fn build_report(
         final_follower_error: fin.follower,
         final_stress_error: fin.stress,
         initial_error,
+        plant: swarm.plant.name().to_owned(),
+        linear_plant: None,
         agents,
         control,
         network: lossy.then(|| network_summary(swarm)),
@@ -363,6 +420,32 @@ pub fn event_table(report: &Report) -> String {
         }
         let _ = writeln!(s);
     }
+    if report.agents.iter().any(|a| a.vehicle.is_some()) {
+        let _ = write!(s, "{:<10}", "guard %");
+        for a in &report.agents {
+            match &a.vehicle {
+                Some(v) => {
+                    let _ = write!(s, "{:>7.1}", 100.0 * v.guard_fraction);
+                }
+                None => {
+                    let _ = write!(s, "{:>7}", "-");
+                }
+            }
+        }
+        let _ = writeln!(s);
+        let _ = write!(s, "{:<10}", "rest s");
+        for a in &report.agents {
+            match a.vehicle.and_then(|v| v.at_rest_from_s) {
+                Some(t) => {
+                    let _ = write!(s, "{:>7.2}", t);
+                }
+                None => {
+                    let _ = write!(s, "{:>7}", "-");
+                }
+            }
+        }
+        let _ = writeln!(s);
+    }
     let _ = writeln!(
         s,
         "final error: leaders {:.2e}, followers {:.2e}, stress {:.2e} (initial {:.2e} / {:.2e})",
@@ -374,6 +457,24 @@ pub fn event_table(report: &Report) -> String {
     );
     if let Some(line) = network_line(report) {
         let _ = writeln!(s, "{line}");
+    }
+    if let Some(l) = &report.linear_plant {
+        let guard: u64 = report
+            .agents
+            .iter()
+            .filter_map(|a| a.vehicle.map(|v| v.guard_steps))
+            .sum();
+        let _ = writeln!(
+            s,
+            "{} plant (singularity guard on {guard} of {} agent-steps); the linear plant: \
+             leaders {:.2e}, followers {:.2e}, stress {:.2e}, {} events",
+            report.plant,
+            report.steps * report.agents.len(),
+            l.final_leader_error,
+            l.final_follower_error,
+            l.final_stress_error,
+            l.events
+        );
     }
     s
 }

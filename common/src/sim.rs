@@ -180,6 +180,7 @@ impl<'a> Reference<'a> {
                 p_final: n.agent().p().clone(),
                 adaptive: n.agent().adaptive(),
                 links: n.link_stats(),
+                vehicle: n.agent().vehicle(),
             })
             .collect()
     }

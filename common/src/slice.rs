@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::channel::{NetSlice, NetSliceError};
 use crate::config::{AdaptiveInit, Neighbour, Role, Scheme, Swarm, TriggerParams};
+use crate::plant::PlantModel;
 
 /// A dense matrix as plain data: `rows × cols`, row-major.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -103,6 +104,8 @@ pub struct AgentSlice {
     pub z0: Vec<f64>,
     /// The channel model of the links into this agent.
     pub net: NetSlice,
+    /// The true plant pᵢ follows (linear, or the unicycle (56) with its guard).
+    pub plant: PlantModel,
 }
 
 /// Why a slice is not usable.
@@ -190,6 +193,7 @@ impl AgentSlice {
             p0: init.p.iter().copied().collect(),
             z0: init.z.iter().copied().collect(),
             net: swarm.network.slice(index, &swarm.neighbours[index]),
+            plant: swarm.plant,
         }
     }
 
@@ -277,6 +281,9 @@ impl AgentSlice {
         }
         finite("p0", &self.p0)?;
         finite("z0", &self.z0)?;
+        self.plant
+            .check(&self.a.to_matrix(), &self.b.to_matrix())
+            .map_err(|m| invalid("plant", m))?;
         let mut last = 0u32;
         for nb in &self.neighbours {
             if nb.id == 0 || nb.id > self.n || nb.id == self.id || nb.id <= last {
@@ -375,8 +382,15 @@ mod tests {
         let mut s = good.clone();
         s.d0 = 1.0;
         assert!(s.check().is_err());
-        let mut s = good;
+        let mut s = good.clone();
         s.id = 11;
         assert!(s.check().is_err());
+        // Case 1's plant is not the double integrator a unicycle is linearized to.
+        let mut s = good;
+        s.plant = PlantModel::Unicycle(crate::plant::UnicycleParams { min_speed: 0.1 });
+        assert!(matches!(
+            s.check(),
+            Err(SliceError::Invalid { field: "plant", .. })
+        ));
     }
 }

@@ -11,6 +11,7 @@
 mod error;
 pub mod generate;
 mod network;
+mod plant;
 pub mod raw;
 mod recovery;
 mod resolve;
@@ -23,6 +24,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::design::{Compensation, StressDesign};
+use crate::plant::PlantModel;
 
 pub use error::ConfigError;
 pub use network::{Network, NetworkOverrides, RawLink, RawNetwork};
@@ -191,6 +193,8 @@ pub struct Swarm {
     pub trigger_leader: TriggerParams,
     pub trigger_follower: TriggerParams,
     pub adaptive: AdaptiveInit,
+    /// The true plant of every agent (`[plant]`; linear by default).
+    pub plant: PlantModel,
     pub dt: f64,
     pub duration: f64,
     /// Instants per scenario: N = duration / dt.
@@ -275,6 +279,15 @@ impl Swarm {
             .collect::<Vec<_>>()
             .join("+");
         Ok(vec![self.chain_plan(name, &seq)])
+    }
+
+    /// The same swarm on another plant (the controller and design unchanged): the
+    /// linear model a unicycle run is compared with.
+    pub fn with_plant(&self, plant: PlantModel) -> Swarm {
+        Swarm {
+            plant,
+            ..self.clone()
+        }
     }
 
     fn known_names(&self) -> Vec<String> {
