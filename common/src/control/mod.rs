@@ -141,6 +141,7 @@ impl Agent {
         if scheme == Scheme::Output {
             *z = last.state.clone();
         }
+        self.plant.reset_to(p);
     }
 
     /// The leader's current target, if it is a leader with one.

@@ -113,6 +113,18 @@ impl Plant {
         }
     }
 
+    /// Puts the plant at state `p` (a restarted agent resuming from its last sample):
+    /// a unicycle takes the heading and speed of p's velocity, and `p` becomes the p
+    /// of that vehicle (equal up to rounding); the linear plant has no state of its own.
+    pub fn reset_to(&mut self, p: &mut DVector<f64>) {
+        if let Plant::Unicycle(v) = self {
+            let mut fresh = Unicycle::from_p(p.as_slice(), v.params);
+            fresh.steps = v.steps;
+            *v = fresh;
+            p.copy_from_slice(&v.p());
+        }
+    }
+
     /// Heading, speed and guard count of a unicycle; None for the linear plant.
     pub fn vehicle(&self) -> Option<Vehicle> {
         match self {
