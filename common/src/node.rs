@@ -7,7 +7,7 @@
 //! [`AgentSlice`]: its memory grows with its degree, not with the swarm.
 //!
 //! One instant tₖ, as every mode runs it:
-//! 1. [`Node::decide`]: the trigger with the samples broadcast before tₖ; on an event
+//! 1. [`Node::decide`]: the agent's triggering rule with the samples broadcast before tₖ; on an event
 //!    (or a forced broadcast) the new sample is returned, to be delivered to the
 //!    neighbours;
 //! 2. the caller delivers this instant's neighbour broadcasts with [`Node::hold`];
@@ -36,6 +36,8 @@ pub struct Node {
     events: Vec<u64>,
     /// Instants completed (Euler steps taken).
     steps_done: u64,
+    /// The instant of the last `decide` (the one `advance` completes).
+    current: u64,
 }
 
 impl Node {
@@ -57,6 +59,7 @@ impl Node {
             held: vec![false; k],
             events: Vec::new(),
             steps_done: 0,
+            current: 0,
         }
     }
 
@@ -123,9 +126,9 @@ impl Node {
     /// The agent's states are untouched.
     pub fn decide(&mut self, k: u64, forced: bool) -> Option<Sample> {
         let t = k as f64 * self.dt;
+        self.current = k;
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        let f = self.agent.trigger_value(t, &self.own, &nbrs);
-        if f > 0.0 || forced {
+        if self.agent.fires(k, t, &self.own, &nbrs) || forced {
             self.own = self.agent.sample();
             self.events.push(k);
             Some(self.own.clone())
@@ -137,7 +140,8 @@ impl Node {
     /// Step (c): one Euler step with the samples held now.
     pub fn advance(&mut self) {
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        self.agent.advance(self.dt, &self.own, &nbrs);
+        let t = self.current as f64 * self.dt;
+        self.agent.advance(t, self.dt, &self.own, &nbrs);
         self.steps_done += 1;
     }
 

@@ -125,6 +125,9 @@ pub struct Report {
     pub scenario: String,
     /// "in-process", "lockstep" or "realtime".
     pub mode: String,
+    /// The triggering rule every agent ran (`control::trigger`).
+    #[serde(default)]
+    pub rule: String,
     pub scheme: String,
     pub dt: f64,
     pub steps: usize,
@@ -197,6 +200,7 @@ pub fn build_report(
     Report {
         scenario: plan.name.clone(),
         mode: mode.to_owned(),
+        rule: swarm.trigger_rule.name().to_owned(),
         scheme: match swarm.scheme {
             crate::config::Scheme::State => "state".to_owned(),
             crate::config::Scheme::Output => "output".to_owned(),
@@ -215,7 +219,7 @@ pub fn build_report(
 }
 
 /// Shortest gap, in instants, between consecutive broadcasts (t₀ counts as one).
-fn min_inter_event(events: &[u64]) -> Option<u64> {
+pub fn min_inter_event(events: &[u64]) -> Option<u64> {
     let mut prev = 0u64;
     let mut best: Option<u64> = None;
     for &k in events {

@@ -15,6 +15,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{AdaptiveInit, Neighbour, Role, Scheme, Swarm, TriggerParams};
+use crate::control::TriggerRule;
 
 /// A dense matrix as plain data: `rows × cols`, row-major.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,6 +91,8 @@ pub struct AgentSlice {
     pub f_gain: Option<Mat>,
     /// Neighbours in ascending id.
     pub neighbours: Vec<SliceNeighbour>,
+    /// The triggering rule this agent runs, with its own parameters.
+    pub rule: TriggerRule,
     /// μ, ϖ of this agent's role.
     pub mu: f64,
     pub varpi: f64,
@@ -176,6 +179,7 @@ impl AgentSlice {
                     weight: nb.weight,
                 })
                 .collect(),
+            rule: swarm.trigger_rule,
             mu: trigger.mu,
             varpi: trigger.varpi,
             gamma0,
@@ -252,6 +256,9 @@ impl AgentSlice {
                 return Err(invalid(field, format!("must be > 0, found {x}")));
             }
         }
+        self.rule
+            .check()
+            .map_err(|e| invalid("rule", e.to_string()))?;
         if !(self.d0.is_finite() && self.d0 > 1.0) {
             return Err(invalid("d0", format!("must be > 1, found {}", self.d0)));
         }
@@ -368,6 +375,12 @@ mod tests {
         let mut s = good.clone();
         s.d0 = 1.0;
         assert!(s.check().is_err());
+        let mut s = good.clone();
+        s.rule = TriggerRule::Periodic { period: 0 };
+        assert!(matches!(
+            s.check(),
+            Err(SliceError::Invalid { field: "rule", .. })
+        ));
         let mut s = good;
         s.id = 11;
         assert!(s.check().is_err());

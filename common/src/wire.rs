@@ -12,7 +12,7 @@ use crate::control::{Adaptive, Sample};
 use crate::slice::AgentSlice;
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;

@@ -20,6 +20,11 @@ pub struct SimulateArgs {
     /// Which scenario: a name, `all`, a maneuver name, or a comma-separated chain.
     #[arg(long, default_value = "all")]
     pub scenario: String,
+    /// Triggering rule (adaptive, static, dynamic, periodic, periodic-event,
+    /// continuous), with the parameters of the file's [trigger] table; default: the
+    /// file's `trigger.rule`.
+    #[arg(long, value_name = "RULE")]
+    pub trigger: Option<String>,
     /// Output directory (default: out/<config name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -118,7 +123,10 @@ pub fn simulate_plan_with(
 
 /// Simulates every selected plan and writes its results under `out`.
 pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
-    let swarm = Swarm::load(&args.config)?;
+    let mut swarm = Swarm::load(&args.config)?;
+    if let Some(rule) = &args.trigger {
+        swarm.set_rule(rule)?;
+    }
     let plans = swarm.plans(&args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| default_out(&swarm.name));
     let mut reports = Vec::new();

@@ -12,6 +12,7 @@ mod error;
 pub mod generate;
 pub mod raw;
 mod resolve;
+mod rule;
 mod scenarios;
 mod stress;
 
@@ -20,6 +21,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use crate::control::trigger::{RuleOptions, TriggerRule, RULE_NAMES};
 use crate::design::{Compensation, StressDesign};
 
 pub use error::ConfigError;
@@ -158,6 +160,13 @@ impl Plan {
     }
 }
 
+/// The seeded uniform draw of the initial states p(0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialDraw {
+    pub seed: u64,
+    pub range: (f64, f64),
+}
+
 /// A named sequence of scenarios.
 #[derive(Debug, Clone)]
 pub struct Maneuver {
@@ -186,12 +195,18 @@ pub struct Swarm {
     pub neighbours: Vec<Vec<Neighbour>>,
     pub trigger_leader: TriggerParams,
     pub trigger_follower: TriggerParams,
+    /// The triggering rule every agent runs (`[trigger] rule`, default `adaptive`).
+    pub trigger_rule: TriggerRule,
+    /// Every rule's parameters (`[trigger]` with defaults), to switch rules by name.
+    pub trigger_options: RuleOptions,
     pub adaptive: AdaptiveInit,
     pub dt: f64,
     pub duration: f64,
     /// Instants per scenario: N = duration / dt.
     pub steps: usize,
     pub initial: Vec<InitialState>,
+    /// How `initial` was drawn: seed and range, or None for explicit `initial.states`.
+    pub initial_draw: Option<InitialDraw>,
     pub scenarios: Vec<Scenario>,
     pub maneuvers: Vec<Maneuver>,
 }
@@ -216,6 +231,35 @@ impl Swarm {
             message: e.to_string(),
         })?;
         resolve(raw, default_name)
+    }
+
+    /// Selects the triggering rule called `name`, with the parameters of the file's
+    /// `[trigger]` table (`--trigger NAME`).
+    pub fn set_rule(&mut self, name: &str) -> Result<(), ConfigError> {
+        let rule = self
+            .trigger_options
+            .rule(name.trim())
+            .ok_or_else(|| ConfigError::Invalid {
+                field: "--trigger".to_owned(),
+                message: format!("no rule named {name:?} (known: {})", RULE_NAMES.join(", ")),
+            })?;
+        self.trigger_rule = rule;
+        Ok(())
+    }
+
+    /// Redraws the initial states p(0) with `seed` (same range and order as the
+    /// file's draw; z(0) unchanged). Fails for explicit `initial.states`.
+    pub fn reseed(&mut self, seed: u64) -> Result<(), ConfigError> {
+        let draw = self.initial_draw.ok_or_else(|| ConfigError::Invalid {
+            field: "initial.states".to_owned(),
+            message: "explicit initial states cannot be redrawn with another seed".to_owned(),
+        })?;
+        let p = resolve::draw_states(self.n, self.system.dim(), seed, draw.range);
+        for (i, s) in self.initial.iter_mut().enumerate() {
+            s.p = p.row(i).transpose();
+        }
+        self.initial_draw = Some(InitialDraw { seed, ..draw });
+        Ok(())
     }
 
     pub fn role(&self, i: usize) -> Role {

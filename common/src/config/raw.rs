@@ -74,8 +74,19 @@ pub struct RawFormation {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawTrigger {
+    /// The triggering rule (`control::trigger`): "adaptive" (default), "static",
+    /// "dynamic", "periodic", "periodic-event" or "continuous".
+    pub rule: Option<String>,
     pub leader: RawTriggerParams,
     pub follower: RawTriggerParams,
+    /// `periodic`, `periodic-event`: instants between samplings (default 10).
+    pub period: Option<i64>,
+    /// `dynamic`: decay β of ηᵢ (default 1).
+    pub beta: Option<f64>,
+    /// `dynamic`: weight θ of the slack (default 1).
+    pub theta: Option<f64>,
+    /// `dynamic`: ηᵢ(0) (default 0).
+    pub eta0: Option<f64>,
 }
 
 /// μ and ϖ of the threshold term μ·e^(−ϖt) in (6.1)/(6.2) and (42.1)/(42.2).

@@ -9,7 +9,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::raw::{RawConfig, RawMatrix, RawTriggerParams};
 use super::scenarios::{resolve_maneuvers, resolve_scenarios};
-use super::{AdaptiveInit, ConfigError, InitialState, Role, Scheme, Swarm, System, TriggerParams};
+use super::{
+    AdaptiveInit, ConfigError, InitialDraw, InitialState, Role, Scheme, Swarm, System,
+    TriggerParams,
+};
 use crate::design::{self, stress, Compensation};
 
 type Result<T> = std::result::Result<T, ConfigError>;
@@ -53,6 +56,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     // --- trigger, adaptive, simulation -----------------------------------------
     let trigger_leader = trigger_params("trigger.leader", &raw.trigger.leader)?;
     let trigger_follower = trigger_params("trigger.follower", &raw.trigger.follower)?;
+    let (trigger_rule, trigger_options) = super::rule::resolve_rule(&raw.trigger)?;
     let adaptive = resolve_adaptive(&raw)?;
     let dt = positive("simulation.dt", raw.simulation.dt)?;
     let duration = positive("simulation.duration", raw.simulation.duration)?;
@@ -65,7 +69,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         ));
     }
     let steps = steps as usize;
-    let initial = resolve_initial(&raw, n, d)?;
+    let (initial, initial_draw) = resolve_initial(&raw, n, d)?;
 
     // --- scenarios and maneuvers -------------------------------------------------
     let scenarios = resolve_scenarios(&raw, &nominal, &roles, &system.compensation)?;
@@ -85,11 +89,14 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         neighbours,
         trigger_leader,
         trigger_follower,
+        trigger_rule,
+        trigger_options,
         adaptive,
         dt,
         duration,
         steps,
         initial,
+        initial_draw,
         scenarios,
         maneuvers,
     })
@@ -379,13 +386,32 @@ fn resolve_adaptive(raw: &RawConfig) -> Result<AdaptiveInit> {
     })
 }
 
-fn resolve_initial(raw: &RawConfig, n: usize, d: usize) -> Result<Vec<InitialState>> {
+/// p(0) drawn uniformly in `range` per component with `seed`, row-major: agent 1's
+/// components first, then agent 2's, ...
+pub(super) fn draw_states(n: usize, d: usize, seed: u64, range: (f64, f64)) -> DMatrix<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let dist = Uniform::new(range.0, range.1);
+    let mut m = DMatrix::zeros(n, d);
+    for i in 0..n {
+        for j in 0..d {
+            m[(i, j)] = dist.sample(&mut rng);
+        }
+    }
+    m
+}
+
+fn resolve_initial(
+    raw: &RawConfig,
+    n: usize,
+    d: usize,
+) -> Result<(Vec<InitialState>, Option<InitialDraw>)> {
     let init = raw.initial.clone().unwrap_or(super::raw::RawInitial {
         seed: None,
         range: None,
         states: None,
         observer: None,
     });
+    let mut draw = None;
     let states = match &init.states {
         Some(rows) => matrix("initial.states", rows, Some(n), Some(d))?,
         None => {
@@ -402,28 +428,25 @@ fn resolve_initial(raw: &RawConfig, n: usize, d: usize) -> Result<Vec<InitialSta
                     (v[0], v[1])
                 }
             };
-            let mut rng = ChaCha8Rng::seed_from_u64(init.seed.unwrap_or(DEFAULT_SEED));
-            let dist = Uniform::new(lo, hi);
-            // Row-major draw: agent 1's components first, then agent 2's, ...
-            let mut m = DMatrix::zeros(n, d);
-            for i in 0..n {
-                for j in 0..d {
-                    m[(i, j)] = dist.sample(&mut rng);
-                }
-            }
-            m
+            let seed = init.seed.unwrap_or(DEFAULT_SEED);
+            draw = Some(InitialDraw {
+                seed,
+                range: (lo, hi),
+            });
+            draw_states(n, d, seed, (lo, hi))
         }
     };
     let observer = match &init.observer {
         Some(rows) => matrix("initial.observer", rows, Some(n), Some(d))?,
         None => DMatrix::zeros(n, d),
     };
-    Ok((0..n)
+    let initial = (0..n)
         .map(|i| InitialState {
             p: states.row(i).transpose(),
             z: observer.row(i).transpose(),
         })
-        .collect())
+        .collect();
+    Ok((initial, draw))
 }
 
 pub(crate) fn fmt_vec(v: &DVector<f64>) -> String {

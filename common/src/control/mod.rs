@@ -7,7 +7,8 @@
 //! call exactly these functions, so both give the same bits.
 //!
 //! One instant tₖ, as every mode of the project runs it:
-//! 1. [`Agent::trigger_value`] with the samples broadcast before tₖ; `> 0` is an event;
+//! 1. [`Agent::fires`]: the agent's triggering rule ([`trigger`]), by default the
+//!    paper's `trigger_value > 0` with the samples broadcast before tₖ, is an event;
 //! 2. on an event, [`Agent::sample`] is the new broadcast;
 //! 3. [`Agent::advance`] with the samples including those of tₖ: one forward-Euler
 //!    step of every state of the agent.
@@ -15,6 +16,7 @@
 mod follower;
 mod leader;
 mod linalg;
+pub mod trigger;
 
 use nalgebra::DVector;
 
@@ -23,6 +25,7 @@ use crate::slice::AgentSlice;
 
 pub use follower::FollowerState;
 pub use leader::LeaderState;
+pub use trigger::{Trigger, TriggerRule};
 
 /// What an agent broadcasts at its events.
 ///
@@ -72,6 +75,8 @@ pub enum AgentState {
 pub struct Agent {
     pub spec: AgentSpec,
     pub state: AgentState,
+    /// The triggering rule and its internal variable.
+    pub trigger: Trigger,
 }
 
 impl Agent {
@@ -103,7 +108,11 @@ impl Agent {
                 &slice.adaptive(),
             )),
         };
-        Agent { spec, state }
+        Agent {
+            spec,
+            state,
+            trigger: Trigger::new(slice.rule),
+        }
     }
 
     pub fn role(&self) -> Role {
@@ -173,14 +182,52 @@ impl Agent {
         }
     }
 
-    /// One forward-Euler step of length `dt` of every state of the agent, with the
-    /// samples in force right after this instant's events.
-    pub fn advance(&mut self, dt: f64, own: &Sample, neighbours: &[&Sample]) {
+    /// Whether instant `k` (time `t`) is an event under the agent's rule, with the
+    /// samples broadcast before tₖ; the paper's rules fire when `trigger_value > 0`.
+    pub fn fires(&self, k: u64, t: f64, own: &Sample, neighbours: &[&Sample]) -> bool {
+        self.trigger
+            .fires(k, || self.trigger_value(t, own, neighbours))
+    }
+
+    /// One forward-Euler step of length `dt` from time `t` of every state of the
+    /// agent, with the samples in force right after this instant's events. Under the
+    /// `static` rule the adaptive parameters are put back to their values before the
+    /// step (their initial values), which is the same as not integrating their laws:
+    /// within a step every derivative uses the values at tₖ.
+    pub fn advance(&mut self, t: f64, dt: f64, own: &Sample, neighbours: &[&Sample]) {
         debug_assert_eq!(neighbours.len(), self.spec.neighbours.len());
+        let f_after = self
+            .trigger
+            .needs_after_step()
+            .then(|| self.trigger_value(t, own, neighbours));
+        let frozen = (!self.trigger.adapts()).then(|| self.adaptive());
         let spec = &self.spec;
         match &mut self.state {
             AgentState::Leader(l) => l.advance(spec, dt, own),
             AgentState::Follower(f) => f.advance(spec, dt, own, neighbours),
+        }
+        if let Some(a) = frozen {
+            self.restore_adaptive(&a);
+        }
+        if let Some(f) = f_after {
+            self.trigger.after_step(dt, f);
+        }
+    }
+
+    fn restore_adaptive(&mut self, a: &Adaptive) {
+        match &mut self.state {
+            AgentState::Leader(l) => {
+                if let Some(g) = a.gamma {
+                    l.gamma = g;
+                }
+            }
+            AgentState::Follower(f) => {
+                if let (Some(varphi), Some(phi), Some(d)) = (a.varphi, a.phi, a.d) {
+                    f.varphi = varphi;
+                    f.phi = phi;
+                    f.d = d;
+                }
+            }
         }
     }
 

@@ -52,6 +52,11 @@ pub struct RunArgs {
     pub scenario: String,
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
+    /// Triggering rule (adaptive, static, dynamic, periodic, periodic-event,
+    /// continuous), with the parameters of the file's [trigger] table; default: the
+    /// file's `trigger.rule`. It reaches every agent in its slice.
+    #[arg(long, value_name = "RULE")]
+    pub trigger: Option<String>,
     /// Output directory (default: out/<config name>, as `simulate`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -105,7 +110,10 @@ impl Prepared {
 /// Loads and checks everything the command needs; a config error fails here,
 /// before any process exists.
 pub fn prepare(args: &RunArgs) -> Result<Prepared> {
-    let swarm = Swarm::load(&args.config)?;
+    let mut swarm = Swarm::load(&args.config)?;
+    if let Some(rule) = &args.trigger {
+        swarm.set_rule(rule)?;
+    }
     let plans = swarm.plans(&args.scenario)?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number, not {}", args.speedup);
