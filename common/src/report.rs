@@ -219,7 +219,7 @@ pub fn build_report(
 }
 
 /// Shortest gap, in instants, between consecutive broadcasts (t₀ counts as one).
-pub fn min_inter_event(events: &[u64]) -> Option<u64> {
+fn min_inter_event(events: &[u64]) -> Option<u64> {
     let mut prev = 0u64;
     let mut best: Option<u64> = None;
     for &k in events {

@@ -2,8 +2,9 @@
 //! the leader targets, paces or starts the run, counts the traffic on the wire and
 //! writes the report. It also runs the in-process reference (`simulate`), prints the
 //! design (`design`), attaches to a running swarm (`monitor`) and writes generated
-//! scenario files (`generate`).
+//! scenario files (`generate`) and compares the triggering rules (`compare`).
 
+pub mod compare;
 pub mod design_cmd;
 pub mod figures;
 pub mod generate_cmd;

@@ -14,7 +14,8 @@ use clap::{Parser, Subcommand};
 (Liu, Liu, Shu, Lam). `simulate` runs every agent in this process on the control core; \
 `run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
 the gains, the stress matrix and the assumptions; `monitor` watches a running swarm; \
-`generate` writes a scenario file for a large generated formation."
+`generate` writes a scenario file for a large generated formation; `compare` runs the \
+triggering rules against each other."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -29,6 +30,8 @@ enum Command {
     Design(coordinator::design_cmd::DesignArgs),
     /// Spawn one agent process per agent and run the swarm over Zenoh.
     Run(coordinator::run::RunArgs),
+    /// Run the triggering rules on the same initial states and compare events and errors.
+    Compare(coordinator::compare::CompareArgs),
     /// Attach to a running swarm and show each agent's events, rate, last sample, liveness.
     Monitor(coordinator::monitor::MonitorArgs),
     /// Write a scenario file for a large generated formation (e.g. 1000 agents).
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
 fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Simulate(args) => coordinator::simulate::simulate_command(&args).map(|_| ()),
+        Command::Compare(args) => coordinator::compare::compare_command(&args).map(|_| ()),
         Command::Design(args) => coordinator::design_cmd::design_command(&args),
         Command::Generate(args) => coordinator::generate_cmd::generate_command(&args),
         Command::Run(args) => {

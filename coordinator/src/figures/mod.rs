@@ -9,7 +9,10 @@
 //! * `errors` (Figs. 4 and 8): leaders' ‖pᵢ − p*ᵢ‖, followers' ‖ξᵢ‖ (state
 //!   scheme) or ‖ηᵢ‖ (output scheme), and the observer errors ‖δᵢ‖, log scale;
 //! * `adaptive` (Figs. 5 and 9): γᵢ of the leaders, φᵢ, ϕᵢ, dᵢ of the followers;
-//! * `event-counts` (Tables 2 and 3): events per agent beside the paper's.
+//! * `event-counts` (Tables 2 and 3): events per agent beside the paper's;
+//!
+//! and, for `coordinator compare`, `tradeoff`: events against the integrated
+//! formation error, one point per triggering rule and seed.
 //!
 //! `extract` turns a run into plain data (`model`); one module per figure draws it
 //! through `canvas` onto both backends; `summary` writes the page.
@@ -24,6 +27,7 @@ mod scale;
 mod style;
 mod summary;
 mod timeseries;
+mod tradeoff;
 mod trajectories;
 
 use std::path::{Path, PathBuf};
@@ -34,6 +38,7 @@ use common::report::Report;
 use common::trace::AgentTrace;
 
 pub use summary::{write_summary, SummaryEntry};
+pub use tradeoff::{write_tradeoff, TradeoffPoint};
 
 use canvas::render;
 use counts::CountsFigure;

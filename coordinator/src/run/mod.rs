@@ -32,6 +32,7 @@ use common::report::Report;
 use common::wire::Mode;
 
 pub use failure::RunFailure;
+pub use router::open as open_router;
 
 /// How the run is paced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
