@@ -110,7 +110,7 @@ fn periodic_broadcasts_exactly_every_period() {
                 sim.step().unwrap();
             }
             let grid: Vec<u64> = (1..swarm.steps as u64)
-                .filter(|k| k % u64::from(period) == 0)
+                .filter(|k| k.is_multiple_of(u64::from(period)))
                 .collect();
             for i in 0..swarm.n {
                 assert_eq!(sim.events(i), grid.as_slice(), "{case} period {period}");
@@ -125,7 +125,7 @@ fn periodic_event_triggers_only_on_its_grid() {
         let (swarm, events, _) = run(case, "periodic-event", |_| {});
         let p = u64::from(swarm.trigger_options.period);
         for e in &events {
-            assert!(e.iter().all(|k| k % p == 0), "{case}: {e:?}");
+            assert!(e.iter().all(|k| k.is_multiple_of(p)), "{case}: {e:?}");
         }
     }
 }

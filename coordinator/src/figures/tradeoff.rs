@@ -43,7 +43,7 @@ fn look(index: usize) -> (RGBColor, Shape, bool) {
     (
         COLOURS[index % COLOURS.len()],
         SHAPES[index % SHAPES.len()],
-        (index / SHAPES.len()) % 2 == 0,
+        (index / SHAPES.len()).is_multiple_of(2),
     )
 }
 

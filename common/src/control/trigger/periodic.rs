@@ -8,7 +8,7 @@ use super::RuleError;
 /// Whether instant k is on the sampling grid k = P, 2P, … (k = 0 is the initial
 /// broadcast, not an event).
 pub(super) fn on_grid(period: u32, k: u64) -> bool {
-    k > 0 && k % u64::from(period.max(1)) == 0
+    k > 0 && k.is_multiple_of(u64::from(period.max(1)))
 }
 
 pub(super) fn fires(period: u32, k: u64) -> bool {

@@ -37,7 +37,7 @@ fn periodic_event_checks_only_on_its_grid() {
             evaluated.push(k);
             1.0
         });
-        assert_eq!(fired, k > 0 && k % 3 == 0, "k = {k}");
+        assert_eq!(fired, k > 0 && k.is_multiple_of(3), "k = {k}");
     }
     assert_eq!(evaluated, vec![3, 6, 9]);
     assert!(!t.fires(6, || -1.0));
