@@ -7,9 +7,9 @@
 //! [`AgentSlice`]: its memory grows with its degree, not with the swarm.
 //!
 //! One instant tₖ, as every mode runs it:
-//! 1. [`Node::decide`]: the agent's triggering rule with the samples broadcast before tₖ; on an event
-//!    (or a forced broadcast) the new sample is returned, to be delivered to the
-//!    neighbours;
+//! 1. [`Node::decide`]: the agent's triggering rule with the samples broadcast
+//!    before tₖ; on an event (or a forced broadcast) the new sample is returned, to
+//!    be delivered to the neighbours;
 //! 2. the caller delivers this instant's neighbour broadcasts with [`Node::hold`];
 //! 3. [`Node::advance`]: one forward-Euler step with the samples including those of tₖ.
 
