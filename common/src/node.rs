@@ -7,9 +7,9 @@
 //! [`AgentSlice`]: its memory grows with its degree, not with the swarm.
 //!
 //! One instant tₖ, as every mode runs it:
-//! 1. [`Node::decide`]: the trigger with the samples broadcast before tₖ; on an event
-//!    (or a forced broadcast) the new sample is returned, to be delivered to the
-//!    neighbours;
+//! 1. [`Node::decide`]: the agent's triggering rule with the samples broadcast
+//!    before tₖ; on an event (or a forced broadcast) the new sample is returned, to
+//!    be delivered to the neighbours;
 //! 2. the caller delivers this instant's neighbour broadcasts with [`Node::receive`]
 //!    (the initial broadcasts at t₀ with [`Node::hold_initial`]);
 //! 3. [`Node::advance`]: the samples the channel model delayed to this instant are
@@ -47,6 +47,8 @@ pub struct Node {
     events: Vec<u64>,
     /// Instants completed (Euler steps taken).
     steps_done: u64,
+    /// The instant of the last `decide` (the one `advance` completes).
+    current: u64,
 }
 
 impl Node {
@@ -71,6 +73,7 @@ impl Node {
             held: vec![false; k],
             events: Vec::new(),
             steps_done: 0,
+            current: 0,
         }
     }
 
@@ -179,6 +182,7 @@ impl Node {
         }
         self.events = events;
         self.steps_done = k;
+        self.current = k;
     }
 
     /// What each incoming link delivered, dropped, delayed and superseded.
@@ -196,9 +200,9 @@ impl Node {
     /// The agent's states are untouched.
     pub fn decide(&mut self, k: u64, forced: bool) -> Option<Sample> {
         let t = k as f64 * self.dt;
+        self.current = k;
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        let f = self.agent.trigger_value(t, &self.own, &nbrs);
-        if f > 0.0 || forced {
+        if self.agent.fires(k, t, &self.own, &nbrs) || forced {
             self.own = self.agent.sample();
             self.events.push(k);
             Some(self.own.clone())
@@ -212,7 +216,8 @@ impl Node {
     pub fn advance(&mut self) {
         self.release_due(self.steps_done);
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
-        self.agent.advance(self.dt, &self.own, &nbrs);
+        let t = self.current as f64 * self.dt;
+        self.agent.advance(t, self.dt, &self.own, &nbrs);
         self.steps_done += 1;
     }
 

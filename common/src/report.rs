@@ -215,6 +215,9 @@ pub struct Report {
     pub scenario: String,
     /// "in-process", "lockstep" or "realtime".
     pub mode: String,
+    /// The triggering rule every agent ran (`control::trigger`).
+    #[serde(default)]
+    pub rule: String,
     pub scheme: String,
     pub dt: f64,
     pub steps: usize,
@@ -311,6 +314,7 @@ pub fn build_report(
     Report {
         scenario: plan.name.clone(),
         mode: mode.to_owned(),
+        rule: swarm.trigger_rule.name().to_owned(),
         scheme: match swarm.scheme {
             crate::config::Scheme::State => "state".to_owned(),
             crate::config::Scheme::Output => "output".to_owned(),

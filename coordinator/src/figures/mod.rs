@@ -13,6 +13,9 @@
 //! * `vehicles` (unicycle plant only): formation errors on the unicycles beside the
 //!   linear plant's, headings and speeds; the trajectories then carry heading marks.
 //!
+//! and, for `coordinator compare`, `tradeoff`: events against the integrated
+//! formation error, one point per triggering rule and seed.
+//!
 //! `extract` turns a run into plain data (`model`); one module per figure draws it
 //! through `canvas` onto both backends; `summary` writes the page.
 
@@ -26,6 +29,7 @@ mod scale;
 mod style;
 mod summary;
 mod timeseries;
+mod tradeoff;
 mod trajectories;
 mod vehicles;
 
@@ -37,6 +41,7 @@ use common::report::Report;
 use common::trace::AgentTrace;
 
 pub use summary::{write_summary, SummaryEntry};
+pub use tradeoff::{write_tradeoff, TradeoffPoint};
 
 use canvas::render;
 use counts::CountsFigure;

@@ -33,6 +33,7 @@ use common::report::Report;
 use common::wire::Mode;
 
 pub use failure::RunFailure;
+pub use router::open as open_router;
 
 /// How the run is paced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -53,6 +54,11 @@ pub struct RunArgs {
     pub scenario: String,
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
+    /// Triggering rule (adaptive, static, dynamic, periodic, periodic-event,
+    /// continuous), with the parameters of the file's [trigger] table; default: the
+    /// file's `trigger.rule`. It reaches every agent in its slice.
+    #[arg(long, value_name = "RULE")]
+    pub trigger: Option<String>,
     /// Output directory (default: out/<config name>, as `simulate`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -126,6 +132,9 @@ impl Prepared {
 pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     let mut swarm = Swarm::load(&args.config)?;
     args.network.apply(&mut swarm)?;
+    if let Some(rule) = &args.trigger {
+        swarm.set_rule(rule)?;
+    }
     let plans = swarm.plans(&args.scenario)?;
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number, not {}", args.speedup);
