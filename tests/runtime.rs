@@ -6,10 +6,10 @@
 //!   maneuver whose targets switch mid-run;
 //! - every sample an agent reports was seen on the wire by the coordinator;
 //! - real time converges like the reference, with event rates within 1.5× of it;
-//! - a malformed sample is dropped and counted, and changes nothing.
 //!
 //! How the runtime fails (killed, stopped agents and coordinators, config errors) is
-//! in `failures.rs`.
+//! in `failures.rs`; strangers on the router (foreign, replayed and malformed
+//! samples, forged control and status) in `strangers.rs`.
 //!
 //! Ports are chosen at run time, multicast scouting is off, every wait has a deadline,
 //! and the swarms run one at a time (a global mutex: these are 2-core machines).
@@ -17,11 +17,10 @@
 mod runtime_support;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::config::Swarm;
 use common::report::Report;
-use common::wire::{self, SampleMsg};
 use runtime_support::*;
 
 fn bits(xs: &[f64]) -> Vec<u64> {
@@ -287,104 +286,4 @@ fn realtime_case1_converges_like_the_reference() {
 #[test]
 fn realtime_case2_converges_like_the_reference() {
     realtime_converges("case2-output.toml", 1e-2, 0.1);
-}
-
-/// Publishes malformed samples on agent 1's key from a zenoh client of our own.
-fn publish_malformed(endpoint: &str, run_id: &str) -> u64 {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("runtime");
-    rt.block_on(async {
-        let config = net::client_config(endpoint, 5000).expect("client config");
-        let session = net::open(config).await.expect("opening a test session");
-        let key = common::keys::RunKeys::new(run_id)
-            .expect("run id")
-            .sample(1);
-        let publisher = net::declare_publisher(&session, key)
-            .await
-            .expect("publisher");
-        // Poll until the agents' subscriptions are known here (else a put may be lost).
-        let deadline = Instant::now() + Duration::from_secs(5);
-        loop {
-            let matching = publisher
-                .matching_status()
-                .await
-                .map(|m| m.matching())
-                .unwrap_or(false);
-            if matching {
-                break;
-            }
-            assert!(
-                Instant::now() < deadline,
-                "no subscriber matched agent 1's sample key"
-            );
-            tokio::time::sleep(Duration::from_millis(5)).await;
-        }
-        let good = SampleMsg {
-            agent: 1,
-            instant: 1,
-            initial: false,
-            events: 1,
-            sent_unix_ns: 0,
-            state: vec![0.0; 4],
-            comp: vec![0.0; 2],
-        };
-        let mut trailing = wire::encode(&good);
-        trailing.push(0);
-        let mut version = wire::encode(&good);
-        version[0] = 99;
-        let nan = wire::encode(&SampleMsg {
-            state: vec![f64::NAN, 0.0, 0.0, 0.0],
-            ..good.clone()
-        });
-        let short = wire::encode(&SampleMsg {
-            state: vec![0.0; 3],
-            ..good
-        });
-        let bad: Vec<Vec<u8>> = vec![b"not a sample".to_vec(), trailing, version, nan, short];
-        for b in &bad {
-            publisher.put(b.clone()).await.expect("put");
-        }
-        let _ = session.close().await;
-        bad.len() as u64
-    })
-}
-
-#[test]
-fn a_malformed_sample_is_dropped_and_counted() {
-    let _serial = serial();
-    let tmp = tempfile::tempdir().expect("tempdir");
-    let cfg = with_duration("case2-output.toml", 40.0, tmp.path());
-    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
-    simulate(&cfg, "nominal", &sim);
-    let cfg_s = cfg.to_string_lossy().into_owned();
-    let mut c = Coordinator::start(&["run", &cfg_s, "--scenario", "nominal"], &run);
-    let info = c.wait_state("running", Duration::from_secs(20));
-    let endpoint = info["endpoint"].as_str().expect("endpoint").to_owned();
-    let run_id = info["run_id"].as_str().expect("run_id").to_owned();
-    assert!(endpoint.starts_with("tcp/127.0.0.1:"), "{endpoint}");
-    let sent = publish_malformed(&endpoint, &run_id);
-    let f = c.wait(Duration::from_secs(60));
-    assert!(
-        f.status.success(),
-        "the run must survive malformed samples:\n{}",
-        f.stderr
-    );
-    let r = report(&run, "nominal");
-    let swarm = Swarm::load(&cfg).expect("config");
-    for a in &r.agents {
-        let i = a.id - 1;
-        let listens = swarm.neighbours[i].iter().any(|nb| nb.index == 0);
-        let dropped = a.wire.as_ref().map(|w| w.dropped_samples);
-        assert_eq!(
-            dropped,
-            Some(if listens { sent } else { 0 }),
-            "agent {}",
-            a.id
-        );
-    }
-    // Dropped, never acted on: the run is still the reference.
-    assert_same_as_simulate(&sim, &run, "nominal", sent);
 }

@@ -36,6 +36,10 @@ pub struct AgentArgs {
     /// heartbeat goes out when nothing else was published for a third of it.
     #[arg(long, default_value_t = 1000)]
     pub hang_timeout_ms: u64,
+    /// Authenticate to the router with the first `user:password` line of this file
+    /// (zenoh's user/password dictionary format; see the coordinator's `--auth-file`).
+    #[arg(long)]
+    pub auth_file: Option<PathBuf>,
     /// How long to keep trying to reach the router (and get this agent's slice of
     /// the scenario) at start, in ms.
     #[arg(long, default_value_t = 10_000)]

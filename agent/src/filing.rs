@@ -2,8 +2,10 @@
 //!
 //! Shared by the async mailbox (set-up, real-time) and the lockstep state machine
 //! that runs inside the Zenoh callbacks, so that both apply the very same checks:
-//! `wire::decode_sample` (length, version, finiteness, trailing bytes), the sender id
-//! matching the key, no initial sample past instant 0, no duplicate. Nothing orders a
+//! first the gate of [`crate::admission`] (only the neighbour's own session, and only
+//! newer samples; rejections counted apart), then `wire::decode_sample` (length,
+//! version, finiteness, trailing bytes), the sender id matching the key, no initial
+//! sample past instant 0, no duplicate. Nothing orders a
 //! neighbour's sample against the coordinator's messages, so a sample of instant k may
 //! arrive before the agent has even decided k: it waits here. A malformed sample is
 //! dropped with a warning and counted, never acted on.
@@ -12,7 +14,10 @@ use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 
 use common::control::Sample;
+use common::members::SourceId;
 use common::wire;
+
+use crate::admission::Admission;
 
 /// A filed sample's slot: the initial broadcast sorts before an event at instant 0.
 pub(crate) type Slot = (u64, bool);
@@ -30,12 +35,16 @@ pub(crate) struct Filer {
     pub dropped: u64,
     /// Publish-to-receive latency of every valid sample, ns.
     pub latencies_ns: Vec<u64>,
+    /// Who may speak; what was rejected.
+    pub admission: Admission,
 }
 
 impl Filer {
-    pub fn new(ids: Vec<usize>, d: usize, m: usize) -> Filer {
+    /// `coordinator`: the coordinator's session (control messages only from it).
+    pub fn new(ids: Vec<usize>, d: usize, m: usize, coordinator: SourceId) -> Filer {
         let k = ids.len();
         Filer {
+            admission: Admission::new(coordinator, ids.clone()),
             ids,
             d,
             m,
@@ -50,11 +59,15 @@ impl Filer {
         &self.ids
     }
 
-    /// Validates and files `bytes` received on neighbour `pos`'s sample key.
-    pub fn file(&mut self, pos: usize, bytes: &[u8], recv_ns: u64) {
+    /// Validates and files `bytes` received on neighbour `pos`'s sample key from the
+    /// session `source`.
+    pub fn file(&mut self, pos: usize, bytes: &[u8], recv_ns: u64, source: Option<SourceId>) {
         let Some(&expected) = self.ids.get(pos) else {
             return;
         };
+        if !self.admission.sample_source(pos, source) {
+            return;
+        }
         let msg = match wire::decode_sample(bytes, self.d, self.m) {
             Ok(msg) => msg,
             Err(e) => {
@@ -79,6 +92,9 @@ impl Filer {
                 "dropped an initial sample at instant {}",
                 msg.instant
             );
+            return;
+        }
+        if !self.admission.sample_fresh(pos, &msg) {
             return;
         }
         self.latencies_ns

@@ -12,6 +12,7 @@
 use std::sync::{Mutex, MutexGuard};
 use std::time::Instant;
 
+use common::members::SourceId;
 use tokio::sync::{mpsc, Notify};
 
 use crate::core::Core;
@@ -29,9 +30,11 @@ pub(crate) enum Incoming<'a> {
         pos: usize,
         bytes: &'a [u8],
         recv_ns: u64,
+        /// The publishing session, from the sample's source info.
+        source: Option<SourceId>,
     },
-    /// Raw bytes on a control key.
-    Control(&'a [u8]),
+    /// Raw bytes on a control key, and the publishing session.
+    Control(&'a [u8], Option<SourceId>),
     /// The coordinator's liveliness token appeared (true) or vanished (false).
     Coordinator(bool),
     Shutdown(Shutdown),
@@ -44,12 +47,14 @@ impl Incoming<'_> {
                 pos,
                 bytes,
                 recv_ns,
+                source,
             } => Input::Sample {
                 pos,
                 bytes: bytes.to_vec(),
                 recv_ns,
+                source,
             },
-            Incoming::Control(bytes) => Input::Control(bytes.to_vec()),
+            Incoming::Control(bytes, source) => Input::Control(bytes.to_vec(), source),
             Incoming::Coordinator(up) => Input::Coordinator(up),
             Incoming::Shutdown(s) => Input::Shutdown(s),
         }

@@ -11,6 +11,7 @@
 //! when the coordinator's liveliness token vanishes, and (with `--exit-with-parent`)
 //! when its parent process changes.
 
+mod admission;
 mod args;
 mod core;
 mod error;
@@ -30,6 +31,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use common::keys::RunKeys;
+use common::members::SourceId;
 use common::slice::AgentSlice;
 use common::wire::{self, Status};
 use tokio::sync::mpsc;
@@ -102,10 +104,15 @@ pub fn init_tracing() {
 async fn run_process(args: &AgentArgs) -> Result<Summary, AgentError> {
     let keys = check_args(args)?;
     let shutdown = shutdown_signal(args.exit_with_parent)?;
-    let config = net::client_config(&args.connect, args.connect_timeout_ms)?;
+    let credentials = match &args.auth_file {
+        Some(path) => Some(net::read_credentials(path)?),
+        None => None,
+    };
+    let config =
+        net::client_config_with(&args.connect, args.connect_timeout_ms, credentials.as_ref())?;
     let session = net::open(config).await?;
     let result = match fetch_slice(&session, &keys, args).await {
-        Ok(slice) => run(args, slice, &session, shutdown).await,
+        Ok((slice, coordinator)) => run(args, slice, coordinator, &session, shutdown).await,
         Err(e) => Err(e),
     };
     // Flush and close; never hang on a router that is gone.
@@ -123,11 +130,14 @@ fn check_args(args: &AgentArgs) -> Result<RunKeys, AgentError> {
 
 /// Asks the coordinator for this agent's slice of the scenario, retrying until
 /// `connect_timeout_ms` (the coordinator answers once its queryable is declared).
+/// The query names this session (source info): the coordinator binds the agent id to
+/// it. Returns the slice and the session that answered, the coordinator's: control
+/// messages are accepted only from it.
 pub async fn fetch_slice(
     session: &zenoh::Session,
     keys: &RunKeys,
     args: &AgentArgs,
-) -> Result<AgentSlice, AgentError> {
+) -> Result<(AgentSlice, SourceId), AgentError> {
     let key = keys.slice(args.id);
     let deadline = tokio::time::Instant::now() + Duration::from_millis(args.connect_timeout_ms);
     let mut last = String::from("no reply");
@@ -138,6 +148,7 @@ pub async fn fetch_slice(
         let left = deadline.saturating_duration_since(tokio::time::Instant::now());
         let replies = session
             .get(key.clone())
+            .source_info(net::session_source_info(session))
             .timeout(left.max(Duration::from_millis(500)))
             .await
             .map_err(|e| AgentError::zenoh(format!("querying {key}"), e))?;
@@ -156,7 +167,13 @@ pub async fn fetch_slice(
                             message: format!("the reply is agent {}'s", slice.id),
                         });
                     }
-                    return Ok(slice);
+                    let Some(coordinator) = net::source_of(sample) else {
+                        return Err(AgentError::Slice {
+                            id: args.id,
+                            message: "the reply names no session (source info)".into(),
+                        });
+                    };
+                    return Ok((slice, coordinator));
                 }
                 Err(e) => {
                     let message = String::from_utf8_lossy(&e.payload().to_bytes()).into_owned();
@@ -185,10 +202,12 @@ pub async fn fetch_slice(
     }
 }
 
-/// One agent's run on an open `session`, until the run ends or `shutdown` resolves.
+/// One agent's run on an open `session`, until the run ends or `shutdown` resolves;
+/// `coordinator` is the coordinator's session (see [`fetch_slice`]).
 pub async fn run<S>(
     args: &AgentArgs,
     slice: AgentSlice,
+    coordinator: SourceId,
     session: &zenoh::Session,
     shutdown: S,
 ) -> Result<Summary, AgentError>
@@ -212,7 +231,7 @@ where
     let out = links::Outbox::declare(session, &keys, args.id).await?;
     // Last: the coordinator starts the run once it has seen every token.
     let token = links::declare_ready(session, &keys, args.id).await?;
-    let mut mb = mailbox::Mailbox::new(rx, ids, d, m);
+    let mut mb = mailbox::Mailbox::new(rx, ids, d, m, coordinator);
 
     let (result, out) = protocol::drive(core, out, &hub, &mut mb, args).await;
     if let (Err(e), Some(out)) = (&result, &out) {

@@ -42,6 +42,7 @@ pub(crate) async fn subscribe(
                     pos,
                     bytes: &bytes,
                     recv_ns: net::unix_ns(),
+                    source: net::source_of(&s),
                 });
             })
             .await
@@ -52,7 +53,12 @@ pub(crate) async fn subscribe(
         let hub = Arc::clone(hub);
         let sub = session
             .declare_subscriber(key.clone())
-            .callback(move |s| hub.deliver(Incoming::Control(&s.payload().to_bytes())))
+            .callback(move |s| {
+                hub.deliver(Incoming::Control(
+                    &s.payload().to_bytes(),
+                    net::source_of(&s),
+                ))
+            })
             .await
             .map_err(|e| AgentError::zenoh(format!("subscribing to {key}"), e))?;
         subs.push(sub);
@@ -80,6 +86,8 @@ pub(crate) struct Outbox {
     status: Publisher<'static>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
+    /// Sample puts so far (the sequence number of their source info).
+    sn: u32,
     /// The message reused for every sample (no per-instant vectors); `events` counts
     /// the events published so far (the initial broadcast excluded).
     msg: SampleMsg,
@@ -96,6 +104,7 @@ impl Outbox {
             sample_batched: net::declare_publisher_with(session, keys.sample(id), false).await?,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
+            sn: 0,
             msg: SampleMsg {
                 agent: u32::try_from(id).unwrap_or(u32::MAX),
                 instant: 0,
@@ -133,8 +142,10 @@ impl Outbox {
         } else {
             &self.sample
         };
+        self.sn = self.sn.wrapping_add(1);
         publisher
             .put(bytes)
+            .source_info(net::source_info(publisher, self.sn))
             .wait()
             .map_err(|e| AgentError::zenoh(format!("publishing the sample of instant {k}"), e))
     }
@@ -142,6 +153,7 @@ impl Outbox {
     pub fn status_now(&self, s: &Status) -> Result<(), AgentError> {
         self.status
             .put(wire::encode(s))
+            .source_info(net::source_info(&self.status, 0))
             .wait()
             .map_err(|e| AgentError::zenoh("publishing a status", e))
     }

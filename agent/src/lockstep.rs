@@ -15,7 +15,7 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use common::wire::{self, Control, Status};
+use common::wire::{Control, Status};
 
 use crate::core::Core;
 use crate::filing::{Filer, Slot};
@@ -146,14 +146,16 @@ impl Instants {
                 pos,
                 bytes,
                 recv_ns,
+                source,
             } => {
-                self.files.file(pos, bytes, recv_ns);
+                self.files.file(pos, bytes, recv_ns, source);
                 self.try_advance();
             }
-            Incoming::Control(bytes) => match wire::decode_control(bytes) {
-                Ok(c) => self.on_control(c),
-                Err(e) => tracing::warn!("ignored a malformed control message: {e}"),
-            },
+            Incoming::Control(bytes, source) => {
+                if let Some(c) = self.files.admission.control(source, bytes) {
+                    self.on_control(c);
+                }
+            }
             Incoming::Coordinator(true) => {}
             Incoming::Coordinator(false) => self.finish(Err(AgentError::CoordinatorGone {
                 phase: "lockstep run",

@@ -10,7 +10,8 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use common::control::Sample;
-use common::wire::{self, Control};
+use common::members::SourceId;
+use common::wire::Control;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 
@@ -41,9 +42,10 @@ pub(crate) enum Input {
         pos: usize,
         bytes: Vec<u8>,
         recv_ns: u64,
+        source: Option<SourceId>,
     },
-    /// Raw bytes on a control key.
-    Control(Vec<u8>),
+    /// Raw bytes on a control key, and the session that published them.
+    Control(Vec<u8>, Option<SourceId>),
     /// The coordinator's liveliness token appeared (true) or vanished (false).
     Coordinator(bool),
     Shutdown(Shutdown),
@@ -67,10 +69,17 @@ enum Got {
 }
 
 impl Mailbox {
-    pub fn new(rx: mpsc::UnboundedReceiver<Input>, ids: Vec<usize>, d: usize, m: usize) -> Self {
+    /// `coordinator`: the coordinator's session (see [`crate::admission`]).
+    pub fn new(
+        rx: mpsc::UnboundedReceiver<Input>,
+        ids: Vec<usize>,
+        d: usize,
+        m: usize,
+        coordinator: SourceId,
+    ) -> Self {
         Mailbox {
             rx,
-            files: Filer::new(ids, d, m),
+            files: Filer::new(ids, d, m, coordinator),
             deferred: VecDeque::new(),
             phase: "starting",
         }
@@ -82,17 +91,17 @@ impl Mailbox {
                 pos,
                 bytes,
                 recv_ns,
+                source,
             } => {
-                self.files.file(pos, &bytes, recv_ns);
+                self.files.file(pos, &bytes, recv_ns, source);
                 Ok(Got::Nothing)
             }
-            Input::Control(bytes) => match wire::decode_control(&bytes) {
-                Ok(c) => Ok(Got::Control(c)),
-                Err(e) => {
-                    tracing::warn!("ignored a malformed control message: {e}");
-                    Ok(Got::Nothing)
-                }
-            },
+            Input::Control(bytes, source) => {
+                Ok(match self.files.admission.control(source, &bytes) {
+                    Some(c) => Got::Control(c),
+                    None => Got::Nothing,
+                })
+            }
             Input::Coordinator(true) => Ok(Got::Nothing),
             Input::Coordinator(false) => Err(AgentError::CoordinatorGone { phase: self.phase }),
             Input::Shutdown(s) => Err(s.into()),
@@ -224,7 +233,7 @@ mod tests {
             agent,
             instant,
             initial,
-            events: 0,
+            events: u64::from(!initial) * instant,
             sent_unix_ns: 0,
             state: vec![1.0, 2.0],
             comp: vec![3.0],
@@ -234,25 +243,41 @@ mod tests {
     #[tokio::test]
     async fn files_good_samples_and_counts_bad_ones() {
         let (tx, rx) = mpsc::unbounded_channel();
-        let mut mb = Mailbox::new(rx, vec![4, 7], 2, 1);
-        let send = |pos, bytes| {
+        let coordinator = [9; 16];
+        let mut mb = Mailbox::new(rx, vec![4, 7], 2, 1, coordinator);
+        let mut sources = vec![[0u8; 16]; 7];
+        sources[3] = [4; 16];
+        sources[6] = [7; 16];
+        let members = encode(&Control::Members { sources });
+        // Members from a stranger first: ignored, so agent 7 stays unknown.
+        tx.send(Input::Control(members.clone(), Some([1; 16])))
+            .unwrap();
+        let send = |pos, bytes, from: u8| {
             tx.send(Input::Sample {
                 pos,
                 bytes,
                 recv_ns: 10,
+                source: Some([from; 16]),
             })
             .unwrap()
         };
-        send(0, msg(4, 0, true));
-        send(1, msg(7, 0, true));
-        send(0, msg(4, 3, false));
-        send(0, b"garbage".to_vec()); // malformed
-        send(1, msg(4, 3, false)); // wrong sender for that key
+        send(1, msg(7, 0, true), 7); // foreign: the table is not known yet
+        tx.send(Input::Control(members, Some(coordinator))).unwrap();
+        send(0, msg(4, 0, true), 4);
+        send(1, msg(7, 0, true), 7);
+        send(0, msg(4, 3, false), 4);
+        send(0, msg(4, 3, false), 4); // a replay: stale
+        send(0, b"garbage".to_vec(), 4); // malformed
+        send(0, b"garbage".to_vec(), 1); // a stranger: foreign
+        send(1, msg(4, 3, false), 7); // wrong sender for that key
         let mut bad = msg(7, 3, false);
         bad.push(0); // trailing byte
-        send(1, bad);
+        send(1, bad, 7);
         assert!(!mb.drain().unwrap());
         assert_eq!(mb.files.dropped, 3);
+        let rejected = mb.files.admission.gate.rejected;
+        assert_eq!((rejected.foreign, rejected.stale), (2, 1));
+        assert_eq!(mb.files.admission.foreign_controls, 1);
         let ok = mb
             .wait_samples(
                 &[(0, (0, false)), (1, (0, false)), (0, (3, true))],

@@ -11,6 +11,7 @@ pub mod config;
 pub mod control;
 pub mod design;
 pub mod keys;
+pub mod members;
 pub mod node;
 pub mod report;
 pub mod sim;

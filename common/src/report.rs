@@ -85,6 +85,25 @@ pub struct AgentWire {
     pub pid: u32,
     /// Malformed samples this agent received and dropped.
     pub dropped_samples: u64,
+    /// Samples this agent rejected as not from the neighbour's own session
+    /// (`common::members`).
+    #[serde(default)]
+    pub foreign_samples: u64,
+    /// Samples this agent rejected as not newer than the last one it held from that
+    /// neighbour: replays, out of order.
+    #[serde(default)]
+    pub stale_samples: u64,
+    /// Control messages this agent rejected as not from the coordinator's session.
+    #[serde(default)]
+    pub foreign_controls: u64,
+    /// Messages on this agent's sample key that the coordinator rejected as not from
+    /// its session (not counted in `events_counted`).
+    #[serde(default)]
+    pub foreign_on_key: u64,
+    /// This agent's samples the coordinator rejected as not newer than the last one
+    /// it counted (replays; not counted in `events_counted`).
+    #[serde(default)]
+    pub stale_on_key: u64,
     /// CPU time of the agent process (user + system), s, from getrusage at its end.
     pub cpu_s: f64,
     /// The part of `cpu_s` spent before the first instant (process start, session,
@@ -117,6 +136,16 @@ pub struct ControlTotals {
     pub bytes_received: u64,
     /// Malformed messages seen on sample keys (dropped).
     pub malformed_samples: u64,
+    /// Messages on sample keys not from the session of the agent that owns the key,
+    /// or on the keys of ids outside the swarm.
+    #[serde(default)]
+    pub foreign_samples: u64,
+    /// Samples of an agent's session not newer than the last one counted (replays).
+    #[serde(default)]
+    pub stale_samples: u64,
+    /// Status messages not from the session of the agent that owns the key (ignored).
+    #[serde(default)]
+    pub foreign_status: u64,
 }
 
 /// The whole `report.json`.

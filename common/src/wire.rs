@@ -9,10 +9,11 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Adaptive, Sample};
+use crate::members::SourceId;
 use crate::slice::AgentSlice;
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;
@@ -199,6 +200,10 @@ pub enum Control {
     },
     /// Broadcast: stop now and send the final status.
     Stop,
+    /// Broadcast, before `Init` (and again whenever an agent's session changes): the
+    /// Zenoh session id of every agent, index id − 1 (`common::members`). An agent
+    /// accepts a neighbour's sample only from that neighbour's session.
+    Members { sources: Vec<SourceId> },
 }
 
 pub fn decode_control(bytes: &[u8]) -> Result<Control, WireError> {
@@ -225,6 +230,13 @@ pub struct FinalStatus {
     pub bytes_sent: u64,
     /// Malformed samples received and dropped.
     pub dropped_samples: u64,
+    /// Samples rejected as not from the neighbour's own session (`common::members`).
+    pub foreign_samples: u64,
+    /// Samples of a neighbour's session not newer than the last one held: replays,
+    /// out of order.
+    pub stale_samples: u64,
+    /// Control messages rejected as not from the coordinator's session.
+    pub foreign_controls: u64,
     pub p_final: Vec<f64>,
     pub adaptive: Adaptive,
     /// Instants completed.

@@ -33,11 +33,69 @@ fn common(config: &mut zenoh::Config) -> Result<(), NetError> {
     Ok(())
 }
 
+/// A user name and password for zenoh's user/password authentication.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Credentials {
+    pub user: String,
+    pub password: String,
+}
+
+impl std::fmt::Debug for Credentials {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Credentials {{ user: {:?}, password: *** }}", self.user)
+    }
+}
+
+/// The credentials in an auth file: zenoh's user/password dictionary format, one
+/// `user:password` per line; the first entry is the one a client uses (the router
+/// accepts every entry).
+pub fn read_credentials(path: &std::path::Path) -> Result<Credentials, NetError> {
+    let bad = |message: String| NetError::Auth {
+        path: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+    let line = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .ok_or_else(|| bad("no `user:password` line".into()))?;
+    let (user, password) = line
+        .split_once(':')
+        .ok_or_else(|| bad("the first line is not `user:password`".into()))?;
+    let (user, password) = (user.trim(), password.trim());
+    if user.is_empty() || password.is_empty() {
+        return Err(bad("empty user or password".into()));
+    }
+    Ok(Credentials {
+        user: user.to_owned(),
+        password: password.to_owned(),
+    })
+}
+
 /// Configuration of an agent: a client of the router at `endpoint`
 /// (e.g. `tcp/127.0.0.1:40123`). It keeps retrying for `connect_timeout_ms` so that
 /// it may start before the router is fully up.
 pub fn client_config(endpoint: &str, connect_timeout_ms: u64) -> Result<zenoh::Config, NetError> {
+    client_config_with(endpoint, connect_timeout_ms, None)
+}
+
+/// [`client_config`], authenticating with `credentials` when given (a router with
+/// an auth file refuses a client without them).
+pub fn client_config_with(
+    endpoint: &str,
+    connect_timeout_ms: u64,
+    credentials: Option<&Credentials>,
+) -> Result<zenoh::Config, NetError> {
     let mut c = zenoh::Config::default();
+    if let Some(cr) = credentials {
+        set(&mut c, "transport/auth/usrpwd/user", &json_string(&cr.user))?;
+        set(
+            &mut c,
+            "transport/auth/usrpwd/password",
+            &json_string(&cr.password),
+        )?;
+    }
     set(&mut c, "mode", "\"client\"")?;
     common(&mut c)?;
     let endpoints = serde_json_string_list(&[endpoint]);
@@ -64,6 +122,9 @@ pub struct RouterOptions {
     pub listen: String,
     /// Sessions the router accepts (and may have pending): at least the swarm size.
     pub max_sessions: usize,
+    /// A zenoh user/password dictionary (`user:password` per line): when given, the
+    /// router accepts only clients that authenticate with one of its entries.
+    pub auth_file: Option<std::path::PathBuf>,
 }
 
 impl Default for RouterOptions {
@@ -71,6 +132,7 @@ impl Default for RouterOptions {
         RouterOptions {
             listen: "tcp/127.0.0.1:0".to_owned(),
             max_sessions: 1000,
+            auth_file: None,
         }
     }
 }
@@ -86,6 +148,13 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
         &serde_json_string_list(&[&options.listen]),
     )?;
     set(&mut c, "connect/endpoints", "[]")?;
+    if let Some(path) = &options.auth_file {
+        set(
+            &mut c,
+            "transport/auth/usrpwd/dictionary_file",
+            &json_string(&path.to_string_lossy()),
+        )?;
+    }
     // Room for large swarms: every agent is one session, all connecting at once.
     let sessions = options.max_sessions.max(1000) + 16;
     set(
@@ -138,6 +207,40 @@ mod tests {
     #[test]
     fn bad_endpoint_is_an_error_not_a_panic() {
         assert!(client_config("not an endpoint", 10).is_err());
+    }
+
+    #[test]
+    fn auth_settings_are_accepted() {
+        let dir = std::env::temp_dir().join(format!("net-auth-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("auth");
+        std::fs::write(&path, "\n agent : s3cret\nother:x\n").unwrap();
+        let cr = read_credentials(&path).unwrap();
+        assert_eq!(
+            (cr.user.as_str(), cr.password.as_str()),
+            ("agent", "s3cret")
+        );
+        assert!(!format!("{cr:?}").contains("s3cret"));
+        let c = client_config_with("tcp/127.0.0.1:7447", 10, Some(&cr)).unwrap();
+        assert_eq!(
+            c.get_json("transport/auth/usrpwd/user").unwrap(),
+            "\"agent\""
+        );
+        let r = router_config(&RouterOptions {
+            auth_file: Some(path.clone()),
+            ..RouterOptions::default()
+        })
+        .unwrap();
+        assert!(r
+            .get_json("transport/auth/usrpwd/dictionary_file")
+            .unwrap()
+            .contains("auth"));
+        std::fs::write(&path, "nocolon\n").unwrap();
+        assert!(read_credentials(&path).is_err());
+        std::fs::write(&path, ":x\n").unwrap();
+        assert!(read_credentials(&path).is_err());
+        assert!(read_credentials(&dir.join("missing")).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

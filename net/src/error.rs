@@ -10,6 +10,8 @@ pub enum NetError {
         value: String,
         message: String,
     },
+    #[error("auth file {path}: {message}")]
+    Auth { path: String, message: String },
     #[error("opening the zenoh session: {0}")]
     Open(String),
     #[error("the router session listens on no locator")]

@@ -11,8 +11,12 @@ mod config;
 mod error;
 mod session;
 
-pub use config::{client_config, router_config, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS};
+pub use config::{
+    client_config, client_config_with, read_credentials, router_config, Credentials, RouterOptions,
+    AGENT_ZENOH_RUNTIME, LEASE_MS,
+};
 pub use error::NetError;
 pub use session::{
-    bound_endpoint, declare_publisher, declare_publisher_with, open, unix_ns, PRIORITY,
+    bound_endpoint, declare_publisher, declare_publisher_with, open, session_source,
+    session_source_info, source_info, source_of, unix_ns, PRIORITY,
 };

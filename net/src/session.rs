@@ -5,6 +5,7 @@
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::SourceInfo;
 
 use crate::NetError;
 
@@ -74,4 +75,29 @@ pub fn unix_ns() -> u64 {
         .duration_since(UNIX_EPOCH)
         .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
         .unwrap_or(0)
+}
+
+/// The source info every put of this project carries: the publisher's id (whose
+/// session Zenoh id tells receivers who published) and a sequence number. Declared
+/// by the publisher itself: zenoh does not check it (see `common::members`).
+pub fn source_info(publisher: &zenoh::pubsub::Publisher<'_>, sn: u32) -> SourceInfo {
+    SourceInfo::new(publisher.id(), sn)
+}
+
+/// The source info of a session's own queries and replies.
+pub fn session_source_info(session: &zenoh::Session) -> SourceInfo {
+    SourceInfo::new(session.id(), 0)
+}
+
+/// The Zenoh id (16 bytes) of the session that published `sample`, as its source
+/// info declares; `None` without source info.
+pub fn source_of(sample: &zenoh::sample::Sample) -> Option<[u8; 16]> {
+    sample
+        .source_info()
+        .map(|i| i.source_id().zid().to_le_bytes())
+}
+
+/// The Zenoh id (16 bytes) of `session`.
+pub fn session_source(session: &zenoh::Session) -> [u8; 16] {
+    session.zid().to_le_bytes()
 }

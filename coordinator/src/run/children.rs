@@ -37,6 +37,8 @@ pub struct SpawnSpec {
     pub hang_timeout_ms: u64,
     /// How long an agent keeps trying to reach the router and get its slice.
     pub connect_timeout_ms: u64,
+    /// The router's auth file, passed on to the agents (`--auth-file`).
+    pub auth_file: Option<PathBuf>,
 }
 
 struct Slot {
@@ -209,8 +211,11 @@ fn spawn_one(spec: &SpawnSpec, id: usize, logs: &std::path::Path) -> Result<Chil
         .arg(spec.hang_timeout_ms.to_string())
         .arg("--connect-timeout-ms")
         .arg(spec.connect_timeout_ms.to_string())
-        .arg("--exit-with-parent")
-        .stdin(Stdio::null())
+        .arg("--exit-with-parent");
+    if let Some(path) = &spec.auth_file {
+        cmd.arg("--auth-file").arg(path);
+    }
+    cmd.stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::from(log))
         // Its own process group: a terminal's Ctrl-C reaches the coordinator only,

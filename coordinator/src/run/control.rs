@@ -1,6 +1,7 @@
 //! The coordinator's control messages (targets, init, start, steps, stop): one
 //! broadcast publisher on `ctl` and one per leader on `ctl/agent/<id>`, counted apart
-//! from the samples.
+//! from the samples. Every put names this session (source info): agents accept
+//! control only from it.
 
 use anyhow::{Context, Result};
 use common::config::Swarm;
@@ -41,6 +42,7 @@ impl ControlOut {
         self.bytes += bytes.len() as u64;
         self.broadcast
             .put(bytes)
+            .source_info(net::source_info(&self.broadcast, 0))
             .await
             .map_err(|e| anyhow::anyhow!("{e}"))
             .context("publishing a control message")
@@ -58,6 +60,7 @@ impl ControlOut {
         self.bytes += bytes.len() as u64;
         publisher
             .put(bytes)
+            .source_info(net::source_info(publisher, 0))
             .await
             .map_err(|e| anyhow::anyhow!("{e}"))
             .with_context(|| format!("sending a control message to agent {id}"))

@@ -3,8 +3,11 @@
 //! samples are seen before its later status), their liveliness, and child exits.
 //!
 //! Samples are counted here, per agent, apart from control traffic, and never acted
-//! on: the coordinator does not relay or compute state. A malformed sample is counted
-//! and dropped.
+//! on: the coordinator does not relay or compute state. Only members speak
+//! (`common::members`): a sample counts only if it comes from the session bound to
+//! its agent id ([`super::slices::Bindings`]) and is newer than the last one counted
+//! from it; foreign and stale samples are counted apart, as are malformed ones, and
+//! a status from another session is ignored and counted.
 
 use std::process::ExitStatus;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -13,11 +16,14 @@ use std::time::Duration;
 
 use anyhow::{anyhow, Result};
 use common::keys::{parse_agent_key, parse_alive_agent, RunKeys};
+use common::members::{Gate, SourceId};
 use common::wire::{self, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
+
+use super::slices::Bindings;
 
 /// Raw inputs, as pushed by the zenoh callbacks and the child poller.
 #[derive(Debug)]
@@ -27,6 +33,8 @@ pub enum Raw {
         sample: bool,
         bytes: Vec<u8>,
         recv_ns: u64,
+        /// The publishing session (its source info).
+        source: Option<SourceId>,
     },
     /// A message on an agent key that is neither a sample nor a status.
     Stray {
@@ -60,6 +68,16 @@ pub struct WireCounts {
     /// Payload bytes seen on each sample key.
     pub sample_bytes: Vec<u64>,
     pub malformed_samples: u64,
+    /// Samples on each agent's key not from its session (index id − 1; keys of ids
+    /// beyond the swarm in `foreign_elsewhere`).
+    pub foreign_on_key: Vec<u64>,
+    /// Samples of each agent's session not newer than the last one counted: replays,
+    /// out of order.
+    pub stale_on_key: Vec<u64>,
+    /// Samples on the keys of agent ids that are not in the swarm.
+    pub foreign_elsewhere: u64,
+    /// Status messages on agents' keys not from their sessions (ignored).
+    pub foreign_status: u64,
     pub status_received: u64,
     pub status_bytes: u64,
     /// Publish-to-receive latency at the coordinator of every valid sample, ns.
@@ -120,6 +138,10 @@ pub struct Inbox {
     d: usize,
     m: usize,
     n: usize,
+    /// Who owns each agent id (bound at the slice query).
+    bindings: Arc<Bindings>,
+    /// By agent index: the owner's session and the last sample counted.
+    gate: Gate,
     pub wire: WireCounts,
     pub heard: Heard,
 }
@@ -127,12 +149,14 @@ pub struct Inbox {
 impl Inbox {
     /// Declares the subscribers (before any agent is spawned). `tx`/`rx` is the queue,
     /// which the child poller shares.
+    #[allow(clippy::too_many_arguments)]
     pub async fn open(
         session: &zenoh::Session,
         keys: &RunKeys,
         n: usize,
         d: usize,
         m: usize,
+        bindings: Arc<Bindings>,
         tx: mpsc::UnboundedSender<Raw>,
         rx: mpsc::UnboundedReceiver<Raw>,
     ) -> Result<Inbox> {
@@ -140,18 +164,24 @@ impl Inbox {
         let t = tx.clone();
         let heard = Heard::new(n);
         let stamps = heard.clone();
+        let owners = Arc::clone(&bindings);
         let sub = session
             .declare_subscriber(agents.clone())
             .callback(move |s| {
                 let key = s.key_expr().as_str();
                 let raw = match parse_agent_key(key) {
                     Some((_, id, kind)) if kind == "sample" || kind == "status" => {
-                        stamps.stamp(id);
+                        let source = net::source_of(&s);
+                        // Only the agent's own session proves it alive.
+                        if source.is_some() && owners.get(id) == source {
+                            stamps.stamp(id);
+                        }
                         Raw::Agent {
                             id,
                             sample: kind == "sample",
                             bytes: s.payload().to_bytes().into_owned(),
                             recv_ns: net::unix_ns(),
+                            source,
                         }
                     }
                     _ => Raw::Stray {
@@ -184,11 +214,17 @@ impl Inbox {
             d,
             m,
             n,
+            bindings,
+            gate: Gate::new(n),
             wire: WireCounts {
                 events: vec![Vec::new(); n],
                 initial: vec![false; n],
                 sample_bytes: vec![0; n],
                 malformed_samples: 0,
+                foreign_on_key: vec![0; n],
+                stale_on_key: vec![0; n],
+                foreign_elsewhere: 0,
+                foreign_status: 0,
                 status_received: 0,
                 status_bytes: 0,
                 latencies_ns: Vec::new(),
@@ -197,9 +233,39 @@ impl Inbox {
         })
     }
 
-    fn count_sample(&mut self, id: usize, bytes: &[u8], recv_ns: u64) {
+    /// Whether `source` owns agent `id` (learning the owner from the bindings).
+    fn from_owner(&mut self, id: usize, source: Option<SourceId>) -> bool {
+        let Some(i) = id.checked_sub(1).filter(|&i| i < self.n) else {
+            return false;
+        };
+        if self.gate.source(i).is_none() {
+            if let Some(s) = self.bindings.get(id) {
+                self.gate.set_source(i, s);
+            }
+        }
+        self.gate.check_source(i, source)
+    }
+
+    fn count_sample(&mut self, id: usize, bytes: &[u8], recv_ns: u64, source: Option<SourceId>) {
+        if !self.from_owner(id, source) {
+            match id
+                .checked_sub(1)
+                .and_then(|i| self.wire.foreign_on_key.get_mut(i))
+            {
+                Some(c) => {
+                    *c += 1;
+                    if *c == 1 {
+                        tracing::warn!(
+                            "rejected a sample on agent {id}'s key from another session"
+                        );
+                    }
+                }
+                None => self.wire.foreign_elsewhere += 1,
+            }
+            return;
+        }
         let msg = match wire::decode_sample(bytes, self.d, self.m) {
-            Ok(msg) if msg.agent as usize == id && id <= self.n => msg,
+            Ok(msg) if msg.agent as usize == id => msg,
             Ok(msg) => {
                 self.wire.malformed_samples += 1;
                 tracing::warn!(
@@ -214,6 +280,15 @@ impl Inbox {
                 return;
             }
         };
+        if !self.gate.fresh(id - 1, &msg) {
+            self.wire.stale_on_key[id - 1] += 1;
+            tracing::debug!(
+                "rejected agent {id}'s sample of instant {} (events {}): not newer",
+                msg.instant,
+                msg.events
+            );
+            return;
+        }
         let i = id - 1;
         self.wire.sample_bytes[i] += bytes.len() as u64;
         self.wire
@@ -242,13 +317,22 @@ impl Inbox {
                     sample: true,
                     bytes,
                     recv_ns,
-                } => self.count_sample(id, &bytes, recv_ns),
+                    source,
+                } => self.count_sample(id, &bytes, recv_ns, source),
                 Raw::Agent {
                     id,
                     sample: false,
                     bytes,
+                    source,
                     ..
                 } => {
+                    if !self.from_owner(id, source) {
+                        self.wire.foreign_status += 1;
+                        tracing::debug!(
+                            "ignored a status on agent {id}'s key from another session"
+                        );
+                        continue;
+                    }
                     self.wire.status_received += 1;
                     self.wire.status_bytes += bytes.len() as u64;
                     match wire::decode_status(&bytes) {

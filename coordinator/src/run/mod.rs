@@ -58,6 +58,11 @@ pub struct RunArgs {
     /// Zenoh endpoint the router listens on (port 0: chosen by the system).
     #[arg(long, default_value = "tcp/127.0.0.1:0")]
     pub listen: String,
+    /// Zenoh user/password authentication: a file of `user:password` lines (zenoh's
+    /// dictionary format). The router accepts only clients that log in with one of
+    /// them; the agents use the first. Needed on any router reachable beyond loopback.
+    #[arg(long)]
+    pub auth_file: Option<PathBuf>,
     /// Run the agents from this standalone `agent` binary instead of this executable.
     #[arg(long)]
     pub agent_bin: Option<PathBuf>,
@@ -132,6 +137,24 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         .unwrap_or_else(|| crate::simulate::default_out(&swarm.name));
     let config = std::fs::canonicalize(&args.config)
         .with_context(|| format!("locating {}", args.config.display()))?;
+    let auth_file = match &args.auth_file {
+        Some(path) => {
+            // Checked here, before any socket or process; agents get the absolute path.
+            net::read_credentials(path)?;
+            Some(
+                std::fs::canonicalize(path)
+                    .with_context(|| format!("locating {}", path.display()))?,
+            )
+        }
+        None => None,
+    };
+    if auth_file.is_none() && !is_loopback(&args.listen) {
+        eprintln!(
+            "coordinator: warning: listening on {} without --auth-file: anyone who reaches \
+             it can join the run's keys",
+            args.listen
+        );
+    }
     Ok(Prepared {
         swarm,
         plans,
@@ -150,8 +173,26 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             hang: Duration::from_millis(args.hang_timeout_ms),
             ready_timeout: Duration::from_millis(args.ready_timeout_ms),
             quiet: args.quiet,
+            auth_file,
         },
     })
+}
+
+/// Whether a zenoh endpoint (`tcp/127.0.0.1:0`, `unixsock-stream/...`) is reachable
+/// from this host only.
+fn is_loopback(endpoint: &str) -> bool {
+    let Some((proto, rest)) = endpoint.split_once('/') else {
+        return false;
+    };
+    if proto.starts_with("unixsock") {
+        return true;
+    }
+    let host = rest.rsplit_once(':').map_or(rest, |(h, _)| h);
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    host == "localhost"
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
 }
 
 /// `coordinator run`: prepare, open the router, run every plan until done or until
@@ -163,7 +204,12 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
         // links it cannot push to); it is meant for the agents only.
         eprintln!("coordinator: warning: ZENOH_RUNTIME is set and applies to the router too");
     }
-    let (session, endpoint) = router::open(&args.listen, prepared.swarm.n).await?;
+    let (session, endpoint) = router::open(
+        &args.listen,
+        prepared.swarm.n,
+        prepared.options.auth_file.as_deref(),
+    )
+    .await?;
     eprintln!(
         "coordinator: run {} listening on {endpoint}",
         prepared.base_run_id

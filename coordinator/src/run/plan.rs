@@ -7,6 +7,7 @@
 //! phase: a child exit, a vanished liveliness token, an agent's `Failed` status.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
@@ -22,6 +23,7 @@ use super::control::ControlOut;
 use super::failure::RunFailure;
 use super::inbox::{Event, Inbox};
 use super::router::{write_run_json, RunInfo};
+use super::slices::{Bindings, SliceServer};
 use super::{lockstep, realtime, results, setup};
 
 /// What every plan of a run shares.
@@ -39,6 +41,8 @@ pub struct Options {
     pub ready_timeout: Duration,
     /// No progress bar (and nothing printed but errors).
     pub quiet: bool,
+    /// The router's user/password dictionary, if it authenticates its clients.
+    pub auth_file: Option<PathBuf>,
 }
 
 /// What the run logic hears from the swarm, failures aside.
@@ -56,6 +60,8 @@ pub struct PlanRun<'a> {
     pub inbox: Inbox,
     pub control: ControlOut,
     pub children: Children,
+    /// The session that owns each agent id (bound at its slice query).
+    pub bindings: Arc<Bindings>,
     pub ready: Vec<bool>,
     /// Agents whose final status arrived (their exit is expected from then on).
     pub finished: Vec<bool>,
@@ -215,9 +221,20 @@ pub async fn execute(
     let (tx, rx) = mpsc::unbounded_channel();
     let (d, m) = (swarm.system.dim(), swarm.system.inputs());
     // Subscribers and our own token before any agent exists.
-    let inbox = Inbox::open(session, &keys, swarm.n, d, m, tx.clone(), rx).await?;
+    let bindings = Bindings::new(swarm.n);
+    let inbox = Inbox::open(
+        session,
+        &keys,
+        swarm.n,
+        d,
+        m,
+        Arc::clone(&bindings),
+        tx.clone(),
+        rx,
+    )
+    .await?;
     let control = ControlOut::declare(session, &keys, swarm).await?;
-    let _slices = super::slices::SliceServer::declare(session, &keys, swarm).await?;
+    let _slices = SliceServer::declare(session, &keys, swarm, Arc::clone(&bindings)).await?;
     let _token = session
         .liveliness()
         .declare_token(keys.alive_coordinator())
@@ -233,6 +250,7 @@ pub async fn execute(
         trace_every: opts.trace_every,
         hang_timeout_ms: opts.hang.as_millis() as u64,
         connect_timeout_ms: opts.ready_timeout.as_millis() as u64,
+        auth_file: opts.auth_file.clone(),
     };
     let spawned = Instant::now();
     let children = Children::spawn(&spec, swarm.n, tx)?;
@@ -246,6 +264,7 @@ pub async fn execute(
         inbox,
         control,
         children,
+        bindings,
         ready: vec![false; swarm.n],
         finished: vec![false; swarm.n],
         finals: vec![None; swarm.n],

@@ -48,6 +48,11 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             bytes_sent: f.bytes_sent,
             pid,
             dropped_samples: f.dropped_samples,
+            foreign_samples: f.foreign_samples,
+            stale_samples: f.stale_samples,
+            foreign_controls: f.foreign_controls,
+            foreign_on_key: run.inbox.wire.foreign_on_key[i],
+            stale_on_key: run.inbox.wire.stale_on_key[i],
             cpu_s: f.cpu_s,
             cpu_setup_s: f.cpu_setup_s,
             max_rss_kib: f.max_rss_kib,
@@ -63,6 +68,10 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
         bytes_sent: run.control.bytes,
         bytes_received: run.inbox.wire.status_bytes,
         malformed_samples: run.inbox.wire.malformed_samples,
+        foreign_samples: run.inbox.wire.foreign_on_key.iter().sum::<u64>()
+            + run.inbox.wire.foreign_elsewhere,
+        stale_samples: run.inbox.wire.stale_on_key.iter().sum(),
+        foreign_status: run.inbox.wire.foreign_status,
     };
     let mode = match run.opts.mode {
         Mode::Lockstep => "lockstep",

@@ -8,10 +8,15 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 /// Opens the router and reads back the endpoint it actually listens on.
-pub async fn open(listen: &str, n: usize) -> Result<(zenoh::Session, String)> {
+pub async fn open(
+    listen: &str,
+    n: usize,
+    auth_file: Option<&Path>,
+) -> Result<(zenoh::Session, String)> {
     let config = net::router_config(&net::RouterOptions {
         listen: listen.to_owned(),
         max_sessions: n,
+        auth_file: auth_file.map(Path::to_path_buf),
     })
     .with_context(|| format!("configuring the router to listen on {listen}"))?;
     let session = net::open(config)

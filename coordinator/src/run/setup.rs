@@ -1,7 +1,7 @@
 //! The phases before the first instant: every liveliness token (the agents are
 //! subscribed and ready), each leader's targets (one per segment of the plan, each
-//! acknowledged), `Init` (every agent has published its initial sample and holds its
-//! neighbours').
+//! acknowledged), the members' sessions, `Init` (every agent has published its initial
+//! sample and holds its neighbours').
 
 use std::collections::BTreeSet;
 use std::time::Duration;
@@ -91,8 +91,14 @@ pub async fn send_targets(run: &mut PlanRun<'_>) -> Result<()> {
     Ok(())
 }
 
-/// Broadcasts `Init` and waits until every agent is `Initialized`.
+/// Broadcasts the members' sessions, then `Init` (on the same key, so every agent has
+/// the table before any neighbour's initial sample), and waits until every agent is
+/// `Initialized`.
 pub async fn initialize(run: &mut PlanRun<'_>) -> Result<()> {
+    let sources = run.bindings.all().map_err(|id| {
+        anyhow::anyhow!("agent {id} is ready but its session never asked for its slice")
+    })?;
+    run.control.broadcast(&Control::Members { sources }).await?;
     run.control.broadcast(&Control::Init).await?;
     let n = run.swarm.n;
     let mut done = vec![false; n];
