@@ -347,3 +347,82 @@ fn strangers_change_nothing_in_real_time() {
         r.final_follower_error
     );
 }
+
+/// Whether a client with `credentials` can open a session on the router at
+/// `endpoint` within a second.
+fn can_join(endpoint: &str, credentials: Option<&net::Credentials>) -> bool {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .expect("runtime");
+    rt.block_on(async {
+        let config = net::client_config_with(endpoint, 2000, credentials).expect("client config");
+        match tokio::time::timeout(Duration::from_secs(5), net::open(config)).await {
+            Ok(Ok(session)) => {
+                let _ = session.close().await;
+                true
+            }
+            Ok(Err(e)) => {
+                eprintln!("refused: {e}");
+                false
+            }
+            Err(_) => false,
+        }
+    })
+}
+
+#[test]
+fn with_an_auth_file_strangers_cannot_join() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = with_duration("case1-state.toml", 20.0, tmp.path());
+    let auth = tmp.path().join("swarm.auth");
+    std::fs::write(&auth, "agent:correct-horse\nspare:battery-staple\n").expect("auth file");
+    let run = tmp.path().join("run");
+    let (cfg_s, auth_s) = (
+        cfg.to_string_lossy().into_owned(),
+        auth.to_string_lossy().into_owned(),
+    );
+    let mut c = Coordinator::start(
+        &[
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--auth-file",
+            &auth_s,
+        ],
+        &run,
+    );
+    let info = c.wait_state("running", Duration::from_secs(30));
+    let endpoint = info["endpoint"].as_str().expect("endpoint").to_owned();
+    let wrong = net::Credentials {
+        user: "agent".into(),
+        password: "guess".into(),
+    };
+    let spare = net::Credentials {
+        user: "spare".into(),
+        password: "battery-staple".into(),
+    };
+    assert!(
+        can_join(&endpoint, Some(&spare)),
+        "a listed user could not join"
+    );
+    assert!(!can_join(&endpoint, None), "joined without credentials");
+    assert!(
+        !can_join(&endpoint, Some(&wrong)),
+        "joined with a wrong password"
+    );
+    let f = c.wait(Duration::from_secs(90));
+    assert!(
+        f.status.success(),
+        "the authenticated run failed:\n{}",
+        f.stderr
+    );
+    let r = report(&run, "nominal");
+    for a in &r.agents {
+        let w = a.wire.as_ref().expect("wire figures");
+        assert_eq!(w.events_counted, w.events_reported, "agent {}", a.id);
+    }
+}
