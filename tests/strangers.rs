@@ -58,7 +58,7 @@ impl Noise {
     fn payload(&mut self) -> Vec<u8> {
         let len = (self.next() % 121) as usize;
         let mut v: Vec<u8> = (0..len).map(|_| self.next() as u8).collect();
-        if self.next() % 2 == 0 {
+        if self.next() & 1 == 0 {
             v.insert(0, wire::VERSION);
         }
         v

@@ -38,6 +38,9 @@ pub struct MonitorArgs {
     /// Print the final counts as one JSON line instead of the final table.
     #[arg(long)]
     pub json: bool,
+    /// Log in to a router run with `--auth-file` (the first `user:password` line).
+    #[arg(long)]
+    pub auth_file: Option<PathBuf>,
     /// Give up if no coordinator is seen within this many seconds.
     #[arg(long, default_value_t = 10.0)]
     pub attach_timeout_s: f64,
@@ -51,7 +54,11 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
             (e, r.clone().or(Some(id)))
         }
     };
-    let config = net::client_config(&endpoint, 2000)?;
+    let credentials = match &args.auth_file {
+        Some(path) => Some(net::read_credentials(path)?),
+        None => None,
+    };
+    let config = net::client_config_with(&endpoint, 2000, credentials.as_ref())?;
     let session = net::open(config)
         .await
         .with_context(|| format!("connecting to {endpoint}"))?;

@@ -234,7 +234,7 @@ impl Inbox {
     }
 
     /// Whether `source` owns agent `id` (learning the owner from the bindings).
-    fn from_owner(&mut self, id: usize, source: Option<SourceId>) -> bool {
+    fn is_owner(&mut self, id: usize, source: Option<SourceId>) -> bool {
         let Some(i) = id.checked_sub(1).filter(|&i| i < self.n) else {
             return false;
         };
@@ -247,7 +247,7 @@ impl Inbox {
     }
 
     fn count_sample(&mut self, id: usize, bytes: &[u8], recv_ns: u64, source: Option<SourceId>) {
-        if !self.from_owner(id, source) {
+        if !self.is_owner(id, source) {
             match id
                 .checked_sub(1)
                 .and_then(|i| self.wire.foreign_on_key.get_mut(i))
@@ -326,7 +326,7 @@ impl Inbox {
                     source,
                     ..
                 } => {
-                    if !self.from_owner(id, source) {
+                    if !self.is_owner(id, source) {
                         self.wire.foreign_status += 1;
                         tracing::debug!(
                             "ignored a status on agent {id}'s key from another session"

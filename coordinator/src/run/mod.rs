@@ -249,3 +249,28 @@ pub async fn shutdown_signal() -> &'static str {
         _ = term.recv() => "SIGTERM",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::is_loopback;
+
+    #[test]
+    fn loopback_endpoints() {
+        for e in [
+            "tcp/127.0.0.1:0",
+            "tcp/localhost:7447",
+            "tcp/[::1]:7447",
+            "unixsock-stream//tmp/s",
+        ] {
+            assert!(is_loopback(e), "{e}");
+        }
+        for e in [
+            "tcp/0.0.0.0:7447",
+            "tcp/10.1.2.3:7447",
+            "tcp/[::]:1",
+            "nonsense",
+        ] {
+            assert!(!is_loopback(e), "{e}");
+        }
+    }
+}
