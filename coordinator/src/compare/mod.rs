@@ -192,6 +192,7 @@ fn lockstep(
         network: crate::network_args::NetworkArgs::default(),
         restart: None,
         max_restarts: None,
+        auth_file: None,
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();
@@ -200,7 +201,7 @@ fn lockstep(
         .enable_all()
         .build()?;
     let reports = rt.block_on(async {
-        let (session, endpoint) = crate::run::open_router(&run_args.listen, swarm.n).await?;
+        let (session, endpoint) = crate::run::open_router(&run_args.listen, swarm.n, None).await?;
         let r = crate::run::run_on(
             &prepared,
             &session,

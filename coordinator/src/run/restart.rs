@@ -78,6 +78,8 @@ impl PlanRun<'_> {
                 tracing::warn!("keeping {}: {e}", trace.display());
             }
         }
+        // The replacement's session asks for the slice: let it bind the id.
+        self.bindings.release(id);
         let pid = self
             .children
             .respawn(id, n)
@@ -109,6 +111,14 @@ impl PlanRun<'_> {
         from_instant: u64,
     ) -> Result<()> {
         let i = id - 1;
+        // Everyone learns the replacement's session (it is subscribed: its token is
+        // up), before its first sample can reach them.
+        let sources = self.bindings.all().map_err(|missing| {
+            anyhow::anyhow!("agent {missing} has no session bound while resuming agent {id}")
+        })?;
+        self.control
+            .broadcast(&Control::Members { sources })
+            .await?;
         if self.swarm.roles[i] == common::config::Role::Leader {
             for msg in super::setup::target_messages(self, i)? {
                 self.control.send_to(id, &msg).await?;
