@@ -47,16 +47,18 @@ fn look(index: usize) -> (RGBColor, Shape, bool) {
     )
 }
 
-/// A log-axis label only at 1, 2 and 5 times a power of ten.
-fn one_two_five(v: f64) -> String {
+/// A log-axis label with two significant digits (the ticks plotters puts on a
+/// short log range are not at round numbers, so none may be left blank).
+fn two_digits(v: f64) -> String {
     if !(v.is_finite() && v > 0.0) {
         return String::new();
     }
-    let m = v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0, 10.0].iter().any(|t| (m - t).abs() < 1e-6) {
-        format!("{v:.0}")
+    let scale = 10f64.powf(v.log10().floor() - 1.0);
+    let r = (v / scale).round() * scale;
+    if r >= 10.0 {
+        format!("{r:.0}")
     } else {
-        String::new()
+        format!("{r:.1}")
     }
 }
 
@@ -100,7 +102,10 @@ impl Figure for TradeoffFigure<'_> {
             return canvas::note(&area, "no data");
         }
         let (lo, hi) = scale::bounds(shown.iter().map(|p| p.events)).unwrap_or((1.0, 10.0));
-        let x = (lo / 1.5).max(0.5)..(hi * 1.5);
+        // Whole decades, so that the log axis always has labelled ticks (plotters
+        // puts none inside a range shorter than a decade).
+        let x =
+            10f64.powf((lo / 1.5).max(0.5).log10().floor())..10f64.powf((hi * 1.5).log10().ceil());
         let y = scale::linear(
             scale::bounds(shown.iter().map(|p| p.error_integral)),
             0.08,
@@ -119,8 +124,8 @@ impl Figure for TradeoffFigure<'_> {
             .configure_mesh()
             .label_style(style::text(TICK))
             .axis_desc_style(style::text(LABEL))
-            .x_labels(30)
-            .x_label_formatter(&|v| one_two_five(*v))
+            .x_labels(8)
+            .x_label_formatter(&|v| two_digits(*v))
             .y_labels(8)
             .y_label_formatter(&|v| style::tick(*v))
             .x_desc("events, all agents (log scale)")
