@@ -33,22 +33,6 @@ fn lossy_case1(dir: &Path) -> PathBuf {
     path
 }
 
-fn simulate_with(config: &Path, scenario: &str, out: &Path, extra: &[&str]) {
-    let output = std::process::Command::new(bin())
-        .arg("simulate")
-        .arg(config)
-        .args(["--scenario", scenario, "--quiet", "--out"])
-        .arg(out)
-        .args(extra)
-        .output()
-        .expect("running coordinator simulate");
-    assert!(
-        output.status.success(),
-        "simulate failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
-
 /// The lockstep report equals the reference, the channel's counts included.
 fn assert_equal(sim: &Report, run: &Report, sim_dir: &Path, run_dir: &Path) {
     assert_eq!(run.mode, "lockstep");

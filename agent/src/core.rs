@@ -226,7 +226,7 @@ impl Core {
         &mut self,
         k: u64,
         own: Option<Sample>,
-        held: Vec<(usize, u64, Sample)>,
+        held: Vec<(usize, common::channel::Slot, Sample)>,
         events: Vec<u64>,
     ) {
         self.node.resume(k, own, held, events);

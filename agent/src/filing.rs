@@ -19,8 +19,9 @@ use common::wire;
 
 use crate::admission::Admission;
 
-/// A filed sample's slot: the initial broadcast sorts before an event at instant 0.
-pub(crate) type Slot = (u64, bool);
+/// A filed sample's slot: the initial broadcast sorts before an event at instant 0
+/// (the channel model's own ordering).
+pub(crate) use common::channel::Slot;
 
 /// The samples received and not yet used, with the drop count and latencies.
 #[derive(Default)]

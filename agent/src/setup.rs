@@ -67,7 +67,7 @@ fn resume(
                     s.agent
                 ))
             })?;
-        held.push((pos, s.instant, s.to_sample()));
+        held.push((pos, (s.instant, !s.initial), s.to_sample()));
     }
     if core.role() == Role::Leader {
         let epoch = core.epoch_at(from_instant).ok_or_else(|| {

@@ -124,7 +124,7 @@ impl Node {
 
     /// Stores neighbour `pos`'s initial broadcast (t₀; not subject to the channel).
     pub fn hold_initial(&mut self, pos: usize, sample: Sample) {
-        self.inbound.note_initial(pos);
+        self.inbound.note_held(pos, (0, false));
         self.hold(pos, sample);
     }
 
@@ -162,22 +162,22 @@ impl Node {
     }
 
     /// A restarted agent's node carries on at instant `k`: from its predecessor's last
-    /// broadcast `own` (if any), holding `held` — (position, instant of the sample,
+    /// broadcast `own` (if any), holding `held` — (position, slot of the sample,
     /// sample) of its neighbours' latest — with its events so far. The next
     /// [`Node::decide`] is instant `k`.
     pub fn resume(
         &mut self,
         k: u64,
         own: Option<Sample>,
-        held: Vec<(usize, u64, Sample)>,
+        held: Vec<(usize, crate::channel::Slot, Sample)>,
         events: Vec<u64>,
     ) {
         if let Some(own) = own {
             self.agent.resume_from(&own);
         }
         self.own = self.agent.sample();
-        for (pos, _, s) in held {
-            self.inbound.note_initial(pos);
+        for (pos, slot, s) in held {
+            self.inbound.note_held(pos, slot);
             self.hold(pos, s);
         }
         self.events = events;

@@ -202,11 +202,17 @@ pub fn run_ok(args: &[&str], out: &Path, limit: Duration) -> Finished {
 
 /// `coordinator simulate <config> --scenario S --out DIR --quiet`.
 pub fn simulate(config: &Path, scenario: &str, out: &Path) {
+    simulate_with(config, scenario, out, &[]);
+}
+
+/// [`simulate`] with `extra` arguments (e.g. the channel-model flags).
+pub fn simulate_with(config: &Path, scenario: &str, out: &Path, extra: &[&str]) {
     let output = Command::new(bin())
         .arg("simulate")
         .arg(config)
         .args(["--scenario", scenario, "--quiet", "--out"])
         .arg(out)
+        .args(extra)
         .output()
         .expect("running coordinator simulate");
     assert!(

@@ -77,10 +77,12 @@ impl Inbound {
         }
     }
 
-    /// Notes that neighbour `pos`'s initial broadcast is held (not subject to the model).
-    pub fn note_initial(&mut self, pos: usize) {
+    /// Notes that neighbour `pos`'s sample of `slot` is held outside the model (the
+    /// initial broadcast, or a restarted agent's resume point): older ones that
+    /// arrive later are superseded.
+    pub fn note_held(&mut self, pos: usize, slot: Slot) {
         if let Some(l) = self.links.get_mut(pos) {
-            l.newest = l.newest.max(Some((0, false)));
+            l.newest = l.newest.max(Some(slot));
         }
     }
 

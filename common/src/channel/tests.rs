@@ -123,7 +123,7 @@ fn delayed_samples_arrive_later_and_never_step_back() {
         links: vec![lossy(0.0, 2, 3)],
     };
     let mut inb = Inbound::new(1, &[2], &net);
-    inb.note_initial(0);
+    inb.note_held(0, (0, false));
     let mut held: Vec<f64> = Vec::new();
     let mut out = Vec::new();
     for k in 1..200u64 {

@@ -91,12 +91,6 @@ impl PlanRun<'_> {
         self.restarts.count[id - 1] = n;
         self.restarts.pending[id - 1] = Some(Instant::now());
         self.ready[id - 1] = false;
-        if !self.opts.quiet {
-            eprintln!(
-                "coordinator: agent {id} (pid {old_pid}) {how}; restarted as pid {pid} ({n}/{})",
-                self.restarts.max
-            );
-        }
         tracing::warn!("agent {id} (pid {old_pid}) {how}; restarted as pid {pid}");
         Ok(())
     }
