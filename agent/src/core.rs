@@ -305,6 +305,7 @@ impl Core {
             max_rss_kib: usage.1,
             private_kib: private_kib(),
             links: self.node.link_stats(),
+            latency_from: wire.latency_from,
         }
     }
 }
@@ -348,4 +349,5 @@ pub(crate) struct WireFigures {
     pub tick_overruns: Option<u64>,
     pub latency_p50_us: Option<f64>,
     pub latency_p99_us: Option<f64>,
+    pub latency_from: Vec<common::wire::SenderLatency>,
 }

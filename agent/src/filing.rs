@@ -37,6 +37,9 @@ pub(crate) struct Filer {
     pub dropped: u64,
     /// Publish-to-receive latency of every valid sample, ns.
     pub latencies_ns: Vec<u64>,
+    /// The same, per neighbour (neighbour order), an even spread of at most
+    /// `wire::LATENCY_KEEP`.
+    pub by_sender: Vec<Spread>,
     /// Who may speak; what was rejected.
     pub admission: Admission,
 }
@@ -53,6 +56,7 @@ impl Filer {
             pending: vec![BTreeMap::new(); k],
             dropped: 0,
             latencies_ns: Vec::new(),
+            by_sender: vec![Spread::default(); k],
         }
     }
 
@@ -99,8 +103,11 @@ impl Filer {
         if !self.admission.sample_fresh(pos, &msg) {
             return;
         }
-        self.latencies_ns
-            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
+        let latency_ns = recv_ns.saturating_sub(msg.sent_unix_ns);
+        self.latencies_ns.push(latency_ns);
+        if let Some(spread) = self.by_sender.get_mut(pos) {
+            spread.push(latency_ns);
+        }
         let slot = (msg.instant, !msg.initial);
         let sample = msg.to_sample();
         if let Some(p) = self.pending.get_mut(pos) {
@@ -118,6 +125,19 @@ impl Filer {
                 }
             }
         }
+    }
+
+    /// Every neighbour's latencies, for the final status (real time).
+    pub fn latency_from(&self) -> Vec<wire::SenderLatency> {
+        self.ids
+            .iter()
+            .zip(&self.by_sender)
+            .map(|(&id, s)| wire::SenderLatency {
+                from: id as u32,
+                count: s.count,
+                us: s.kept_us.clone(),
+            })
+            .collect()
     }
 
     /// Whether neighbour `pos`'s sample of `slot` is filed.
@@ -164,5 +184,65 @@ impl Filer {
             })
             .collect();
         missing.join(", ")
+    }
+}
+
+/// At most `wire::LATENCY_KEEP` values spread evenly over a stream of any length:
+/// every `stride`-th is kept, and when the buffer is full every other one is dropped
+/// and the stride doubles.
+#[derive(Debug, Clone)]
+pub(crate) struct Spread {
+    pub count: u64,
+    stride: u64,
+    kept_us: Vec<u32>,
+}
+
+impl Default for Spread {
+    fn default() -> Self {
+        Spread {
+            count: 0,
+            stride: 1,
+            kept_us: Vec::new(),
+        }
+    }
+}
+
+impl Spread {
+    pub fn push(&mut self, ns: u64) {
+        if self.count % self.stride == 0 {
+            if self.kept_us.len() == wire::LATENCY_KEEP {
+                let mut k = 0;
+                self.kept_us.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.count % self.stride == 0 {
+                self.kept_us
+                    .push(u32::try_from(ns / 1000).unwrap_or(u32::MAX));
+            }
+        }
+        self.count += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Spread;
+
+    #[test]
+    fn spread_stays_bounded_and_even() {
+        let mut s = Spread::default();
+        for i in 0..10_000u64 {
+            s.push(i * 1000);
+        }
+        assert_eq!(s.count, 10_000);
+        assert!(s.kept_us.len() <= common::wire::LATENCY_KEEP);
+        assert!(s.kept_us.len() > common::wire::LATENCY_KEEP / 2);
+        // Evenly spread: consecutive kept values one stride apart.
+        let gaps: Vec<u32> = s.kept_us.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(gaps.iter().all(|&g| g == gaps[0]), "{gaps:?}");
+        assert_eq!(s.kept_us[0], 0);
     }
 }

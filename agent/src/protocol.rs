@@ -88,10 +88,11 @@ async fn finish(
 ) -> Result<Summary, AgentError> {
     core.finish_trace()?;
     let realtime = overruns.is_some();
-    let (p50, p99) = if realtime {
-        percentiles_us(&mut mb.files.latencies_ns)
+    let (p50, p99, latency_from) = if realtime {
+        let (p50, p99) = percentiles_us(&mut mb.files.latencies_ns);
+        (p50, p99, mb.files.latency_from())
     } else {
-        (None, None)
+        (None, None, Vec::new())
     };
     let status = core.final_status(WireFigures {
         bytes_sent: out.bytes_sent,
@@ -102,6 +103,7 @@ async fn finish(
         tick_overruns: overruns,
         latency_p50_us: p50,
         latency_p99_us: p99,
+        latency_from,
     });
     out.status(&Status::Final(Box::new(status))).await?;
     if ended == Ended::Completed {

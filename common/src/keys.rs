@@ -8,7 +8,13 @@
 //! - `affine/<run>/alive/agent/<id>`    an agent's liveliness token (its "ready");
 //! - `affine/<run>/alive/coordinator`   the coordinator's liveliness token;
 //! - `affine/<run>/slice/<id>`          an agent's part of the scenario (a query the
-//!   coordinator answers).
+//!   coordinator answers);
+//! - `affine/@hosts/<name>/alive`      a host daemon's liveliness token;
+//! - `affine/@hosts/<name>/ctl`        the host's queryable (spawn, stop, fetch);
+//! - `affine/@hosts/<name>/events`     what the host reports (its agents' exits).
+//!
+//! `@hosts` is a verbatim chunk: no wildcard matches it, so no run's `affine/*/…`
+//! subscription (a monitor's, a stranger's) sees the hosts' traffic.
 //!
 //! Plain strings: this module does not depend on zenoh.
 
@@ -96,6 +102,51 @@ impl RunKeys {
     }
 }
 
+/// Keys of one host daemon (`coordinator host --name <name>`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostKeys {
+    name: String,
+}
+
+impl HostKeys {
+    /// `name` must pass [`crate::config::check_host_name`].
+    pub fn new(name: &str) -> Result<HostKeys, String> {
+        crate::config::check_host_name(name)?;
+        Ok(HostKeys {
+            name: name.to_owned(),
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn alive(&self) -> String {
+        format!("{ROOT}/@hosts/{}/alive", self.name)
+    }
+
+    pub fn ctl(&self) -> String {
+        format!("{ROOT}/@hosts/{}/ctl", self.name)
+    }
+
+    pub fn events(&self) -> String {
+        format!("{ROOT}/@hosts/{}/events", self.name)
+    }
+}
+
+/// Every host daemon's liveliness token.
+pub fn all_hosts_alive() -> String {
+    format!("{ROOT}/@hosts/*/alive")
+}
+
+/// The host name of a host's liveliness token.
+pub fn parse_host_alive(key: &str) -> Option<&str> {
+    key.strip_prefix(ROOT)?
+        .strip_prefix("/@hosts/")?
+        .strip_suffix("/alive")
+        .filter(|n| crate::config::check_host_name(n).is_ok())
+}
+
 /// The sample keys of every run (for an observer that does not know the run id).
 pub fn any_run_samples() -> String {
     format!("{ROOT}/*/agent/*/sample")
@@ -156,6 +207,15 @@ pub fn parse_alive_agent(key: &str) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn host_keys() {
+        let h = HostKeys::new("alpha").unwrap();
+        assert_eq!(h.alive(), "affine/@hosts/alpha/alive");
+        assert_eq!(parse_host_alive(&h.alive()), Some("alpha"));
+        assert_eq!(parse_host_alive("affine/@hosts/a/b/alive"), None);
+        assert!(HostKeys::new("a*").is_err());
+    }
 
     #[test]
     fn keys_round_trip() {

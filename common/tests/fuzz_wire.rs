@@ -74,6 +74,11 @@ fn valid_messages() -> &'static Vec<Vec<u8>> {
                 in_flight: 1,
             }],
             vehicle: None,
+            latency_from: vec![wire::SenderLatency {
+                from: 2,
+                count: 3,
+                us: vec![250, 300, 410],
+            }],
         };
         vec![
             wire::encode(&sample),
@@ -117,6 +122,23 @@ fn valid_messages() -> &'static Vec<Vec<u8>> {
             }),
             wire::encode(&AgentSlice::of(swarm(), 0)),
             wire::encode(&AgentSlice::of(swarm(), 6)),
+            wire::encode(&wire::HostRequest::Spawn(wire::SpawnOrder {
+                run_id: "r1".into(),
+                ids: vec![1, 2, 5],
+                trace_every: 1,
+                hang_timeout_ms: 1000,
+                connect_timeout_ms: 5000,
+            })),
+            wire::encode(&wire::HostRequest::Fetch {
+                run_id: "r1".into(),
+                file: "trace/agent-3.csv".into(),
+            }),
+            wire::encode(&wire::HostReply::Spawned { pids: vec![7, 8] }),
+            wire::encode(&wire::HostEvent::Exited {
+                run_id: "r1".into(),
+                id: 3,
+                wait_status: 9,
+            }),
         ]
     })
 }
@@ -155,6 +177,19 @@ fn decode_all(bytes: &[u8]) {
     }
     if let Ok(s) = wire::decode_slice(bytes) {
         assert!(s.check().is_ok());
+    }
+    match wire::decode_host_request(bytes) {
+        Ok(wire::HostRequest::Spawn(o)) => {
+            assert!(!o.ids.is_empty() && o.ids.windows(2).all(|w| w[0] < w[1]));
+        }
+        Ok(wire::HostRequest::Fetch { file, .. }) => {
+            assert!(!file.contains("..") && !file.starts_with('/'));
+        }
+        _ => {}
+    }
+    let _ = wire::decode_host_reply(bytes);
+    if let Ok(wire::HostEvent::Exited { id, .. }) = wire::decode_host_event(bytes) {
+        assert!(id > 0);
     }
 }
 

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod design_cmd;
 pub mod figures;
 pub mod generate_cmd;
+pub mod host;
 pub mod linear_plant;
 pub mod monitor;
 pub mod network_args;

@@ -15,7 +15,7 @@ use clap::{Parser, Subcommand};
 `run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
 the gains, the stress matrix and the assumptions; `monitor` watches a running swarm; \
 `generate` writes a scenario file for a large generated formation; `compare` runs the \
-triggering rules against each other."
+triggering rules against each other; `host` carries agents onto another machine."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -36,6 +36,9 @@ enum Command {
     Monitor(coordinator::monitor::MonitorArgs),
     /// Write a scenario file for a large generated formation (e.g. 1000 agents).
     Generate(coordinator::generate_cmd::GenerateArgs),
+    /// Run a host daemon: a router on this machine joined to the coordinator's, which
+    /// starts the agents `run --hosts` places here.
+    Host(coordinator::host::HostArgs),
     /// Run one agent in this process (how `run` starts its agents).
     #[command(hide = true)]
     Agent(agent::AgentArgs),
@@ -70,6 +73,13 @@ fn run(command: Command) -> anyhow::Result<()> {
                 .enable_all()
                 .build()?;
             rt.block_on(coordinator::run::run_command(args))
+        }
+        Command::Host(args) => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()?;
+            rt.block_on(coordinator::host::host_command(args))
         }
         Command::Monitor(args) => {
             let rt = tokio::runtime::Builder::new_multi_thread()

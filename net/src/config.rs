@@ -125,6 +125,12 @@ pub struct RouterOptions {
     /// A zenoh user/password dictionary (`user:password` per line): when given, the
     /// router accepts only clients that authenticate with one of its entries.
     pub auth_file: Option<std::path::PathBuf>,
+    /// Other routers to connect to (a host daemon's link to the coordinator's router
+    /// or to a `zenohd`); a router keeps retrying them in the background, so it may
+    /// start before they are up.
+    pub connect: Vec<String>,
+    /// The credentials this router logs in with on the routers of `connect`.
+    pub credentials: Option<Credentials>,
 }
 
 impl Default for RouterOptions {
@@ -133,6 +139,8 @@ impl Default for RouterOptions {
             listen: "tcp/127.0.0.1:0".to_owned(),
             max_sessions: 1000,
             auth_file: None,
+            connect: Vec::new(),
+            credentials: None,
         }
     }
 }
@@ -147,7 +155,23 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
         "listen/endpoints",
         &serde_json_string_list(&[&options.listen]),
     )?;
-    set(&mut c, "connect/endpoints", "[]")?;
+    let connect: Vec<&str> = options.connect.iter().map(String::as_str).collect();
+    set(&mut c, "connect/endpoints", &serde_json_string_list(&connect))?;
+    if !connect.is_empty() {
+        set(
+            &mut c,
+            "connect/retry",
+            "{period_init_ms: 100, period_max_ms: 1000, period_increase_factor: 2}",
+        )?;
+    }
+    if let Some(cr) = &options.credentials {
+        set(&mut c, "transport/auth/usrpwd/user", &json_string(&cr.user))?;
+        set(
+            &mut c,
+            "transport/auth/usrpwd/password",
+            &json_string(&cr.password),
+        )?;
+    }
     if let Some(path) = &options.auth_file {
         set(
             &mut c,
@@ -202,6 +226,12 @@ mod tests {
         assert_eq!(c.get_json("scouting/multicast/enabled").unwrap(), "false");
         let r = router_config(&RouterOptions::default()).unwrap();
         assert_eq!(r.get_json("mode").unwrap(), "\"router\"");
+        let r = router_config(&RouterOptions {
+            connect: vec!["tcp/10.0.0.1:7447".into()],
+            ..RouterOptions::default()
+        })
+        .unwrap();
+        assert!(r.get_json("connect/endpoints").unwrap().contains("10.0.0.1"));
     }
 
     #[test]

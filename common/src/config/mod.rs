@@ -11,6 +11,7 @@
 mod error;
 pub mod generate;
 mod network;
+mod placement;
 mod plant;
 pub mod raw;
 mod recovery;
@@ -30,6 +31,7 @@ use crate::plant::PlantModel;
 
 pub use error::ConfigError;
 pub use network::{Network, NetworkOverrides, RawLink, RawNetwork};
+pub use placement::{check_host_name, Placement, RawPlacement, LOCAL_HOST};
 pub use recovery::{RawRecovery, Recovery};
 pub use resolve::resolve;
 
@@ -221,6 +223,8 @@ pub struct Swarm {
     pub network: Network,
     /// What `run` does when an agent dies mid-run (`[recovery]`).
     pub recovery: Recovery,
+    /// Which host runs which agents under `run --hosts` (`[placement]`).
+    pub placement: Placement,
 }
 
 impl Swarm {

@@ -35,6 +35,8 @@ pub struct RawConfig {
     pub network: Option<super::RawNetwork>,
     /// Restart policy of `run` (`[recovery]`).
     pub recovery: Option<super::RawRecovery>,
+    /// Which host runs which agents under `run --hosts` (`[placement]`).
+    pub placement: Option<super::RawPlacement>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

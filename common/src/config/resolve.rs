@@ -77,6 +77,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     let maneuvers = resolve_maneuvers(&raw, &scenarios)?;
     let network = super::Network::resolve(raw.network.as_ref(), n)?;
     let recovery = super::Recovery::resolve(raw.recovery.as_ref())?;
+    let placement = super::Placement::resolve(raw.placement.as_ref(), n)?;
 
     Ok(Swarm {
         name,
@@ -105,6 +106,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         maneuvers,
         network,
         recovery,
+        placement,
     })
 }
 

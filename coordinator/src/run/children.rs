@@ -1,5 +1,6 @@
-//! The agent processes of one plan, as direct children of the coordinator, and the
-//! guarantee that none outlives it: [`Children`] kills (SIGKILL) and reaps every child
+//! The agent processes of one plan, as direct children of the coordinator (or of a
+//! host daemon, `coordinator host`, for the agents placed on it), and the guarantee
+//! that none outlives it: [`Children`] kills (SIGKILL) and reaps every child
 //! still running when it is dropped — on success, on error, on Ctrl-C (the run future
 //! is dropped) and on panic (unwinding drops it).
 //!
@@ -14,9 +15,6 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use tokio::sync::mpsc;
-
-use super::inbox::Raw;
 
 /// How often the children are polled for an exit.
 const POLL: Duration = Duration::from_millis(20);
@@ -64,20 +62,22 @@ fn lock(slots: &Mutex<Vec<Slot>>) -> MutexGuard<'_, Vec<Slot>> {
 }
 
 impl Children {
-    /// Spawns agents 1..=n. On a failure the ones already started are killed.
+    /// Spawns the agents `ids` (1-based). Each exit is passed to `on_exit` (within
+    /// [`POLL`]) until it returns false. On a failure the ones already started are
+    /// killed.
     pub fn spawn(
         spec: &SpawnSpec,
-        n: usize,
-        events: mpsc::UnboundedSender<Raw>,
+        ids: &[usize],
+        on_exit: impl Fn(usize, ExitStatus) -> bool + Send + 'static,
     ) -> Result<Children> {
         let logs = spec.dir.join("logs");
         fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
         let mut children = Children {
-            slots: Arc::new(Mutex::new(Vec::with_capacity(n))),
+            slots: Arc::new(Mutex::new(Vec::with_capacity(ids.len()))),
             poller: None,
             spec: spec.clone(),
         };
-        for id in 1..=n {
+        for &id in ids {
             let child = spawn_one(spec, id, &logs.join(format!("agent-{id}.log")))
                 .with_context(|| format!("starting agent {id} ({})", spec.program.display()))?;
             let pid = child.id();
@@ -94,7 +94,7 @@ impl Children {
             loop {
                 tokio::time::sleep(POLL).await;
                 for (id, status) in poll(&slots) {
-                    if events.send(Raw::Exited { id, status }).is_err() {
+                    if !on_exit(id, status) {
                         return;
                     }
                 }
@@ -130,11 +130,6 @@ impl Children {
         Ok(slot.pid)
     }
 
-    /// The scenario directory the agents write to.
-    pub fn dir(&self) -> &std::path::Path {
-        &self.spec.dir
-    }
-
     /// Pid of agent `id` (1-based); 0 if unknown.
     pub fn pid(&self, id: usize) -> u32 {
         lock(&self.slots)
@@ -143,8 +138,9 @@ impl Children {
             .map_or(0, |s| s.pid)
     }
 
-    pub fn pids(&self) -> Vec<u32> {
-        lock(&self.slots).iter().map(|s| s.pid).collect()
+    /// (id, pid) of every agent, in spawn order.
+    pub fn pids(&self) -> Vec<(usize, u32)> {
+        lock(&self.slots).iter().map(|s| (s.id, s.pid)).collect()
     }
 
     /// Agent `id`'s exit status if it has exited (reaping it now if needed).

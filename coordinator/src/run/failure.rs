@@ -22,6 +22,8 @@ pub enum RunFailure {
     Protocol { id: usize, pid: u32, what: String },
     /// Something expected from several agents did not come in time.
     Deadline { what: String, ms: u64 },
+    /// A host daemon went away mid-run, and these agents with it.
+    HostLost { host: String, ids: Vec<usize> },
 }
 
 impl fmt::Display for RunFailure {
@@ -42,6 +44,12 @@ impl fmt::Display for RunFailure {
                 write!(f, "agent {id} (pid {pid}) broke the protocol: {what}")
             }
             RunFailure::Deadline { what, ms } => write!(f, "deadline: {what} within {ms} ms"),
+            RunFailure::HostLost { host, ids } => write!(
+                f,
+                "host {host} was lost mid-run (its liveliness token went away), and with it \
+                 agents {}",
+                id_list(ids, 20)
+            ),
         }
     }
 }

@@ -48,6 +48,10 @@ pub enum Raw {
         id: usize,
         status: ExitStatus,
     },
+    /// A host daemon's liveliness token went away (with its agents).
+    HostLost {
+        host: String,
+    },
 }
 
 /// What the run logic sees (samples are consumed by the counters).
@@ -56,6 +60,7 @@ pub enum Event {
     Status { id: usize, status: Status },
     Alive { id: usize, up: bool },
     Exited { id: usize, status: ExitStatus },
+    HostLost { host: String },
 }
 
 /// Samples seen on the wire, per agent (index = id − 1).
@@ -364,6 +369,7 @@ impl Inbox {
                 Raw::Alive { id, up } if id <= self.n => return Some(Event::Alive { id, up }),
                 Raw::Alive { .. } => {}
                 Raw::Exited { id, status } => return Some(Event::Exited { id, status }),
+                Raw::HostLost { host } => return Some(Event::HostLost { host }),
             }
         }
     }

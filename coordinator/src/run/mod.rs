@@ -8,13 +8,15 @@
 //! as `simulate` plus the wire figures. Every child is killed and reaped on every exit
 //! path (see [`children`]); config errors fail before any process exists.
 
-mod children;
+pub(crate) mod children;
 mod control;
 mod failure;
+mod fleet;
 mod inbox;
 mod lockstep;
 mod plan;
 mod realtime;
+mod remote;
 mod restart;
 mod results;
 mod router;
@@ -32,7 +34,7 @@ use common::keys::RunKeys;
 use common::report::Report;
 use common::wire::Mode;
 
-pub use failure::RunFailure;
+pub use failure::{id_list, RunFailure};
 pub use router::open as open_router;
 
 /// How the run is paced.
@@ -62,9 +64,22 @@ pub struct RunArgs {
     /// Output directory (default: out/<config name>, as `simulate`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Zenoh endpoint the router listens on (port 0: chosen by the system).
-    #[arg(long, default_value = "tcp/127.0.0.1:0")]
+    /// Zenoh endpoint the router listens on (port 0: chosen by the system). Host
+    /// daemons on other machines connect here: listen on an address they reach.
+    #[arg(long, default_value = "tcp/127.0.0.1:0", conflicts_with = "connect")]
     pub listen: String,
+    /// Use an existing Zenoh router (e.g. a stock `zenohd`) at this endpoint instead
+    /// of embedding one: the coordinator and its local agents are its clients.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Option<String>,
+    /// Spread the agents over these host daemons (`coordinator host --name NAME`),
+    /// as the scenario's [placement] says or round-robin; `local` is this process.
+    /// Without it every agent is a child of this process.
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    pub hosts: Option<Vec<String>>,
+    /// How long to wait for every host of --hosts to appear.
+    #[arg(long, default_value_t = 30_000)]
+    pub hosts_timeout_ms: u64,
     /// Zenoh user/password authentication: a file of `user:password` lines (zenoh's
     /// dictionary format). The router accepts only clients that log in with one of
     /// them; the agents use the first. Needed on any router reachable beyond loopback.
@@ -121,6 +136,7 @@ pub struct Prepared {
     pub mode: Mode,
     pub quiet: bool,
     options: plan::Options,
+    hosts_timeout: Duration,
 }
 
 impl Prepared {
@@ -156,6 +172,26 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
     } else {
         0
     };
+    let hosts = match &args.hosts {
+        Some(names) => {
+            let of_agent = swarm.placement.assign(names, swarm.n)?;
+            Some(fleet::HostPlan {
+                hosts: names.clone(),
+                of_agent,
+            })
+        }
+        None => None,
+    };
+    if max_restarts > 0
+        && hosts
+            .as_ref()
+            .is_some_and(|h| !h.remote_hosts().is_empty())
+    {
+        bail!(
+            "--restart on-failure restarts only the coordinator's own agents: it cannot be \
+             used with remote --hosts"
+        );
+    }
     let base_run_id = args.run_id.clone().unwrap_or_else(router::default_run_id);
     RunKeys::new(&base_run_id).map_err(anyhow::Error::msg)?;
     let mode = match args.mode {
@@ -213,7 +249,9 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             max_restarts,
             quiet: args.quiet,
             auth_file,
+            hosts,
         },
+        hosts_timeout: Duration::from_millis(args.hosts_timeout_ms),
     })
 }
 
@@ -243,16 +281,29 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
         // links it cannot push to); it is meant for the agents only.
         eprintln!("coordinator: warning: ZENOH_RUNTIME is set and applies to the router too");
     }
-    let (session, endpoint) = router::open(
-        &args.listen,
-        prepared.swarm.n,
-        prepared.options.auth_file.as_deref(),
-    )
-    .await?;
-    eprintln!(
-        "coordinator: run {} listening on {endpoint}",
-        prepared.base_run_id
-    );
+    let (session, endpoint) = match &args.connect {
+        Some(endpoint) => {
+            let session = router::connect(endpoint, prepared.options.auth_file.as_deref()).await?;
+            eprintln!(
+                "coordinator: run {} on the router at {endpoint}",
+                prepared.base_run_id
+            );
+            (session, endpoint.clone())
+        }
+        None => {
+            let (session, endpoint) = router::open(
+                &args.listen,
+                prepared.swarm.n,
+                prepared.options.auth_file.as_deref(),
+            )
+            .await?;
+            eprintln!(
+                "coordinator: run {} listening on {endpoint}",
+                prepared.base_run_id
+            );
+            (session, endpoint)
+        }
+    };
     let result = run_on(&prepared, &session, &endpoint, shutdown_signal()).await;
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result.map(|_| ())
@@ -267,10 +318,22 @@ pub async fn run_on(
     endpoint: &str,
     shutdown: impl Future<Output = &'static str>,
 ) -> Result<Vec<Report>> {
+    let run = async {
+        if let Some(hosts) = &prepared.options.hosts {
+            let remote = hosts.remote_hosts();
+            if !remote.is_empty() {
+                if !prepared.quiet {
+                    eprintln!("coordinator: waiting for hosts {}", remote.join(", "));
+                }
+                remote::wait_hosts(session, &remote, prepared.hosts_timeout).await?;
+            }
+        }
+        sequence::run_plans(prepared, session, endpoint).await
+    };
     tokio::select! {
         biased;
         name = shutdown => Err(anyhow::anyhow!("interrupted by {name}; every agent was stopped")),
-        r = sequence::run_plans(prepared, session, endpoint) => r,
+        r = run => r,
     }
 }
 

@@ -18,7 +18,8 @@ use common::wire::{Control, FinalStatus, Mode, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 
-use super::children::{describe, Children, SpawnSpec};
+use super::children::{describe, SpawnSpec};
+use super::fleet::{Fleet, HostPlan};
 use super::control::ControlOut;
 use super::failure::RunFailure;
 use super::inbox::{Event, Inbox};
@@ -45,6 +46,8 @@ pub struct Options {
     pub quiet: bool,
     /// The router's user/password dictionary, if it authenticates its clients.
     pub auth_file: Option<PathBuf>,
+    /// Where each agent runs (`--hosts`); `None`: every agent is a child of this process.
+    pub hosts: Option<HostPlan>,
 }
 
 /// What the run logic hears from the swarm, failures aside.
@@ -63,7 +66,7 @@ pub struct PlanRun<'a> {
     pub opts: &'a Options,
     pub inbox: Inbox,
     pub control: ControlOut,
-    pub children: Children,
+    pub fleet: Fleet,
     /// The session that owns each agent id (bound at its slice query).
     pub bindings: Arc<Bindings>,
     pub ready: Vec<bool>,
@@ -77,7 +80,7 @@ pub struct PlanRun<'a> {
 
 impl PlanRun<'_> {
     pub fn pid(&self, id: usize) -> u32 {
-        self.children.pid(id)
+        self.fleet.pid(id)
     }
 
     /// The next status or readiness before `deadline` (`Ok(None)`: it passed); a dead,
@@ -119,6 +122,17 @@ impl PlanRun<'_> {
                     }
                     return Err(self.explain_loss(id).await);
                 }
+                Event::HostLost { host } => {
+                    let ids: Vec<usize> = self
+                        .fleet
+                        .agents_on(&host)
+                        .into_iter()
+                        .filter(|&id| !self.finished[id - 1])
+                        .collect();
+                    if !ids.is_empty() {
+                        return Err(RunFailure::HostLost { host, ids });
+                    }
+                }
                 Event::Alive { .. } | Event::Exited { .. } => {}
             }
         }
@@ -130,7 +144,7 @@ impl PlanRun<'_> {
         let pid = self.pid(id);
         let deadline = Instant::now() + Duration::from_millis(300);
         loop {
-            if let Some(status) = self.children.exit_status(id) {
+            if let Some(status) = self.fleet.exit_status(id) {
                 // Give a `Failed` status already in the queue a chance to be read.
                 while let Some(ev) = self.inbox.next_within(Duration::from_millis(20)).await {
                     if let Event::Status {
@@ -154,6 +168,10 @@ impl PlanRun<'_> {
                     id: from,
                     status: Status::Failed { message },
                 }) if from == id => return RunFailure::Failed { id, pid, message },
+                Some(Event::HostLost { host }) if host == self.fleet.host_of(id) => {
+                    let ids = self.fleet.agents_on(&host);
+                    return RunFailure::HostLost { host, ids };
+                }
                 Some(_) => {}
                 None => return RunFailure::Lost { id, pid },
             }
@@ -270,9 +288,10 @@ pub async fn execute(
         auth_file: opts.auth_file.clone(),
     };
     let spawned = Instant::now();
-    let children = Children::spawn(&spec, swarm.n, tx)?;
+    let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;
     info.state = "spawned";
-    info.agent_pids = children.pids();
+    info.agent_pids = fleet.pids();
+    info.agent_hosts = (1..=swarm.n).map(|id| fleet.host_of(id).to_owned()).collect();
     write_run_json(out, info)?;
     let mut run = PlanRun {
         swarm,
@@ -280,7 +299,7 @@ pub async fn execute(
         opts,
         inbox,
         control,
-        children,
+        fleet,
         bindings,
         ready: vec![false; swarm.n],
         finished: vec![false; swarm.n],
@@ -301,17 +320,21 @@ pub async fn execute(
     }
     let run_time = run_started.elapsed();
     // Restarted agents have new pids.
-    info.agent_pids = run.children.pids();
+    info.agent_pids = run.fleet.pids();
     info.state = "finished";
     write_run_json(out, info)?;
     run.control.broadcast(&Control::Stop).await?;
-    if !run.children.wait_all(Duration::from_secs(2)).await {
+    if !run.fleet.wait_all(Duration::from_secs(2)).await {
         tracing::warn!("some agents did not exit within 2 s of Stop; killing them");
     }
-    for (id, pid, status) in run.children.failures() {
+    for (id, pid, status) in run.fleet.failures() {
         tracing::warn!("agent {id} (pid {pid}) {} after the run", describe(status));
     }
-    let pids = run.children.pids();
+    run.fleet
+        .finish(session)
+        .await
+        .context("collecting the remote agents' traces")?;
+    let pids = run.fleet.pids();
     let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;

@@ -68,7 +68,7 @@ impl PlanRun<'_> {
     pub fn restart(&mut self, id: usize, how: &str) -> Result<(), RunFailure> {
         let n = self.restarts.count[id - 1] + 1;
         let old_pid = self.pid(id);
-        let dir = self.children.dir().to_path_buf();
+        let dir = self.fleet.dir().to_path_buf();
         let trace = dir.join("trace").join(format!("agent-{id}.csv"));
         if trace.exists() {
             let kept = dir
@@ -81,7 +81,7 @@ impl PlanRun<'_> {
         // The replacement's session asks for the slice: let it bind the id.
         self.bindings.release(id);
         let pid = self
-            .children
+            .fleet
             .respawn(id, n)
             .map_err(|e| RunFailure::Failed {
                 id,

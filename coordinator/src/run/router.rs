@@ -17,6 +17,7 @@ pub async fn open(
         listen: listen.to_owned(),
         max_sessions: n,
         auth_file: auth_file.map(Path::to_path_buf),
+        ..net::RouterOptions::default()
     })
     .with_context(|| format!("configuring the router to listen on {listen}"))?;
     let session = net::open(config)
@@ -24,6 +25,17 @@ pub async fn open(
         .with_context(|| format!("listening on {listen}"))?;
     let endpoint = net::bound_endpoint(&session).await?;
     Ok((session, endpoint))
+}
+
+/// Opens a client session on an existing router at `endpoint` (`run --connect`, e.g.
+/// a stock `zenohd`), logging in with the first entry of `auth_file` if given.
+pub async fn connect(endpoint: &str, auth_file: Option<&Path>) -> Result<zenoh::Session> {
+    let credentials = auth_file.map(net::read_credentials).transpose()?;
+    let config = net::client_config_with(endpoint, 10_000, credentials.as_ref())
+        .with_context(|| format!("configuring a client of {endpoint}"))?;
+    net::open(config)
+        .await
+        .with_context(|| format!("connecting to the router at {endpoint}"))
 }
 
 /// A short id unique enough on one host: the pid and the time.
@@ -66,8 +78,10 @@ pub struct RunInfo {
     pub dir: PathBuf,
     /// "starting", "spawned", "running", "finished".
     pub state: &'static str,
-    /// Pids of agents 1..=n once spawned.
+    /// Pids of agents 1..=n once spawned (on their hosts).
     pub agent_pids: Vec<u32>,
+    /// The host each agent runs on (`local`: this machine), once spawned.
+    pub agent_hosts: Vec<String>,
 }
 
 /// Writes `out/run.json` (write then rename: a reader never sees half a file).

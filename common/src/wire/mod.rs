@@ -13,8 +13,15 @@ use crate::members::SourceId;
 use crate::plant::Vehicle;
 use crate::slice::AgentSlice;
 
+mod host;
+
+pub use host::{
+    check_file_name, decode_host_event, decode_host_reply, decode_host_request, HostEvent,
+    HostReply, HostRequest, SpawnOrder,
+};
+
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 3;
+pub const VERSION: u8 = 4;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;
@@ -300,6 +307,23 @@ pub struct FinalStatus {
     pub private_kib: Option<u64>,
     /// What each incoming link delivered, dropped and delayed (neighbour ascending).
     pub links: Vec<crate::channel::LinkStats>,
+    /// Real time: publish-to-receive latencies of the samples from each neighbour
+    /// (ascending id), µs, at most [`LATENCY_KEEP`] per neighbour (an even spread when
+    /// there were more): the per-host-pair figures of a run over several hosts.
+    pub latency_from: Vec<SenderLatency>,
+}
+
+/// Latencies kept per neighbour in [`FinalStatus::latency_from`].
+pub const LATENCY_KEEP: usize = 512;
+
+/// The latencies of one neighbour's samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SenderLatency {
+    /// 1-based id of the sender.
+    pub from: u32,
+    /// Samples received from it (all of them, also beyond those kept).
+    pub count: u64,
+    pub us: Vec<u32>,
 }
 
 /// An agent's part of the scenario, the coordinator's reply to its query.

@@ -1,0 +1,175 @@
+//! `coordinator host`: the daemon that carries a swarm onto another machine, in the
+//! manner of dora-rs's coordinator/daemon split.
+//!
+//! It runs a Zenoh router on its machine (`--listen`, loopback by default: its agents
+//! are clients of it), connected to the coordinator's router or to any router of the
+//! user's (`--connect`, e.g. a stock `zenohd`), so the engine between machines is
+//! Zenoh itself. It declares itself by liveliness (`affine/@hosts/<name>/alive`),
+//! answers the coordinator's orders on its `ctl` key ([`runs`]: spawn a run's agents,
+//! hand out their traces and logs, stop), reports its agents' exits on its `events`
+//! key, and ends a run's agents when that run's coordinator token goes away. It serves
+//! one run after the other, or several at once, until SIGINT or SIGTERM, when it
+//! kills and reaps every agent it started.
+
+mod runs;
+
+use std::future::Future;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use common::config::check_host_name;
+use common::keys::HostKeys;
+
+/// Arguments of `coordinator host`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct HostArgs {
+    /// The router to join: the coordinator's endpoint (`coordinator run --listen`) or
+    /// a `zenohd`'s, e.g. tcp/192.168.1.10:7447. Retried until it is up.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: String,
+    /// Where this host's own router listens; its agents connect here.
+    #[arg(long, default_value = "tcp/127.0.0.1:0")]
+    pub listen: String,
+    /// The name `run --hosts` uses for this host (default: the machine's hostname).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where the agents write their traces and logs, one directory per run
+    /// (default: out/host-<name>).
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
+    /// Zenoh user/password file (`user:password` lines): this host's router accepts
+    /// only those, and logs in to the --connect router with the first, as do its agents.
+    #[arg(long)]
+    pub auth_file: Option<PathBuf>,
+    /// Run the agents from this standalone `agent` binary instead of this executable.
+    #[arg(long)]
+    pub agent_bin: Option<PathBuf>,
+}
+
+/// A validated `host` command.
+#[derive(Debug, Clone)]
+pub struct HostOptions {
+    pub name: String,
+    pub dir: PathBuf,
+    pub program: PathBuf,
+    pub subcommand: bool,
+    pub auth_file: Option<PathBuf>,
+}
+
+/// `coordinator host`: open the router, serve until SIGINT/SIGTERM.
+pub async fn host_command(args: HostArgs) -> Result<()> {
+    let name = match &args.name {
+        Some(n) => n.clone(),
+        None => default_name(),
+    };
+    check_host_name(&name).map_err(|m| anyhow::anyhow!("--name: {m}"))?;
+    let auth_file = match &args.auth_file {
+        Some(path) => {
+            net::read_credentials(path)?;
+            Some(
+                std::fs::canonicalize(path)
+                    .with_context(|| format!("locating {}", path.display()))?,
+            )
+        }
+        None => None,
+    };
+    let (program, subcommand) = match &args.agent_bin {
+        Some(p) => (p.clone(), false),
+        None => (
+            std::env::current_exe().context("locating this executable")?,
+            true,
+        ),
+    };
+    let dir = args
+        .dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("host-{name}")));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dir = std::fs::canonicalize(&dir).with_context(|| format!("locating {}", dir.display()))?;
+    let credentials = auth_file.as_deref().map(net::read_credentials).transpose()?;
+    let config = net::router_config(&net::RouterOptions {
+        listen: args.listen.clone(),
+        auth_file: auth_file.clone(),
+        connect: vec![args.connect.clone()],
+        credentials,
+        ..net::RouterOptions::default()
+    })
+    .with_context(|| format!("configuring the router ({} → {})", args.listen, args.connect))?;
+    let session = net::open(config)
+        .await
+        .with_context(|| format!("listening on {}", args.listen))?;
+    let endpoint = net::bound_endpoint(&session).await?;
+    eprintln!(
+        "coordinator host {name}: router on {endpoint}, joining {}",
+        args.connect
+    );
+    let opts = HostOptions {
+        name,
+        dir,
+        program,
+        subcommand,
+        auth_file,
+    };
+    let result = serve(&session, &endpoint, &opts, crate::run::shutdown_signal()).await;
+    let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
+    result
+}
+
+/// Serves the coordinators' orders on `session` (a router whose agents connect at
+/// `endpoint`) until `shutdown` resolves; every agent started is killed and reaped
+/// before it returns.
+pub async fn serve(
+    session: &zenoh::Session,
+    endpoint: &str,
+    opts: &HostOptions,
+    shutdown: impl Future<Output = &'static str>,
+) -> Result<()> {
+    let keys = HostKeys::new(&opts.name).map_err(anyhow::Error::msg)?;
+    let mut runs = runs::Runs::declare(session, &keys, endpoint, opts).await?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive())
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring {}: {e}", keys.alive()))?;
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            name = &mut shutdown => {
+                eprintln!("coordinator host {}: {name}: stopping every agent", opts.name);
+                break;
+            }
+            r = runs.next() => r?,
+        }
+    }
+    runs.stop_all();
+    Ok(())
+}
+
+/// The machine's hostname, made a valid host name ('-' for what a key cannot hold).
+fn default_name() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: gethostname writes at most buf.len() bytes into buf.
+    let ok = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) } == 0;
+    let raw = if ok {
+        let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+        String::from_utf8_lossy(&buf[..end]).into_owned()
+    } else {
+        String::new()
+    };
+    let name: String = raw
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    if name.is_empty() {
+        "host".to_owned()
+    } else {
+        name
+    }
+}

@@ -1,0 +1,217 @@
+//! Every agent process of a plan, wherever it runs: the coordinator's own children
+//! ([`Children`]) and the agents placed on host daemons ([`RemoteHost`]), behind one
+//! type, so the run logic asks "agent 7's pid, its exit status, did all exit" without
+//! knowing where agent 7 is.
+
+use std::path::Path;
+use std::process::ExitStatus;
+use std::time::Duration;
+
+use anyhow::{bail, Result};
+use common::config::LOCAL_HOST;
+use common::wire::SpawnOrder;
+use tokio::sync::mpsc;
+
+use super::children::{Children, SpawnSpec};
+use super::inbox::Raw;
+use super::remote::RemoteHost;
+
+/// Where each agent runs (`--hosts`): host names, and each agent's host (an index
+/// into `hosts`, index = id − 1). The name `local` is the coordinator itself.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostPlan {
+    pub hosts: Vec<String>,
+    pub of_agent: Vec<usize>,
+}
+
+impl HostPlan {
+    /// The hosts other than `local`.
+    pub fn remote_hosts(&self) -> Vec<String> {
+        self.hosts
+            .iter()
+            .filter(|h| *h != LOCAL_HOST)
+            .cloned()
+            .collect()
+    }
+
+    /// The host name of every agent (index = id − 1).
+    pub fn names(&self) -> Vec<String> {
+        self.of_agent
+            .iter()
+            .map(|&h| self.hosts[h].clone())
+            .collect()
+    }
+}
+
+/// The agent processes of one plan.
+pub struct Fleet {
+    local: Option<Children>,
+    remote: Vec<RemoteHost>,
+    /// Per agent (index = id − 1): `None` local, `Some(k)` on `remote[k]`.
+    at: Vec<Option<usize>>,
+    dir: std::path::PathBuf,
+}
+
+impl Fleet {
+    /// Starts agents 1..=n: all as children of this process without `hosts`, else
+    /// each where `hosts` places it. On a failure the ones already started are
+    /// stopped (local ones killed; a host kills its own when this plan's coordinator
+    /// token goes).
+    pub async fn spawn(
+        session: &zenoh::Session,
+        spec: &SpawnSpec,
+        n: usize,
+        hosts: Option<&HostPlan>,
+        tx: mpsc::UnboundedSender<Raw>,
+    ) -> Result<Fleet> {
+        let names: Vec<String> = match hosts {
+            Some(h) => h.names(),
+            None => vec![LOCAL_HOST.to_owned(); n],
+        };
+        let local_ids: Vec<usize> = (1..=n).filter(|&id| names[id - 1] == LOCAL_HOST).collect();
+        let local = if local_ids.is_empty() {
+            None
+        } else {
+            let t = tx.clone();
+            Some(Children::spawn(spec, &local_ids, move |id, status| {
+                t.send(Raw::Exited { id, status }).is_ok()
+            })?)
+        };
+        let mut fleet = Fleet {
+            local,
+            remote: Vec::new(),
+            at: vec![None; n],
+            dir: spec.dir.clone(),
+        };
+        for host in hosts.map(HostPlan::remote_hosts).unwrap_or_default() {
+            let ids: Vec<u32> = (1..=n)
+                .filter(|&id| names[id - 1] == host)
+                .map(|id| id as u32)
+                .collect();
+            if ids.is_empty() {
+                continue;
+            }
+            let order = SpawnOrder {
+                run_id: spec.run_id.clone(),
+                ids,
+                trace_every: spec.trace_every,
+                hang_timeout_ms: spec.hang_timeout_ms,
+                connect_timeout_ms: spec.connect_timeout_ms,
+            };
+            let r = RemoteHost::spawn(session, &host, order, tx.clone()).await?;
+            for &id in &r.ids {
+                fleet.at[id - 1] = Some(fleet.remote.len());
+            }
+            fleet.remote.push(r);
+        }
+        Ok(fleet)
+    }
+
+    /// The host agent `id` runs on (`local` for this machine).
+    pub fn host_of(&self, id: usize) -> &str {
+        match self.at.get(id.wrapping_sub(1)).copied().flatten() {
+            Some(k) => self.remote[k].name(),
+            None => LOCAL_HOST,
+        }
+    }
+
+    /// The agents a host runs.
+    pub fn agents_on(&self, host: &str) -> Vec<usize> {
+        (1..=self.at.len())
+            .filter(|&id| self.host_of(id) == host)
+            .collect()
+    }
+
+    /// Whether any agent runs on another host.
+    pub fn is_spread(&self) -> bool {
+        !self.remote.is_empty()
+    }
+
+    /// Pid of agent `id` on its host; 0 if unknown.
+    pub fn pid(&self, id: usize) -> u32 {
+        match self.at.get(id.wrapping_sub(1)).copied().flatten() {
+            Some(k) => {
+                let r = &self.remote[k];
+                r.ids
+                    .iter()
+                    .position(|&i| i == id)
+                    .map_or(0, |p| r.pids[p])
+            }
+            None => self.local.as_ref().map_or(0, |c| c.pid(id)),
+        }
+    }
+
+    /// Pids of agents 1..=n.
+    pub fn pids(&self) -> Vec<u32> {
+        (1..=self.at.len()).map(|id| self.pid(id)).collect()
+    }
+
+    /// Agent `id`'s exit status if it has exited.
+    pub fn exit_status(&self, id: usize) -> Option<ExitStatus> {
+        match self.at.get(id.wrapping_sub(1)).copied().flatten() {
+            Some(k) => self.remote[k].exit_status(id),
+            None => self.local.as_ref()?.exit_status(id),
+        }
+    }
+
+    /// Waits up to `wait` for every agent to exit by itself; true if they all did.
+    pub async fn wait_all(&self, wait: Duration) -> bool {
+        let deadline = tokio::time::Instant::now() + wait;
+        if let Some(local) = &self.local {
+            if !local.wait_all(wait).await {
+                return false;
+            }
+        }
+        loop {
+            if self.remote.iter().all(RemoteHost::all_exited) {
+                return true;
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    /// Agents that exited with a failure status: (id, pid, status).
+    pub fn failures(&self) -> Vec<(usize, u32, ExitStatus)> {
+        let mut out = self
+            .local
+            .as_ref()
+            .map(Children::failures)
+            .unwrap_or_default();
+        for r in &self.remote {
+            out.extend(r.failures().into_iter().map(|(id, s)| (id, self.pid(id), s)));
+        }
+        out.sort_by_key(|f| f.0);
+        out
+    }
+
+    /// The scenario directory of the plan (this machine's).
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Restarts local agent `id` (see [`Children::respawn`]).
+    pub fn respawn(&self, id: usize, n: u32) -> Result<u32> {
+        match (self.host_of(id), &self.local) {
+            (LOCAL_HOST, Some(local)) => local.respawn(id, n),
+            (host, _) => bail!("agent {id} runs on host {host}: restarts are local only"),
+        }
+    }
+
+    /// After the run: every remote agent's trace and log copied here, then each
+    /// host told to stop what is left of the run.
+    pub async fn finish(&self, session: &zenoh::Session) -> Result<()> {
+        let mut first_error = None;
+        for r in &self.remote {
+            if let Err(e) = r.fetch_files(session, &self.dir).await {
+                first_error.get_or_insert(e);
+            }
+            if let Err(e) = r.stop(session).await {
+                tracing::warn!("{e:#}");
+            }
+        }
+        first_error.map_or(Ok(()), Err)
+    }
+}
