@@ -13,8 +13,10 @@ use crate::config::{Role, Swarm};
 use crate::control::Adaptive;
 use crate::plant::Vehicle;
 
+mod hosts;
 mod table;
 
+pub use hosts::{host_pair_latency, HostPairLatency};
 pub use table::{event_table, network_line};
 
 /// Formation errors at one instant.
@@ -217,6 +219,9 @@ pub struct AgentWire {
     pub latency_p50_us: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency_p99_us: Option<f64>,
+    /// The host the agent ran on (`run --hosts`; `local` is the coordinator's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host: Option<String>,
 }
 
 /// Control-traffic totals of a `run` (counted apart from samples).
@@ -271,6 +276,9 @@ pub struct Report {
     /// The channel model, when the swarm has one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<NetworkSummary>,
+    /// Real time over several hosts (`run --hosts`): sample latency per host pair.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub latency_by_host_pair: Vec<HostPairLatency>,
     /// Wall-clock seconds the run took.
     pub wall_s: f64,
 }
@@ -364,6 +372,7 @@ pub fn build_report(
         agents,
         control,
         network: lossy.then(|| network_summary(swarm)),
+        latency_by_host_pair: Vec::new(),
         wall_s,
     }
 }

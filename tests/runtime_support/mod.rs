@@ -6,6 +6,8 @@
 
 #![allow(dead_code)]
 
+pub mod hosts;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -103,10 +105,19 @@ pub struct Finished {
 impl Coordinator {
     /// `coordinator <args…> --out <out>`, stdout and stderr to files in `out`.
     pub fn start(args: &[&str], out: &Path) -> Coordinator {
+        Coordinator::start_with(Command::new(bin()), args, out)
+    }
+
+    /// [`Coordinator::start`] inside the network namespace `ns`.
+    pub fn start_in(ns: &str, args: &[&str], out: &Path) -> Coordinator {
+        Coordinator::start_with(hosts::Lan::command(ns, &[]), args, out)
+    }
+
+    fn start_with(mut cmd: Command, args: &[&str], out: &Path) -> Coordinator {
         std::fs::create_dir_all(out).expect("creating the output dir");
         let stdout = std::fs::File::create(out.join("stdout.txt")).expect("stdout file");
         let stderr = std::fs::File::create(out.join("stderr.txt")).expect("stderr file");
-        let child = Command::new(bin())
+        let child = cmd
             .args(args)
             .arg("--out")
             .arg(out)

@@ -122,11 +122,6 @@ impl Fleet {
             .collect()
     }
 
-    /// Whether any agent runs on another host.
-    pub fn is_spread(&self) -> bool {
-        !self.remote.is_empty()
-    }
-
     /// Pid of agent `id` on its host; 0 if unknown.
     pub fn pid(&self, id: usize) -> u32 {
         match self.at.get(id.wrapping_sub(1)).copied().flatten() {

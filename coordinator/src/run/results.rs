@@ -20,6 +20,7 @@ use crate::output;
 pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> {
     let swarm = run.swarm;
     let d = swarm.system.dim();
+    let spread = run.opts.hosts.is_some();
     let mut outcomes = Vec::with_capacity(swarm.n);
     let mut wire = Vec::with_capacity(swarm.n);
     for i in 0..swarm.n {
@@ -67,6 +68,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             tick_overruns: f.tick_overruns,
             latency_p50_us: f.latency_p50_us,
             latency_p99_us: f.latency_p99_us,
+            host: spread.then(|| run.fleet.host_of(i + 1).to_owned()),
         });
     }
     let control = ControlTotals {
@@ -84,7 +86,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
         Mode::Lockstep => "lockstep",
         Mode::Realtime => "realtime",
     };
-    Ok(build_report(
+    let mut report = build_report(
         swarm,
         run.plan,
         mode,
@@ -92,7 +94,19 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
         Some(wire),
         Some(control),
         wall_s,
-    ))
+    );
+    if spread {
+        let hosts: Vec<String> = (1..=swarm.n)
+            .map(|id| run.fleet.host_of(id).to_owned())
+            .collect();
+        let from: Vec<&[common::wire::SenderLatency]> = run
+            .finals
+            .iter()
+            .map(|f| f.as_ref().map_or(&[][..], |f| &f.latency_from[..]))
+            .collect();
+        report.latency_by_host_pair = common::report::host_pair_latency(&hosts, &from);
+    }
+    Ok(report)
 }
 
 /// Agents up to this many get their traces merged into one `trace.csv` (one open

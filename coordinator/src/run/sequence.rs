@@ -54,7 +54,14 @@ pub async fn run_plans(
         write_timings(&dir, &t)?;
         if !prepared.quiet {
             println!("{}", event_table(&report));
-            println!("{}\n", summary(&report, &t));
+            println!("{}", summary(&report, &t));
+            for p in &report.latency_by_host_pair {
+                println!(
+                    "sample latency {} → {}: p50 {:.0} µs, p99 {:.0} µs ({} samples)",
+                    p.from_host, p.to_host, p.p50_us, p.p99_us, p.samples
+                );
+            }
+            println!();
         }
         entries.push(crate::figures::SummaryEntry {
             report: report.clone(),
