@@ -5,8 +5,8 @@
 //!
 //! - Case 1 in lockstep spread over two hosts gives exactly the events and final
 //!   states of the single-host run, with the counts on the wire exact.
-//! - In real time across the namespaces the report gives the sample latency per host
-//!   pair (all four pairs of two hosts).
+//! - In real time across the namespaces, with user/password authentication on every
+//!   router, the report gives the sample latency per host pair (all four pairs).
 //! - A coordinator killed mid-run leaves no agent on its hosts, and the hosts serve on;
 //!   a host killed mid-run fails the run with a message naming it and its agents.
 //!
@@ -25,9 +25,21 @@ const HOSTS: [&str; 2] = ["alpha", "beta"];
 /// A coordinator in the LAN's coordinator namespace with `args`, and the two host
 /// daemons joined to it once it listens.
 fn spread_run(lan: &Lan, tmp: &Path, name: &str, args: &[&str]) -> (Coordinator, Vec<HostDaemon>) {
+    spread_run_with(lan, tmp, name, args, &[])
+}
+
+/// [`spread_run`] with `both` added to the coordinator's and the hosts' arguments.
+fn spread_run_with(
+    lan: &Lan,
+    tmp: &Path,
+    name: &str,
+    args: &[&str],
+    both: &[&str],
+) -> (Coordinator, Vec<HostDaemon>) {
     let listen = format!("tcp/{COORDINATOR_IP}:0");
     let mut all: Vec<&str> = args.to_vec();
     all.extend(["--listen", &listen, "--hosts", "alpha,beta"]);
+    all.extend_from_slice(both);
     let out = tmp.join(name);
     let c = Coordinator::start_in(&lan.coordinator_ns(), &all, &out);
     let endpoint = printed_endpoint(&out.join("stderr.txt"), Duration::from_secs(20));
@@ -35,7 +47,10 @@ fn spread_run(lan: &Lan, tmp: &Path, name: &str, args: &[&str]) -> (Coordinator,
     let hosts = HOSTS
         .iter()
         .enumerate()
-        .map(|(k, h)| HostDaemon::start(Some(&lan.host_ns(k + 1)), h, &endpoint, &tmp.join("hosts")))
+        .map(|(k, h)| {
+            let ns = lan.host_ns(k + 1);
+            HostDaemon::start_with(Some(&ns), h, &endpoint, &tmp.join("hosts"), both)
+        })
         .collect();
     (c, hosts)
 }
@@ -48,7 +63,11 @@ fn finish_ok(c: &mut Coordinator, hosts: &[HostDaemon], limit: Duration) -> Fini
         f.status,
         f.stdout,
         f.stderr,
-        hosts.iter().map(|h| h.log()).collect::<Vec<_>>().join("\n---\n")
+        hosts
+            .iter()
+            .map(|h| h.log())
+            .collect::<Vec<_>>()
+            .join("\n---\n")
     );
     f
 }
@@ -81,12 +100,22 @@ fn lockstep_over_two_hosts_equals_the_single_host_run() {
     assert_eq!(one.final_follower_error, two.final_follower_error);
     // The traces came back from the hosts: the merged trace and the figures exist.
     let dir = tmp.path().join("spread").join("nominal");
-    for f in ["trace.csv", "trajectories.png", "trace/agent-2.csv", "logs/agent-3.log"] {
+    for f in [
+        "trace.csv",
+        "trajectories.png",
+        "trace/agent-2.csv",
+        "logs/agent-3.log",
+    ] {
         assert!(dir.join(f).is_file(), "{f} is missing");
     }
     // The agents ran inside the hosts' namespaces, under their daemons.
     for h in &hosts {
-        assert!(h.log().contains("started agents"), "{}: {}", h.name, h.log());
+        assert!(
+            h.log().contains("started agents"),
+            "{}: {}",
+            h.name,
+            h.log()
+        );
     }
 }
 
@@ -98,9 +127,19 @@ fn realtime_over_two_hosts_reports_latency_per_host_pair() {
     let cfg_s = cfg.to_string_lossy().into_owned();
     let lan = Lan::create(2);
     let args = [
-        "run", &cfg_s, "--scenario", "nominal", "--mode", "realtime", "--speedup", "4",
+        "run",
+        &cfg_s,
+        "--scenario",
+        "nominal",
+        "--mode",
+        "realtime",
+        "--speedup",
+        "4",
     ];
-    let (mut c, hosts) = spread_run(&lan, tmp.path(), "rt", &args);
+    let auth = tmp.path().join("swarm.auth");
+    std::fs::write(&auth, "swarm:Zp3-hosts-secret\n").expect("auth file");
+    let auth_s = auth.to_string_lossy().into_owned();
+    let (mut c, hosts) = spread_run_with(&lan, tmp.path(), "rt", &args, &["--auth-file", &auth_s]);
     let f = finish_ok(&mut c, &hosts, Duration::from_secs(120));
     let r = report(&tmp.path().join("rt"), "nominal");
     for a in &r.agents {
@@ -113,22 +152,44 @@ fn realtime_over_two_hosts_reports_latency_per_host_pair() {
         .iter()
         .map(|p| (p.from_host.clone(), p.to_host.clone()))
         .collect();
-    let want: Vec<(String, String)> = [("alpha", "alpha"), ("alpha", "beta"), ("beta", "alpha"), ("beta", "beta")]
-        .iter()
-        .map(|(a, b)| (a.to_string(), b.to_string()))
-        .collect();
+    let want: Vec<(String, String)> = [
+        ("alpha", "alpha"),
+        ("alpha", "beta"),
+        ("beta", "alpha"),
+        ("beta", "beta"),
+    ]
+    .iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
     assert_eq!(pairs, want);
     for p in &r.latency_by_host_pair {
-        assert!(p.samples > 0 && p.p50_us > 0.0 && p.p50_us <= p.p99_us, "{p:?}");
+        assert!(
+            p.samples > 0 && p.p50_us > 0.0 && p.p50_us <= p.p99_us,
+            "{p:?}"
+        );
     }
-    assert!(f.stdout.contains("sample latency alpha → beta"), "{}", f.stdout);
+    assert!(
+        f.stdout.contains("sample latency alpha → beta"),
+        "{}",
+        f.stdout
+    );
+    assert!(!f.stderr.contains("without --auth-file"), "{}", f.stderr);
 }
 
 /// A long real-time run over the two hosts, under way.
 fn long_spread_run(lan: &Lan, tmp: &Path) -> (Coordinator, Vec<HostDaemon>, Vec<u32>) {
     let cfg = with_duration("case1-state.toml", 100.0, tmp);
     let cfg_s = cfg.to_string_lossy().into_owned();
-    let args = ["run", &cfg_s, "--scenario", "nominal", "--mode", "realtime", "--speedup", "2"];
+    let args = [
+        "run",
+        &cfg_s,
+        "--scenario",
+        "nominal",
+        "--mode",
+        "realtime",
+        "--speedup",
+        "2",
+    ];
     let (mut c, hosts) = spread_run(lan, tmp, "long", &args);
     let info = c.wait_state("running", Duration::from_secs(30));
     let pids = agent_pids(&info);
@@ -164,6 +225,10 @@ fn a_killed_host_is_named_with_its_agents() {
     assert!(!f.status.success(), "the run must fail");
     let named = f.stderr.contains("host beta was lost mid-run")
         && f.stderr.contains("agents 2, 4, 6, 8, 10");
-    assert!(named, "stderr does not name beta and its agents:\n{}", f.stderr);
+    assert!(
+        named,
+        "stderr does not name beta and its agents:\n{}",
+        f.stderr
+    );
     wait_gone(&pids, Duration::from_secs(5));
 }

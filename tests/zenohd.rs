@@ -34,13 +34,26 @@ fn zenohd_binary() -> PathBuf {
             }
         }
     }
-    eprintln!("zenohd not found: installing zenohd {ZENOHD_VERSION} into {}", tools.display());
+    eprintln!(
+        "zenohd not found: installing zenohd {ZENOHD_VERSION} into {}",
+        tools.display()
+    );
     let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["install", "zenohd", "--version", ZENOHD_VERSION, "--locked", "--root"])
+        .args([
+            "install",
+            "zenohd",
+            "--version",
+            ZENOHD_VERSION,
+            "--locked",
+            "--root",
+        ])
         .arg(&tools)
         .status()
         .expect("running cargo install zenohd");
-    assert!(status.success() && local.is_file(), "installing zenohd failed");
+    assert!(
+        status.success() && local.is_file(),
+        "installing zenohd failed"
+    );
     local
 }
 
@@ -74,14 +87,20 @@ impl Zenohd {
         let deadline = Instant::now() + Duration::from_secs(20);
         loop {
             let text = read(&z.log);
-            let at = text.split("Zenoh can be reached at: ").nth(1).and_then(|r| {
-                r.split(|c: char| c.is_whitespace() || c == '\u{1b}' || c == ',')
-                    .next()
-            });
+            let at = text
+                .split("Zenoh can be reached at: ")
+                .nth(1)
+                .and_then(|r| {
+                    r.split(|c: char| c.is_whitespace() || c == '\u{1b}' || c == ',')
+                        .next()
+                });
             if let Some(ep) = at.filter(|e| e.starts_with("tcp/") && !e.ends_with(":0")) {
                 return (z, ep.to_owned());
             }
-            assert!(Instant::now() < deadline, "zenohd printed no endpoint:\n{text}");
+            assert!(
+                Instant::now() < deadline,
+                "zenohd printed no endpoint:\n{text}"
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -98,7 +117,14 @@ fn a_run_through_zenohd_is_seen_by_a_monitor_from_the_first_sample() {
     // The user's tool is on the router before the run begins.
     let run_id = format!("zd{}", std::process::id());
     let mut monitor = Command::new(bin())
-        .args(["monitor", "--json", "--interval-ms", "100", "--connect", &endpoint])
+        .args([
+            "monitor",
+            "--json",
+            "--interval-ms",
+            "100",
+            "--connect",
+            &endpoint,
+        ])
         .args(["--run", &run_id, "--attach-timeout-s", "60"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -106,9 +132,22 @@ fn a_run_through_zenohd_is_seen_by_a_monitor_from_the_first_sample() {
         .spawn()
         .expect("starting the monitor");
     let out = tmp.path().join("run");
-    let args = ["run", &cfg_s, "--scenario", "nominal", "--connect", &endpoint, "--run-id", &run_id];
+    let args = [
+        "run",
+        &cfg_s,
+        "--scenario",
+        "nominal",
+        "--connect",
+        &endpoint,
+        "--run-id",
+        &run_id,
+    ];
     let f = run_ok(&args, &out, Duration::from_secs(120));
-    assert!(f.stderr.contains(&format!("on the router at {endpoint}")), "{}", f.stderr);
+    assert!(
+        f.stderr.contains(&format!("on the router at {endpoint}")),
+        "{}",
+        f.stderr
+    );
     let deadline = Instant::now() + Duration::from_secs(20);
     while monitor.try_wait().expect("polling the monitor").is_none() {
         if Instant::now() > deadline {
@@ -131,7 +170,12 @@ fn a_run_through_zenohd_is_seen_by_a_monitor_from_the_first_sample() {
         let w = r.wire.as_ref().expect("wire figures");
         assert_eq!(w.events_counted, r.events, "agent {}", r.id);
         // Every sample, the initial broadcast included, reached the monitor.
-        assert_eq!(m["samples_seen"].as_u64(), Some(r.events + 1), "agent {}: {m}", r.id);
+        assert_eq!(
+            m["samples_seen"].as_u64(),
+            Some(r.events + 1),
+            "agent {}: {m}",
+            r.id
+        );
     }
 }
 
@@ -146,7 +190,14 @@ fn a_host_daemon_joins_through_zenohd() {
     simulate(&cfg, "nominal", &tmp.path().join("sim"));
     let out = tmp.path().join("run");
     let args = [
-        "run", &cfg_s, "--scenario", "nominal", "--connect", &endpoint, "--hosts", "local,gamma",
+        "run",
+        &cfg_s,
+        "--scenario",
+        "nominal",
+        "--connect",
+        &endpoint,
+        "--hosts",
+        "local,gamma",
     ];
     let mut c = Coordinator::start(&args, &out);
     let f = c.wait(Duration::from_secs(120));

@@ -156,7 +156,11 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
         &serde_json_string_list(&[&options.listen]),
     )?;
     let connect: Vec<&str> = options.connect.iter().map(String::as_str).collect();
-    set(&mut c, "connect/endpoints", &serde_json_string_list(&connect))?;
+    set(
+        &mut c,
+        "connect/endpoints",
+        &serde_json_string_list(&connect),
+    )?;
     if !connect.is_empty() {
         set(
             &mut c,
@@ -231,7 +235,10 @@ mod tests {
             ..RouterOptions::default()
         })
         .unwrap();
-        assert!(r.get_json("connect/endpoints").unwrap().contains("10.0.0.1"));
+        assert!(r
+            .get_json("connect/endpoints")
+            .unwrap()
+            .contains("10.0.0.1"));
     }
 
     #[test]

@@ -54,7 +54,15 @@ impl Lan {
         ip(&["netns", "add", &c])?;
         ip(&["-n", &c, "link", "set", "lo", "up"])?;
         ip(&["-n", &c, "link", "add", "br0", "type", "bridge"])?;
-        ip(&["-n", &c, "addr", "add", &format!("{COORDINATOR_IP}/24"), "dev", "br0"])?;
+        ip(&[
+            "-n",
+            &c,
+            "addr",
+            "add",
+            &format!("{COORDINATOR_IP}/24"),
+            "dev",
+            "br0",
+        ])?;
         ip(&["-n", &c, "link", "set", "br0", "up"])?;
         for k in 1..=hosts {
             let ns = self.host_ns(k);
@@ -68,7 +76,15 @@ impl Lan {
             ])?;
             ip(&["-n", &ns, "link", "set", &outer, "netns", &c])?;
             ip(&["-n", &c, "link", "set", &outer, "master", "br0", "up"])?;
-            ip(&["-n", &ns, "addr", "add", &format!("{}/24", self.host_ip(k)), "dev", &inner])?;
+            ip(&[
+                "-n",
+                &ns,
+                "addr",
+                "add",
+                &format!("{}/24", self.host_ip(k)),
+                "dev",
+                &inner,
+            ])?;
             ip(&["-n", &ns, "link", "set", &inner, "up"])?;
         }
         Ok(())
@@ -115,16 +131,36 @@ impl HostDaemon {
     /// Starts `coordinator host --name <name> --connect <endpoint> --dir <dir>/<name>`
     /// inside `ns` (or here when `ns` is None), its output to `<dir>/<name>.log`.
     pub fn start(ns: Option<&str>, name: &str, endpoint: &str, dir: &Path) -> HostDaemon {
+        HostDaemon::start_with(ns, name, endpoint, dir, &[])
+    }
+
+    /// [`HostDaemon::start`] with `extra` arguments (e.g. `--auth-file`).
+    pub fn start_with(
+        ns: Option<&str>,
+        name: &str,
+        endpoint: &str,
+        dir: &Path,
+        extra: &[&str],
+    ) -> HostDaemon {
         std::fs::create_dir_all(dir).expect("creating the hosts' dir");
         let log = dir.join(format!("{name}.log"));
         let file = std::fs::File::create(&log).expect("host log");
         let work = dir.join(name).to_string_lossy().into_owned();
-        let args = ["host", "--name", name, "--connect", endpoint, "--dir", &work];
+        let mut args = vec![
+            "host",
+            "--name",
+            name,
+            "--connect",
+            endpoint,
+            "--dir",
+            &work,
+        ];
+        args.extend_from_slice(extra);
         let mut cmd = match ns {
             Some(ns) => Lan::command(ns, &args),
             None => {
                 let mut c = Command::new(super::bin());
-                c.args(args);
+                c.args(&args);
                 c
             }
         };

@@ -123,12 +123,7 @@ impl Placement {
         let mut given: Vec<&String> = hosts.iter().collect();
         given.sort();
         if named != given {
-            let list = |v: &[&String]| {
-                v.iter()
-                    .map(|s| s.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
+            let list = |v: &[&String]| v.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
             return Err(ConfigError::invalid(
                 "placement.agents",
                 format!(
@@ -178,7 +173,10 @@ mod tests {
         assert_eq!(p.agents["a"], [1, 3]);
         assert_eq!(p.assign(&names(&["b", "a"]), 3).unwrap(), [1, 0, 1]);
         let e = p.assign(&names(&["a", "c"]), 3).unwrap_err().to_string();
-        assert!(e.contains("placement.agents") && e.contains("--hosts names a, c"), "{e}");
+        assert!(
+            e.contains("placement.agents") && e.contains("--hosts names a, c"),
+            "{e}"
+        );
     }
 
     #[test]

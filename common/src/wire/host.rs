@@ -23,19 +23,28 @@ pub struct SpawnOrder {
 pub enum HostRequest {
     Spawn(SpawnOrder),
     /// Kill and reap every agent of the run still running (a reply once done).
-    Stop { run_id: String },
+    Stop {
+        run_id: String,
+    },
     /// One file the run's agents wrote on the host, relative to the run's directory
     /// there (see [`check_file_name`]); the reply is the file's bytes, not a message.
-    Fetch { run_id: String, file: String },
+    Fetch {
+        run_id: String,
+        file: String,
+    },
 }
 
 /// Host → coordinator: the reply to `Spawn` or `Stop`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub enum HostReply {
     /// Pids of the agents, in the order of the order's ids.
-    Spawned { pids: Vec<u32> },
+    Spawned {
+        pids: Vec<u32>,
+    },
     Stopped,
-    Refused { message: String },
+    Refused {
+        message: String,
+    },
 }
 
 /// Host → coordinator, published on the host's `events` key.
@@ -61,8 +70,7 @@ pub fn decode_host_request(bytes: &[u8]) -> Result<HostRequest, WireError> {
     match &r {
         HostRequest::Spawn(o) => {
             run_id_ok(&o.run_id)?;
-            if o.ids.is_empty() || o.ids.contains(&0) || o.ids.windows(2).any(|w| w[0] >= w[1])
-            {
+            if o.ids.is_empty() || o.ids.contains(&0) || o.ids.windows(2).any(|w| w[0] >= w[1]) {
                 return Err(WireError::Invalid(
                     "a spawn order's ids must be ascending 1-based ids".into(),
                 ));

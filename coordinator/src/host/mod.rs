@@ -87,7 +87,10 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from("out").join(format!("host-{name}")));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let dir = std::fs::canonicalize(&dir).with_context(|| format!("locating {}", dir.display()))?;
-    let credentials = auth_file.as_deref().map(net::read_credentials).transpose()?;
+    let credentials = auth_file
+        .as_deref()
+        .map(net::read_credentials)
+        .transpose()?;
     let config = net::router_config(&net::RouterOptions {
         listen: args.listen.clone(),
         auth_file: auth_file.clone(),
@@ -95,7 +98,12 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         credentials,
         ..net::RouterOptions::default()
     })
-    .with_context(|| format!("configuring the router ({} → {})", args.listen, args.connect))?;
+    .with_context(|| {
+        format!(
+            "configuring the router ({} → {})",
+            args.listen, args.connect
+        )
+    })?;
     let session = net::open(config)
         .await
         .with_context(|| format!("listening on {}", args.listen))?;

@@ -127,10 +127,7 @@ impl Fleet {
         match self.at.get(id.wrapping_sub(1)).copied().flatten() {
             Some(k) => {
                 let r = &self.remote[k];
-                r.ids
-                    .iter()
-                    .position(|&i| i == id)
-                    .map_or(0, |p| r.pids[p])
+                r.ids.iter().position(|&i| i == id).map_or(0, |p| r.pids[p])
             }
             None => self.local.as_ref().map_or(0, |c| c.pid(id)),
         }
@@ -176,7 +173,11 @@ impl Fleet {
             .map(Children::failures)
             .unwrap_or_default();
         for r in &self.remote {
-            out.extend(r.failures().into_iter().map(|(id, s)| (id, self.pid(id), s)));
+            out.extend(
+                r.failures()
+                    .into_iter()
+                    .map(|(id, s)| (id, self.pid(id), s)),
+            );
         }
         out.sort_by_key(|f| f.0);
         out

@@ -182,11 +182,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         }
         None => None,
     };
-    if max_restarts > 0
-        && hosts
-            .as_ref()
-            .is_some_and(|h| !h.remote_hosts().is_empty())
-    {
+    if max_restarts > 0 && hosts.as_ref().is_some_and(|h| !h.remote_hosts().is_empty()) {
         bail!(
             "--restart on-failure restarts only the coordinator's own agents: it cannot be \
              used with remote --hosts"

@@ -19,9 +19,9 @@ use tokio::sync::mpsc;
 use tokio::time::Instant;
 
 use super::children::{describe, SpawnSpec};
-use super::fleet::{Fleet, HostPlan};
 use super::control::ControlOut;
 use super::failure::RunFailure;
+use super::fleet::{Fleet, HostPlan};
 use super::inbox::{Event, Inbox};
 use super::router::{write_run_json, RunInfo};
 use super::slices::{Bindings, SliceServer};
@@ -291,7 +291,9 @@ pub async fn execute(
     let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;
     info.state = "spawned";
     info.agent_pids = fleet.pids();
-    info.agent_hosts = (1..=swarm.n).map(|id| fleet.host_of(id).to_owned()).collect();
+    info.agent_hosts = (1..=swarm.n)
+        .map(|id| fleet.host_of(id).to_owned())
+        .collect();
     write_run_json(out, info)?;
     let mut run = PlanRun {
         swarm,

@@ -122,22 +122,24 @@ impl RemoteHost {
         let (e, t) = (Arc::clone(&exits), tx.clone());
         let events = session
             .declare_subscriber(keys.events())
-            .callback(move |s| match wire::decode_host_event(&s.payload().to_bytes()) {
-                Ok(HostEvent::Exited {
-                    run_id: r,
-                    id,
-                    wait_status,
-                }) if r == run_id && ours.contains(&id) => {
-                    let status = ExitStatus::from_raw(wait_status);
-                    lock(&e).insert(id as usize, status);
-                    let _ = t.send(Raw::Exited {
-                        id: id as usize,
-                        status,
-                    });
-                }
-                Ok(_) => {}
-                Err(err) => tracing::warn!("ignored a malformed host event: {err}"),
-            })
+            .callback(
+                move |s| match wire::decode_host_event(&s.payload().to_bytes()) {
+                    Ok(HostEvent::Exited {
+                        run_id: r,
+                        id,
+                        wait_status,
+                    }) if r == run_id && ours.contains(&id) => {
+                        let status = ExitStatus::from_raw(wait_status);
+                        lock(&e).insert(id as usize, status);
+                        let _ = t.send(Raw::Exited {
+                            id: id as usize,
+                            status,
+                        });
+                    }
+                    Ok(_) => {}
+                    Err(err) => tracing::warn!("ignored a malformed host event: {err}"),
+                },
+            )
             .await
             .map_err(|e| anyhow!("watching host {name}'s events: {e}"))?;
         let host = name.to_owned();

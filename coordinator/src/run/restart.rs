@@ -80,14 +80,11 @@ impl PlanRun<'_> {
         }
         // The replacement's session asks for the slice: let it bind the id.
         self.bindings.release(id);
-        let pid = self
-            .fleet
-            .respawn(id, n)
-            .map_err(|e| RunFailure::Failed {
-                id,
-                pid: old_pid,
-                message: format!("{how}, and could not be restarted: {e:#}"),
-            })?;
+        let pid = self.fleet.respawn(id, n).map_err(|e| RunFailure::Failed {
+            id,
+            pid: old_pid,
+            message: format!("{how}, and could not be restarted: {e:#}"),
+        })?;
         self.restarts.count[id - 1] = n;
         self.restarts.pending[id - 1] = Some(Instant::now());
         self.ready[id - 1] = false;
