@@ -131,6 +131,9 @@ pub struct RouterOptions {
     pub connect: Vec<String>,
     /// The credentials this router logs in with on the routers of `connect`.
     pub credentials: Option<Credentials>,
+    /// Zenoh access control (the JSON5 of the `access_control` object: rules,
+    /// subjects, policies), e.g. read-only users beside the swarm's (`--acl-file`).
+    pub access_control: Option<String>,
 }
 
 impl Default for RouterOptions {
@@ -141,6 +144,7 @@ impl Default for RouterOptions {
             auth_file: None,
             connect: Vec::new(),
             credentials: None,
+            access_control: None,
         }
     }
 }
@@ -176,6 +180,9 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
             &json_string(&cr.password),
         )?;
     }
+    if let Some(acl) = &options.access_control {
+        set(&mut c, "access_control", acl)?;
+    }
     if let Some(path) = &options.auth_file {
         set(
             &mut c,
@@ -196,6 +203,24 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
         &sessions.to_string(),
     )?;
     Ok(c)
+}
+
+/// The `access_control` object in an ACL file (JSON5), read and checked by building
+/// a router configuration with it, so that a bad file fails before any socket.
+pub fn read_access_control(path: &std::path::Path) -> Result<String, NetError> {
+    let text = std::fs::read_to_string(path).map_err(|e| NetError::Acl {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    router_config(&RouterOptions {
+        access_control: Some(text.clone()),
+        ..RouterOptions::default()
+    })
+    .map_err(|e| NetError::Acl {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    Ok(text)
 }
 
 /// `["a", "b"]` with JSON escaping of each string.

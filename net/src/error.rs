@@ -12,6 +12,8 @@ pub enum NetError {
     },
     #[error("auth file {path}: {message}")]
     Auth { path: String, message: String },
+    #[error("access-control file {path}: {message}")]
+    Acl { path: String, message: String },
     #[error("opening the zenoh session: {0}")]
     Open(String),
     #[error("the router session listens on no locator")]

@@ -12,8 +12,8 @@ mod error;
 mod session;
 
 pub use config::{
-    client_config, client_config_with, read_credentials, router_config, Credentials, RouterOptions,
-    AGENT_ZENOH_RUNTIME, LEASE_MS,
+    client_config, client_config_with, read_access_control, read_credentials, router_config,
+    Credentials, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS,
 };
 pub use error::NetError;
 pub use session::{

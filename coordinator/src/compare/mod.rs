@@ -196,6 +196,7 @@ fn lockstep(
         restart: None,
         max_restarts: None,
         auth_file: None,
+        acl_file: None,
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();

@@ -42,6 +42,10 @@ pub struct HostArgs {
     /// only those, and logs in to the --connect router with the first, as do its agents.
     #[arg(long)]
     pub auth_file: Option<PathBuf>,
+    /// Zenoh access control on this host's router (a JSON5 file with zenoh's
+    /// `access_control` object), as `run --acl-file`.
+    #[arg(long, requires = "auth_file")]
+    pub acl_file: Option<PathBuf>,
     /// Run the agents from this standalone `agent` binary instead of this executable.
     #[arg(long)]
     pub agent_bin: Option<PathBuf>,
@@ -91,11 +95,17 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         .as_deref()
         .map(net::read_credentials)
         .transpose()?;
+    let access_control = args
+        .acl_file
+        .as_deref()
+        .map(net::read_access_control)
+        .transpose()?;
     let config = net::router_config(&net::RouterOptions {
         listen: args.listen.clone(),
         auth_file: auth_file.clone(),
         connect: vec![args.connect.clone()],
         credentials,
+        access_control,
         ..net::RouterOptions::default()
     })
     .with_context(|| {

@@ -85,6 +85,11 @@ pub struct RunArgs {
     /// them; the agents use the first. Needed on any router reachable beyond loopback.
     #[arg(long)]
     pub auth_file: Option<PathBuf>,
+    /// Zenoh access control on the router: a JSON5 file holding zenoh's
+    /// `access_control` object (rules, subjects by user name, policies), e.g.
+    /// configs/acl-observers.json5 (read-only observers beside the swarm's user).
+    #[arg(long, requires = "auth_file", conflicts_with = "connect")]
+    pub acl_file: Option<PathBuf>,
     /// Run the agents from this standalone `agent` binary instead of this executable.
     #[arg(long)]
     pub agent_bin: Option<PathBuf>,
@@ -137,6 +142,8 @@ pub struct Prepared {
     pub quiet: bool,
     options: plan::Options,
     hosts_timeout: Duration,
+    /// The router's access control (`--acl-file`), checked.
+    access_control: Option<String>,
 }
 
 impl Prepared {
@@ -218,6 +225,11 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         }
         None => None,
     };
+    let access_control = args
+        .acl_file
+        .as_deref()
+        .map(net::read_access_control)
+        .transpose()?;
     if auth_file.is_none() && !is_loopback(&args.listen) {
         eprintln!(
             "coordinator: warning: listening on {} without --auth-file: anyone who reaches \
@@ -232,6 +244,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         base_run_id,
         mode,
         quiet: args.quiet,
+        access_control,
         options: plan::Options {
             program,
             subcommand,
@@ -287,10 +300,11 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
             (session, endpoint.clone())
         }
         None => {
-            let (session, endpoint) = router::open(
+            let (session, endpoint) = router::open_with(
                 &args.listen,
                 prepared.swarm.n,
                 prepared.options.auth_file.as_deref(),
+                prepared.access_control.clone(),
             )
             .await?;
             eprintln!(

@@ -13,10 +13,21 @@ pub async fn open(
     n: usize,
     auth_file: Option<&Path>,
 ) -> Result<(zenoh::Session, String)> {
+    open_with(listen, n, auth_file, None).await
+}
+
+/// [`open`] with zenoh access control (`--acl-file`, already read and checked).
+pub async fn open_with(
+    listen: &str,
+    n: usize,
+    auth_file: Option<&Path>,
+    access_control: Option<String>,
+) -> Result<(zenoh::Session, String)> {
     let config = net::router_config(&net::RouterOptions {
         listen: listen.to_owned(),
         max_sessions: n,
         auth_file: auth_file.map(Path::to_path_buf),
+        access_control,
         ..net::RouterOptions::default()
     })
     .with_context(|| format!("configuring the router to listen on {listen}"))?;
