@@ -209,7 +209,7 @@ impl Default for Spread {
 
 impl Spread {
     pub fn push(&mut self, ns: u64) {
-        if self.count % self.stride == 0 {
+        if self.count.is_multiple_of(self.stride) {
             if self.kept_us.len() == wire::LATENCY_KEEP {
                 let mut k = 0;
                 self.kept_us.retain(|_| {
@@ -218,7 +218,7 @@ impl Spread {
                 });
                 self.stride *= 2;
             }
-            if self.count % self.stride == 0 {
+            if self.count.is_multiple_of(self.stride) {
                 self.kept_us
                     .push(u32::try_from(ns / 1000).unwrap_or(u32::MAX));
             }
