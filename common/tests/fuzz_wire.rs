@@ -280,7 +280,10 @@ fn every_seed_is_valid() {
         let ok = wire::decode_sample(bytes, 3, 3).is_ok()
             || wire::decode_control(bytes).is_ok()
             || wire::decode_status(bytes).is_ok()
-            || wire::decode_slice(bytes).is_ok();
+            || wire::decode_slice(bytes).is_ok()
+            || wire::decode_host_request(bytes).is_ok()
+            || wire::decode_host_reply(bytes).is_ok()
+            || wire::decode_host_event(bytes).is_ok();
         assert!(ok, "seed {i} decodes as nothing");
     }
 }
