@@ -425,3 +425,58 @@ fn recovery_section_errors_name_the_field() {
             .restart_on_failure
     );
 }
+
+#[test]
+fn placement_section_errors_name_the_field() {
+    let base = case("case1-state.toml");
+    let with = |section: &str| format!("{base}\n{section}\n");
+    expect_invalid(
+        &with("[placement.agents]\nalpha = [1, 2, 3, 4, 5]\nbeta = [6, 7, 8, 9, 99]"),
+        "placement.agents.beta[4]",
+        "agent 99 does not exist",
+    );
+    expect_invalid(
+        &with("[placement.agents]\nalpha = [1, 2, 3, 4, 5]\nbeta = [5, 6, 7, 8, 9, 10]"),
+        "placement.agents.beta[0]",
+        "already placed on alpha",
+    );
+    expect_invalid(
+        &with("[placement.agents]\nalpha = [1, 2, 3, 4, 5]"),
+        "placement.agents",
+        "agents 6, 7, 8, 9, 10 are not placed",
+    );
+    let ok = Swarm::from_toml(
+        &with("[placement.agents]\nalpha = [1, 3, 5, 7, 9]\nbeta = [2, 4, 6, 8, 10]"),
+        "ok",
+    )
+    .expect("valid");
+    let hosts = ["beta".to_owned(), "alpha".to_owned()];
+    assert_eq!(
+        ok.placement.assign(&hosts, 10).expect("assignment"),
+        [1, 0, 1, 0, 1, 0, 1, 0, 1, 0]
+    );
+    // The binary refuses a --hosts list that the file's placement does not name,
+    // before any process or socket.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("placed.toml");
+    std::fs::write(
+        &path,
+        with("[placement.agents]\nalpha = [1, 3, 5, 7, 9]\nbeta = [2, 4, 6, 8, 10]"),
+    )
+    .expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_coordinator"))
+        .arg("run")
+        .arg(&path)
+        .args(["--hosts", "alpha,gamma", "--out"])
+        .arg(dir.path().join("o"))
+        .output()
+        .expect("coordinator");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "placement.agents: places agents on alpha, beta but --hosts names alpha, gamma"
+        ),
+        "{stderr}"
+    );
+}
