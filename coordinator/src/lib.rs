@@ -14,4 +14,6 @@ pub mod network_args;
 pub mod output;
 pub mod progress;
 pub mod run;
+pub mod replay_cmd;
 pub mod simulate;
+pub mod web;

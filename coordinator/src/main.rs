@@ -36,6 +36,8 @@ enum Command {
     Monitor(coordinator::monitor::MonitorArgs),
     /// Write a scenario file for a large generated formation (e.g. 1000 agents).
     Generate(coordinator::generate_cmd::GenerateArgs),
+    /// Serve the live view of a finished run from its trace.csv and report.json.
+    Replay(coordinator::replay_cmd::ReplayArgs),
     /// Run one agent in this process (how `run` starts its agents).
     #[command(hide = true)]
     Agent(agent::AgentArgs),
@@ -70,6 +72,13 @@ fn run(command: Command) -> anyhow::Result<()> {
                 .enable_all()
                 .build()?;
             rt.block_on(coordinator::run::run_command(args))
+        }
+        Command::Replay(args) => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(1)
+                .enable_all()
+                .build()?;
+            rt.block_on(coordinator::replay_cmd::replay_command(args))
         }
         Command::Monitor(args) => {
             let rt = tokio::runtime::Builder::new_multi_thread()

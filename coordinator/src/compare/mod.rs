@@ -193,6 +193,7 @@ fn lockstep(
         restart: None,
         max_restarts: None,
         auth_file: None,
+        web: Default::default(),
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();

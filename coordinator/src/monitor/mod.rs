@@ -44,9 +44,14 @@ pub struct MonitorArgs {
     /// Give up if no coordinator is seen within this many seconds.
     #[arg(long, default_value_t = 10.0)]
     pub attach_timeout_s: f64,
+    #[command(flatten)]
+    pub web: crate::web::WebFlags,
 }
 
 pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
+    if args.web.web.is_some() {
+        return crate::web::monitor_web(&args).await;
+    }
     let (endpoint, run) = match (&args.connect, &args.run) {
         (Some(e), r) => (e.clone(), r.clone()),
         (None, r) => {

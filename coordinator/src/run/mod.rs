@@ -103,6 +103,8 @@ pub struct RunArgs {
     /// scenario's recovery.max_restarts, else 3).
     #[arg(long)]
     pub max_restarts: Option<u32>,
+    #[command(flatten)]
+    pub web: crate::web::WebFlags,
 }
 
 /// `--restart`.
@@ -120,6 +122,8 @@ pub struct Prepared {
     pub base_run_id: String,
     pub mode: Mode,
     pub quiet: bool,
+    /// The live view's URL (`--web`), for run.json.
+    pub web: Option<String>,
     options: plan::Options,
 }
 
@@ -200,6 +204,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         base_run_id,
         mode,
         quiet: args.quiet,
+        web: None,
         options: plan::Options {
             program,
             subcommand,
@@ -237,7 +242,7 @@ fn is_loopback(endpoint: &str) -> bool {
 /// `coordinator run`: prepare, open the router, run every plan until done or until
 /// SIGINT/SIGTERM.
 pub async fn run_command(args: RunArgs) -> Result<()> {
-    let prepared = prepare(&args)?;
+    let mut prepared = prepare(&args)?;
     if std::env::var_os("ZENOH_RUNTIME").is_some() {
         // The agents' one-worker layout starves a router under load (zenoh closes
         // links it cannot push to); it is meant for the agents only.
@@ -253,7 +258,13 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
         "coordinator: run {} listening on {endpoint}",
         prepared.base_run_id
     );
+    let config = prepared.options.config.clone();
+    let web = crate::web::LiveWeb::for_run(&args.web, &prepared, &config, &session).await?;
+    prepared.web = web.as_ref().map(|w| w.url.clone());
     let result = run_on(&prepared, &session, &endpoint, shutdown_signal()).await;
+    if let Some(web) = web {
+        web.end(result.as_ref().err().map(|e| format!("{e:#}"))).await;
+    }
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result.map(|_| ())
 }

@@ -68,6 +68,9 @@ pub struct RunInfo {
     pub state: &'static str,
     /// Pids of agents 1..=n once spawned.
     pub agent_pids: Vec<u32>,
+    /// The live view's URL (`--web`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub web: Option<String>,
 }
 
 /// Writes `out/run.json` (write then rename: a reader never sees half a file).

@@ -45,6 +45,7 @@ pub async fn run_plans(
             dir: dir.clone(),
             state: "starting",
             agent_pids: Vec::new(),
+            web: prepared.web.clone(),
         };
         let (report, figures, t) =
             plan::execute(session, &opts, &prepared.swarm, p, &mut info, out)

@@ -1,0 +1,242 @@
+// The live view's script: listens to /events (server-sent events: one `layout` per
+// plan, then a `frame` per refresh), keeps only the newest frame and draws it on the
+// next animation frame, so a slow page skips frames instead of falling behind.
+// Every agent's table row carries data-agent, data-events, data-x and data-y, and
+// #status carries data-phase, data-frames and data-instant, for scripts and tests.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const canvas = $("canvas");
+const ctx = canvas.getContext("2d");
+let layout = null;
+let frame = null;
+let prev = null;
+let frames = 0;
+let arrivals = [];
+let trails = [];
+let flashUntil = [];
+let bounds = null;
+let dirty = true;
+let rows = [];
+let adjacency = [];
+const FLASH_MS = 400;
+
+function fmt(x, digits) {
+  if (x === null || x === undefined) return "–";
+  if (Math.abs(x) >= 1e4 || (Math.abs(x) < 1e-3 && x !== 0)) return x.toExponential(2);
+  return x.toFixed(digits === undefined ? 3 : digits);
+}
+
+function grow(b, p) {
+  if (!p) return b;
+  if (!b) return { x0: p[0], x1: p[0], y0: p[1], y1: p[1] };
+  return { x0: Math.min(b.x0, p[0]), x1: Math.max(b.x1, p[0]),
+           y0: Math.min(b.y0, p[1]), y1: Math.max(b.y1, p[1]) };
+}
+
+function onLayout(l) {
+  layout = l;
+  frame = null;
+  prev = null;
+  trails = l.nominal.map(() => []);
+  flashUntil = l.nominal.map(() => 0);
+  adjacency = l.nominal.map(() => []);
+  l.edges.forEach(([a, b], e) => { adjacency[a - 1].push(e); adjacency[b - 1].push(e); });
+  bounds = null;
+  l.nominal.forEach((p) => { bounds = grow(bounds, p); });
+  l.segments.forEach((s) => s.targets.forEach((p) => { bounds = grow(bounds, p); }));
+  $("scenario").textContent = l.scenario;
+  $("config").textContent = l.config;
+  $("mode").textContent = `${l.mode}, ${l.rule} rule, ${l.scheme}-based, dt ${l.dt} s`;
+  $("plan").textContent = `${l.plan_index + 1} of ${l.plans.length}: ${l.plans.join(", ")}`;
+  $("axes").textContent = `Plane shown: ${l.axes_label}.`;
+  $("positions").textContent = l.positions;
+  const body = $("agent-rows");
+  body.textContent = "";
+  rows = l.nominal.map((_, i) => {
+    const tr = document.createElement("tr");
+    const id = i + 1;
+    tr.dataset.agent = String(id);
+    tr.dataset.events = "0";
+    if (l.leader[i]) tr.className = "leader";
+    const paper = l.paper ? String(l.paper[i]) : "–";
+    tr.innerHTML = `<td>${id}${l.leader[i] ? " L" : ""}</td><td class="ev">0</td>` +
+      `<td>${paper}</td><td class="rate">0</td><td class="alive">–</td>` +
+      `<td class="x">–</td><td class="y">–</td>`;
+    body.appendChild(tr);
+    return { tr, ev: tr.querySelector(".ev"), rate: tr.querySelector(".rate"),
+             alive: tr.querySelector(".alive"), x: tr.querySelector(".x"),
+             y: tr.querySelector(".y"), last: {} };
+  });
+  dirty = true;
+}
+
+function set(row, key, cell, text) {
+  if (row.last[key] !== text) { row.last[key] = text; cell.textContent = text; }
+}
+
+function onFrame(f) {
+  if (!layout) return;
+  const now = performance.now();
+  frames += 1;
+  arrivals.push(now);
+  while (arrivals.length && now - arrivals[0] > 1000) arrivals.shift();
+  const n = layout.nominal.length;
+  const keep = Math.max(20, Math.min(400, Math.floor(40000 / n)));
+  for (let i = 0; i < n; i++) {
+    const x = f.x[i], y = f.y[i];
+    if (x !== null && y !== null) {
+      const t = trails[i];
+      const last = t[t.length - 1];
+      if (!last || last[0] !== x || last[1] !== y) {
+        t.push([x, y]);
+        if (t.length > keep) t.splice(0, t.length - keep);
+      }
+      bounds = grow(bounds, [x, y]);
+    }
+    if (prev && f.samples[i] > prev.samples[i]) flashUntil[i] = now + FLASH_MS;
+    const r = rows[i];
+    const ev = String(f.events[i]);
+    if (r.tr.dataset.events !== ev) r.tr.dataset.events = ev;
+    set(r, "ev", r.ev, ev);
+    set(r, "rate", r.rate, f.rate[i].toFixed(0));
+    set(r, "alive", r.alive, f.alive[i] ? "yes" : "no");
+    const xs = x === null ? "" : String(x), ys = y === null ? "" : String(y);
+    if (r.tr.dataset.x !== xs) { r.tr.dataset.x = xs; r.tr.dataset.y = ys; }
+    set(r, "x", r.x, fmt(x, 2));
+    set(r, "y", r.y, fmt(y, 2));
+    const dead = f.phase === "running" && !f.alive[i];
+    if (r.dead !== dead) { r.dead = dead; r.tr.classList.toggle("dead", dead); }
+  }
+  const st = $("status");
+  st.dataset.phase = f.phase;
+  st.dataset.frames = String(frames);
+  st.dataset.instant = String(f.instant);
+  $("phase").textContent = f.phase;
+  $("clock").textContent = `t = ${(f.instant * layout.dt).toFixed(2)} s`;
+  $("instants").textContent = `${f.instant} of ${f.steps}`;
+  $("targets").innerHTML = layout.segments.map((s, i) =>
+    `<span class="${i === f.segment ? "cur" : ""}">${s.scenario} from ` +
+    `${(s.start_step * layout.dt).toFixed(2)} s</span>`).join(" → ");
+  $("errors").textContent = f.errors
+    ? `leaders ${fmt(f.errors.leader)}, followers ${fmt(f.errors.follower)}` : "–";
+  $("final").textContent = f.final_errors
+    ? `leaders ${fmt(f.final_errors.leader)}, followers ${fmt(f.final_errors.follower)} (report.json)`
+    : "–";
+  const stale = Date.now() - f.built_unix_ms;
+  $("frames").textContent = `${arrivals.length}/s (server every ${f.period_ms} ms), ` +
+    `#${f.seq}, ${stale} ms old`;
+  const notes = $("notes");
+  const text = f.notes.concat(f.rejected ? [`${f.rejected} samples rejected`] : []);
+  if (notes.dataset.text !== text.join("\n")) {
+    notes.dataset.text = text.join("\n");
+    notes.innerHTML = "";
+    text.forEach((t) => { const li = document.createElement("li"); li.textContent = t; notes.appendChild(li); });
+  }
+  prev = f;
+  frame = f;
+  dirty = true;
+}
+
+function draw() {
+  requestAnimationFrame(draw);
+  const now = performance.now();
+  const flashing = flashUntil.some((t) => t > now);
+  if (!layout || !bounds || (!dirty && !flashing)) return;
+  dirty = flashing;
+  const W = canvas.width, H = canvas.height, pad = 30;
+  const spanX = Math.max(bounds.x1 - bounds.x0, 1e-9), spanY = Math.max(bounds.y1 - bounds.y0, 1e-9);
+  const s = Math.min((W - 2 * pad) / spanX, (H - 2 * pad) / spanY);
+  const ox = (W - s * spanX) / 2, oy = (H - s * spanY) / 2;
+  const X = (x) => ox + (x - bounds.x0) * s;
+  const Y = (y) => H - (oy + (y - bounds.y0) * s);
+  ctx.clearRect(0, 0, W, H);
+  const n = layout.nominal.length;
+  const r = n > 200 ? 2 : n > 50 ? 3 : 6;
+  // Nominal formation: dashed grey.
+  ctx.setLineDash([3, 3]);
+  ctx.strokeStyle = "#bdbdbd";
+  ctx.lineWidth = 1;
+  ctx.beginPath();
+  layout.edges.forEach(([a, b]) => {
+    const p = layout.nominal[a - 1], q = layout.nominal[b - 1];
+    ctx.moveTo(X(p[0]), Y(p[1])); ctx.lineTo(X(q[0]), Y(q[1]));
+  });
+  ctx.stroke();
+  ctx.setLineDash([]);
+  // Target formation in force: green rings.
+  const seg = layout.segments[frame ? frame.segment : 0];
+  ctx.strokeStyle = "#43a047";
+  ctx.lineWidth = 1.5;
+  seg.targets.forEach((p) => {
+    ctx.beginPath(); ctx.arc(X(p[0]), Y(p[1]), r + 3, 0, 2 * Math.PI); ctx.stroke();
+  });
+  if (!frame) return;
+  const pos = (i) => (frame.x[i] === null ? null : [X(frame.x[i]), Y(frame.y[i])]);
+  // Trails.
+  ctx.strokeStyle = "rgba(30,136,229,0.35)";
+  ctx.lineWidth = 1;
+  trails.forEach((t) => {
+    if (t.length < 2) return;
+    ctx.beginPath();
+    ctx.moveTo(X(t[0][0]), Y(t[0][1]));
+    for (let k = 1; k < t.length; k++) ctx.lineTo(X(t[k][0]), Y(t[k][1]));
+    ctx.stroke();
+  });
+  // The graph between the agents now; an agent's edges flash after its sample.
+  ctx.strokeStyle = "rgba(120,144,156,0.5)";
+  ctx.beginPath();
+  layout.edges.forEach(([a, b]) => {
+    const p = pos(a - 1), q = pos(b - 1);
+    if (p && q) { ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); }
+  });
+  ctx.stroke();
+  for (let i = 0; i < n; i++) {
+    const left = flashUntil[i] - now;
+    if (left <= 0) continue;
+    ctx.strokeStyle = `rgba(255,152,0,${(left / FLASH_MS).toFixed(2)})`;
+    ctx.lineWidth = 2.5;
+    ctx.beginPath();
+    adjacency[i].forEach((e) => {
+      const [a, b] = layout.edges[e];
+      const p = pos(a - 1), q = pos(b - 1);
+      if (p && q) { ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); }
+    });
+    ctx.stroke();
+  }
+  // Agents: leaders as red squares, followers as blue dots; the dead hollow.
+  ctx.font = "11px sans-serif";
+  for (let i = 0; i < n; i++) {
+    const p = pos(i);
+    if (!p) continue;
+    const leader = layout.leader[i];
+    ctx.fillStyle = leader ? "#e53935" : "#1e88e5";
+    ctx.strokeStyle = ctx.fillStyle;
+    if (leader) {
+      if (frame.alive[i]) ctx.fillRect(p[0] - r, p[1] - r, 2 * r, 2 * r);
+      else ctx.strokeRect(p[0] - r, p[1] - r, 2 * r, 2 * r);
+    } else {
+      ctx.beginPath(); ctx.arc(p[0], p[1], r, 0, 2 * Math.PI);
+      if (frame.alive[i]) ctx.fill(); else ctx.stroke();
+    }
+    if (n <= 50) {
+      ctx.fillStyle = "#263238";
+      ctx.fillText(`${i + 1}${leader ? "L" : ""}`, p[0] + r + 2, p[1] - r - 1);
+    }
+  }
+}
+
+function connect() {
+  const es = new EventSource("/events");
+  es.addEventListener("layout", (e) => onLayout(JSON.parse(e.data)));
+  es.addEventListener("frame", (e) => onFrame(JSON.parse(e.data)));
+  es.onopen = () => { $("conn").textContent = "connected"; };
+  es.onerror = () => {
+    // The server went away (the run ended and the coordinator exited): keep the
+    // final state on the page; EventSource retries by itself.
+    $("conn").textContent = "disconnected (the page keeps the last state)";
+  };
+}
+
+connect();
+requestAnimationFrame(draw);
