@@ -13,7 +13,7 @@ pub mod monitor;
 pub mod network_args;
 pub mod output;
 pub mod progress;
-pub mod run;
 pub mod replay_cmd;
+pub mod run;
 pub mod simulate;
 pub mod web;

@@ -154,7 +154,8 @@ struct Playback {
 
 impl Playback {
     fn open(path: &Path, n: usize, d: usize) -> Result<Playback> {
-        let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+        let file =
+            std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
         let mut lines = BufReader::new(file).lines();
         let header = lines
             .next()
@@ -242,7 +243,11 @@ pub async fn replay_command(args: ReplayArgs) -> Result<()> {
     let swarm = Arc::new(swarm);
     let mut state = WebState::new(Arc::clone(&swarm), plan.clone(), layout.clone());
     let server = Server::bind(parse_addr(&args.web)?).await?;
-    println!("replay: serving {} ({})", server.url, args.run_dir.display());
+    println!(
+        "replay: serving {} ({})",
+        server.url,
+        args.run_dir.display()
+    );
     let _ = std::io::stdout().flush();
 
     let ctrl_c = crate::run::shutdown_signal();
@@ -253,17 +258,21 @@ pub async fn replay_command(args: ReplayArgs) -> Result<()> {
     loop {
         let mut playback = Playback::open(&trace, n, d)?;
         let t0 = Instant::now();
+        let mut ended = false;
         loop {
             let now = started.elapsed().as_secs_f64();
-            let until = (t0.elapsed().as_secs_f64() * args.speed / dt).floor() as u64;
-            let more = playback.advance(until, &mut state, now)?;
-            if !more {
-                state.set_report(&report);
+            if !ended {
+                let until = (t0.elapsed().as_secs_f64() * args.speed / dt).floor() as u64;
+                if !playback.advance(until, &mut state, now)? {
+                    state.set_report(&report);
+                    ended = true;
+                }
             }
-            period = period_for(n, publish(&mut state, now, period, &mut cache, &server));
-            if !more {
+            // After the end, frames go on while the rates decay.
+            if ended && !state.changed(now) {
                 break;
             }
+            period = period_for(n, publish(&mut state, now, period, &mut cache, &server));
             tokio::select! {
                 _ = &mut ctrl_c => return Ok(()),
                 _ = tokio::time::sleep(period) => {}
@@ -302,7 +311,10 @@ mod tests {
         assert_eq!(cols.p, vec![vec![2, 3], vec![6, 7]]);
         assert_eq!(cols.event, vec![5, 9]);
         let (k, p, ev) = parse_row("3,0.03,1,2,6,1,3,4,0.5,0", &cols).unwrap();
-        assert_eq!((k, p, ev), (3, vec![vec![1.0, 2.0], vec![3.0, 4.0]], vec![1, 0]));
+        assert_eq!(
+            (k, p, ev),
+            (3, vec![vec![1.0, 2.0], vec![3.0, 4.0]], vec![1, 0])
+        );
         assert!(parse_row("3,0.03,1,2", &cols).is_err());
         assert!(parse_row("3,0.03,x,2,6,1,3,4,0.5,0", &cols).is_err());
         assert!(Columns::parse(header, 3, 2).is_err());

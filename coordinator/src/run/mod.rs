@@ -263,7 +263,8 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
     prepared.web = web.as_ref().map(|w| w.url.clone());
     let result = run_on(&prepared, &session, &endpoint, shutdown_signal()).await;
     if let Some(web) = web {
-        web.end(result.as_ref().err().map(|e| format!("{e:#}"))).await;
+        web.end(result.as_ref().err().map(|e| format!("{e:#}")))
+            .await;
     }
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result.map(|_| ())

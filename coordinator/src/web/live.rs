@@ -189,10 +189,9 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
             }
             let now = l.now();
             match common::wire::decode_sample(&bytes, d, m) {
-                Ok(s) if s.agent as usize == id => {
-                    l.state
-                        .on_sample(id, s.instant, s.initial, s.events, &s.state, now)
-                }
+                Ok(s) if s.agent as usize == id => l
+                    .state
+                    .on_sample(id, s.instant, s.initial, s.events, &s.state, now),
                 _ => l.state.on_rejected(),
             }
         })
@@ -303,8 +302,8 @@ pub async fn refresh_loop(live: Arc<Mutex<Live>>, server: Arc<Server>) {
         let built = {
             let mut l = lock(&live);
             l.poll_report();
-            if l.state.changed() || cache.0 != l.state.layout_version {
-                let now = l.now();
+            let now = l.now();
+            if l.state.changed(now) || cache.0 != l.state.layout_version {
                 Some(publish(&mut l.state, now, period, &mut cache, &server))
             } else {
                 None

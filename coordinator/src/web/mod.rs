@@ -64,7 +64,11 @@ pub struct LiveWeb {
 
 impl LiveWeb {
     /// Binds the server and subscribes to the plans of `follow` on `session`.
-    pub async fn start(flags: &WebFlags, session: &zenoh::Session, follow: Follow) -> Result<LiveWeb> {
+    pub async fn start(
+        flags: &WebFlags,
+        session: &zenoh::Session,
+        follow: Follow,
+    ) -> Result<LiveWeb> {
         let linger = flags.linger()?;
         let addr = server::parse_addr(flags.web.as_deref().unwrap_or("127.0.0.1:0"))?;
         let server = Arc::new(Server::bind(addr).await?);
@@ -114,7 +118,8 @@ impl LiveWeb {
             .is_some_and(|f| f.starts_with("interrupted by"));
         {
             let mut l = self.live.lock().unwrap_or_else(|e| e.into_inner());
-            l.state.finish(failure.map(|f| format!("the run failed: {f}")));
+            l.state
+                .finish(failure.map(|f| format!("the run failed: {f}")));
         }
         // Let the last frame (and a report written at the end) reach the pages.
         tokio::time::sleep(Duration::from_millis(300)).await;
@@ -167,7 +172,11 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
         .with_context(|| format!("loading the run's scenario {}", config.display()))?;
     let names: Vec<String> = info["plans"]
         .as_array()
-        .map(|a| a.iter().filter_map(|v| v.as_str().map(str::to_owned)).collect())
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(str::to_owned))
+                .collect()
+        })
         .unwrap_or_default();
     if names.is_empty() {
         bail!("{}: no plans", path.display());

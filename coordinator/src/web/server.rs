@@ -57,7 +57,10 @@ impl Server {
         });
         let (tx, rx) = watch::channel(empty);
         let app = Router::new()
-            .route("/", get(|| async { page(INDEX, "text/html; charset=utf-8") }))
+            .route(
+                "/",
+                get(|| async { page(INDEX, "text/html; charset=utf-8") }),
+            )
             .route(
                 "/app.js",
                 get(|| async { page(APP, "text/javascript; charset=utf-8") }),
@@ -226,6 +229,9 @@ mod tests {
         assert!(text(layout).contains("layout"));
         assert!(text(frame).contains("50"));
         drop(tx);
-        assert!(next_event(c).await.is_none(), "the stream ends with the server");
+        assert!(
+            next_event(c).await.is_none(),
+            "the stream ends with the server"
+        );
     }
 }

@@ -115,6 +115,8 @@ pub struct WebState {
     seq: u64,
     /// Something changed since the last frame.
     dirty: bool,
+    /// When the plan was seen to end (frames go on a little while the rates decay).
+    finished_at: Option<f64>,
 }
 
 impl WebState {
@@ -136,6 +138,7 @@ impl WebState {
             report_events: None,
             seq: 0,
             dirty: true,
+            finished_at: None,
         }
     }
 
@@ -185,11 +188,7 @@ impl WebState {
                 self.phase = Phase::Running;
             }
         }
-        while a
-            .arrivals
-            .front()
-            .is_some_and(|t| now - *t > RATE_WINDOW_S)
-        {
+        while a.arrivals.front().is_some_and(|t| now - *t > RATE_WINDOW_S) {
             a.arrivals.pop_front();
         }
         self.instant = self.instant.max(instant);
@@ -213,11 +212,7 @@ impl WebState {
                 a.arrivals.push_back(now);
             }
         }
-        while a
-            .arrivals
-            .front()
-            .is_some_and(|t| now - *t > RATE_WINDOW_S)
-        {
+        while a.arrivals.front().is_some_and(|t| now - *t > RATE_WINDOW_S) {
             a.arrivals.pop_front();
         }
         self.instant = self.instant.max(k);
@@ -288,14 +283,23 @@ impl WebState {
             follower: report.final_follower_error,
         });
         self.report_events = Some(report.agents.iter().map(|a| a.events).collect());
+        self.instant = self.plan.steps as u64;
         self.phase = Phase::Finished;
         self.dirty = true;
     }
 
-    /// Whether a frame built now would show something new (the clock and the rates
-    /// move on their own while running).
-    pub fn changed(&self) -> bool {
-        self.dirty || self.phase == Phase::Running
+    /// Whether a frame built at `now` would show something new: the clock and the
+    /// rates move on their own while running, and for [`RATE_WINDOW_S`] after the end.
+    pub fn changed(&mut self, now: f64) -> bool {
+        if self.phase != Phase::Finished {
+            self.finished_at = None;
+        } else if self.finished_at.is_none() {
+            self.finished_at = Some(now);
+        }
+        let decaying = self
+            .finished_at
+            .is_some_and(|t| now - t <= RATE_WINDOW_S + 0.2);
+        self.dirty || self.phase == Phase::Running || decaying
     }
 
     fn elapsed_instant(&self, now_unix_ns: u64) -> u64 {
@@ -433,10 +437,15 @@ mod tests {
         s.on_step(40);
         s.on_coordinator_alive(false);
         let f = s.frame(0.1, 0, 100);
-        assert_eq!((f.phase, f.instant, f.coordinator), (Phase::Finished, 40, false));
-        assert!(!s.changed());
+        assert_eq!(
+            (f.phase, f.instant, f.coordinator),
+            (Phase::Finished, 40, false)
+        );
+        // Frames go on while the rates decay, then stop until something changes.
+        assert!(s.changed(0.2));
+        assert!(!s.changed(2.0));
         s.note("agent 5 died".into());
-        assert!(s.changed());
+        assert!(s.changed(2.1));
     }
 
     #[test]

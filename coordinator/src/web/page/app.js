@@ -19,7 +19,7 @@ let bounds = null;
 let dirty = true;
 let rows = [];
 let adjacency = [];
-const FLASH_MS = 400;
+const FLASH_MS = 250;
 
 function fmt(x, digits) {
   if (x === null || x === undefined) return "–";
@@ -123,9 +123,9 @@ function onFrame(f) {
   $("final").textContent = f.final_errors
     ? `leaders ${fmt(f.final_errors.leader)}, followers ${fmt(f.final_errors.follower)} (report.json)`
     : "–";
-  const stale = Date.now() - f.built_unix_ms;
+  const age = f.phase === "running" ? `, ${Date.now() - f.built_unix_ms} ms old` : "";
   $("frames").textContent = `${arrivals.length}/s (server every ${f.period_ms} ms), ` +
-    `#${f.seq}, ${stale} ms old`;
+    `#${f.seq}${age}`;
   const notes = $("notes");
   const text = f.notes.concat(f.rejected ? [`${f.rejected} samples rejected`] : []);
   if (notes.dataset.text !== text.join("\n")) {

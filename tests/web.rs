@@ -1,0 +1,298 @@
+//! The live view in a real browser: a real-time Case 1 swarm with `--web`, its page
+//! driven by headless Chromium over WebDriver (`webdriver/`): positions change while
+//! it runs, and at the end every agent's `data-events` equals `report.json`. Also
+//! `replay` of a finished run over plain HTTP and server-sent events.
+
+#[path = "runtime_support/mod.rs"]
+mod support;
+#[path = "webdriver/mod.rs"]
+mod webdriver;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use support::*;
+use webdriver::Browser;
+
+/// What the page shows: #status's phase and frame count, and per agent
+/// (id, events, x, y) from its row's data attributes.
+const READ_PAGE: &str = "const s = document.getElementById('status'); \
+    return { phase: s.dataset.phase, frames: Number(s.dataset.frames), \
+    agents: Array.from(document.querySelectorAll('[data-agent]')).map(e => \
+    [Number(e.dataset.agent), Number(e.dataset.events), e.dataset.x || '', e.dataset.y || '']) };";
+
+fn positions(page: &Value) -> Vec<(String, String)> {
+    page["agents"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|r| (r[2].to_string(), r[3].to_string()))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Polls `run.json` under `out` for the live view's URL.
+fn web_url(coord: &mut Coordinator, limit: Duration) -> String {
+    let deadline = Instant::now() + limit;
+    loop {
+        let info = coord.wait_state("starting", limit);
+        if let Some(url) = info["web"].as_str() {
+            return url.to_owned();
+        }
+        assert!(Instant::now() < deadline, "no `web` in run.json: {info}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn the_page_in_chromium_moves_and_ends_on_the_report_counts() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("run");
+    let cfg = config("case1-state.toml").to_string_lossy().into_owned();
+    // 10 s of Case 1 at 2× wall time: about 5 s of running.
+    let mut coord = Coordinator::start(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "2",
+            "--web",
+            "--web-linger",
+            "60",
+        ],
+        &out,
+    );
+    let url = web_url(&mut coord, Duration::from_secs(30));
+    assert!(url.starts_with("http://127.0.0.1:"), "{url}");
+    let browser = Browser::start();
+    browser.goto(&url);
+
+    // While it runs, positions change from one read to the next, frames arrive.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let (mut moved, mut first_running): (bool, Option<(Instant, Value)>) = (false, None);
+    let mut shot = false;
+    while !(moved && shot) {
+        assert!(
+            Instant::now() < deadline,
+            "positions never changed while running"
+        );
+        let page = browser.script(READ_PAGE);
+        match (&first_running, page["phase"].as_str()) {
+            (None, Some("running")) => first_running = Some((Instant::now(), page)),
+            (Some((t, first)), Some("running")) => {
+                if positions(first) != positions(&page) {
+                    moved = true;
+                }
+                if moved && !shot && t.elapsed() > Duration::from_millis(1500) {
+                    // Mid-run: trails and flashing edges on the screenshot.
+                    browser.screenshot(&out.join("nominal").join("web.png"));
+                    shot = true;
+                    let frames = page["frames"].as_f64().unwrap_or(0.0)
+                        - first["frames"].as_f64().unwrap_or(0.0);
+                    eprintln!(
+                        "frames seen by the page: {:.1}/s",
+                        frames / t.elapsed().as_secs_f64()
+                    );
+                }
+            }
+            (_, Some("finished")) => panic!("the run ended before positions were seen to move"),
+            _ => {}
+        }
+        std::thread::sleep(Duration::from_millis(150));
+    }
+
+    // The run ends (report.json written) and the coordinator lingers with the page.
+    let report_path = out.join("nominal").join("report.json");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !report_path.exists() {
+        assert!(Instant::now() < deadline, "no report.json within 60 s");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let report = report(&out, "nominal");
+    let want: Vec<(u64, u64)> = report
+        .agents
+        .iter()
+        .map(|a| (a.id as u64, a.events))
+        .collect();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let page = loop {
+        let page = browser.script(READ_PAGE);
+        let seen: Vec<(u64, u64)> = page["agents"]
+            .as_array()
+            .expect("agent rows")
+            .iter()
+            .map(|r| {
+                (
+                    r[0].as_u64().unwrap_or(0),
+                    r[1].as_u64().unwrap_or(u64::MAX),
+                )
+            })
+            .collect();
+        if seen == want && page["phase"] == "finished" {
+            break page;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the page's counts {seen:?} (phase {}) never equalled report.json's {want:?}",
+            page["phase"]
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    for a in &report.agents {
+        let wire = a.wire.as_ref().expect("run reports carry wire figures");
+        assert_eq!(wire.events_counted, a.events, "agent {}", a.id);
+    }
+    browser.screenshot(&out.join("nominal").join("web-final.png"));
+    assert!(page["frames"].as_u64().unwrap_or(0) > 10, "{page}");
+    drop(browser);
+
+    // Ctrl-C ends the linger at once, and the run still succeeded.
+    send_signal(coord.pid(), libc::SIGINT);
+    let finished = coord.wait(Duration::from_secs(10));
+    assert!(finished.status.success(), "{}", finished.stderr);
+    assert!(
+        finished.stderr.contains("live view at http://127.0.0.1:"),
+        "{}",
+        finished.stderr
+    );
+    if let Ok(keep) = std::env::var("WEB_SCREENSHOT_TO") {
+        let _ = std::fs::copy(out.join("nominal").join("web.png"), keep);
+    }
+}
+
+/// A started `replay`, killed on drop.
+struct Replay(Child);
+
+impl Drop for Replay {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// An HTTP/1.0 GET (close-delimited, no chunking): status line and body.
+fn get(addr: &str, path: &str) -> (String, String) {
+    let mut s = TcpStream::connect(addr).expect("connecting to the page");
+    s.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    write!(s, "GET {path} HTTP/1.0\r\nHost: {addr}\r\n\r\n").expect("request");
+    let mut text = String::new();
+    s.read_to_string(&mut text).expect("an answer");
+    let (head, body) = text.split_once("\r\n\r\n").expect("headers and body");
+    (
+        head.lines().next().unwrap_or("").to_owned(),
+        body.to_owned(),
+    )
+}
+
+#[test]
+fn replay_plays_the_trace_to_the_report() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("sim");
+    let cfg = config("case1-state.toml");
+    simulate(&cfg, "nominal", &out);
+    let dir = out.join("nominal");
+
+    // Without run.json beside it, it needs --config, and says so.
+    let no_config = Command::new(bin())
+        .arg("replay")
+        .arg(&dir)
+        .output()
+        .expect("running replay");
+    assert_eq!(no_config.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&no_config.stderr);
+    assert!(stderr.contains("--config"), "{stderr}");
+
+    let child = Command::new(bin())
+        .arg("replay")
+        .arg(&dir)
+        .arg("--config")
+        .arg(&cfg)
+        .args(["--speed", "10", "--linger", "30"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starting replay");
+    let mut replay = Replay(child);
+    let stdout = replay.0.stdout.take().expect("stdout");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let line = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("replay printed no URL");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"));
+    let addr = url
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_owned();
+
+    let (status, page) = get(&addr, "/");
+    assert!(status.contains("200"), "{status}");
+    assert!(
+        page.contains("<canvas") && page.contains("/app.js"),
+        "{page}"
+    );
+    let (_, app) = get(&addr, "/app.js");
+    assert!(app.contains("EventSource"), "the embedded script");
+
+    // The event stream: the layout first, then frames up to the final one.
+    let mut s = TcpStream::connect(&addr).expect("connecting to /events");
+    s.set_read_timeout(Some(Duration::from_secs(10)))
+        .expect("timeout");
+    write!(s, "GET /events HTTP/1.0\r\nHost: {addr}\r\n\r\n").expect("request");
+    let report = report(&out, "nominal");
+    let (mut kind, mut layout, mut frames) = (String::new(), None::<Value>, 0u32);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let last = 'read: {
+        for line in BufReader::new(s).lines() {
+            assert!(Instant::now() < deadline, "no final frame within 30 s");
+            let line = line.expect("reading the event stream");
+            if let Some(k) = line.strip_prefix("event: ") {
+                kind = k.to_owned();
+            } else if let Some(data) = line.strip_prefix("data: ") {
+                let v: Value = serde_json::from_str(data).expect("JSON data");
+                if kind == "layout" {
+                    layout = Some(v);
+                } else {
+                    assert!(layout.is_some(), "a frame before the layout");
+                    frames += 1;
+                    if v["phase"] == "finished" {
+                        break 'read v;
+                    }
+                }
+            }
+        }
+        panic!("the event stream ended before the final frame");
+    };
+    let layout = layout.expect("a layout");
+    assert_eq!(layout["n"], 10);
+    assert_eq!(layout["paper"][0], 26);
+    assert!(frames >= 3, "{frames} frames");
+    let events: Vec<u64> = report.agents.iter().map(|a| a.events).collect();
+    assert_eq!(last["events"], serde_json::json!(events));
+    assert_eq!(last["instant"], report.steps as u64);
+    assert_eq!(
+        last["final_errors"]["follower"].as_f64(),
+        Some(report.final_follower_error)
+    );
+    assert!(Path::new(&dir.join("trace.csv")).exists());
+}
