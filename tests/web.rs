@@ -1,7 +1,8 @@
 //! The live view in a real browser: a real-time Case 1 swarm with `--web`, its page
 //! driven by headless Chromium over WebDriver (`webdriver/`): positions change while
 //! it runs, and at the end every agent's `data-events` equals `report.json`. Also
-//! `replay` of a finished run over plain HTTP and server-sent events.
+//! `replay` of a finished run over plain HTTP and server-sent events, and
+//! `monitor --web` attached to a running swarm.
 
 #[path = "runtime_support/mod.rs"]
 mod support;
@@ -171,7 +172,7 @@ fn the_page_in_chromium_moves_and_ends_on_the_report_counts() {
     }
 }
 
-/// A started `replay`, killed on drop.
+/// A started `replay` or `monitor`, killed on drop.
 struct Replay(Child);
 
 impl Drop for Replay {
@@ -179,6 +180,32 @@ impl Drop for Replay {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
+}
+
+/// `coordinator replay DIR --config CFG <extra>`, and the URL it prints.
+fn start_replay(dir: &Path, cfg: &Path, extra: &[&str]) -> (Replay, String) {
+    let child = Command::new(bin())
+        .arg("replay")
+        .arg(dir)
+        .arg("--config")
+        .arg(cfg)
+        .args(extra)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starting replay");
+    let mut replay = Replay(child);
+    let rx = lines_of(&mut replay.0);
+    let line = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("replay printed no URL");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_owned();
+    (replay, url)
 }
 
 /// An HTTP/1.0 GET (close-delimited, no chunking): status line and body.
@@ -214,32 +241,7 @@ fn replay_plays_the_trace_to_the_report() {
     let stderr = String::from_utf8_lossy(&no_config.stderr);
     assert!(stderr.contains("--config"), "{stderr}");
 
-    let child = Command::new(bin())
-        .arg("replay")
-        .arg(&dir)
-        .arg("--config")
-        .arg(&cfg)
-        .args(["--speed", "10", "--linger", "30"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("starting replay");
-    let mut replay = Replay(child);
-    let stdout = replay.0.stdout.take().expect("stdout");
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            let _ = tx.send(line);
-        }
-    });
-    let line = rx
-        .recv_timeout(Duration::from_secs(20))
-        .expect("replay printed no URL");
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("no URL in {line:?}"));
+    let (_replay, url) = start_replay(&dir, &cfg, &["--speed", "10", "--linger", "30"]);
     let addr = url
         .trim_start_matches("http://")
         .trim_end_matches('/')
@@ -295,4 +297,137 @@ fn replay_plays_the_trace_to_the_report() {
         Some(report.final_follower_error)
     );
     assert!(Path::new(&dir.join("trace.csv")).exists());
+}
+
+/// Not in the suite (about a minute): 1000 generated agents replayed in Chromium at
+/// real speed. Prints the frames per second the page gets and the slowest answer of
+/// the page to a script (it never freezes). `cargo test --release --workspace --test
+/// web -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn a_thousand_agents_replayed_in_chromium() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = tmp.path().join("gen-1000.toml");
+    let out = Command::new(bin())
+        .args(["generate", "--agents", "1000", "--seed", "7", "-o"])
+        .arg(&cfg)
+        .output()
+        .expect("generate");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sim = tmp.path().join("sim");
+    simulate_with(&cfg, "nominal", &sim, &["--trace-every", "5"]);
+    let (_replay, url) = start_replay(&sim.join("nominal"), &cfg, &["--linger", "30"]);
+    let browser = Browser::start();
+    browser.goto(&url);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut first: Option<(Instant, f64)> = None;
+    let mut slowest = Duration::ZERO;
+    loop {
+        let t = Instant::now();
+        let page = browser.script(READ_PAGE);
+        slowest = slowest.max(t.elapsed());
+        let frames = page["frames"].as_f64().unwrap_or(0.0);
+        if page["phase"] == "running" && first.is_none() {
+            first = Some((Instant::now(), frames));
+        }
+        if page["phase"] == "finished" {
+            let (t0, f0) = first.expect("the page saw the replay running");
+            eprintln!(
+                "1000 agents: the page got {:.1} frames/s while running; slowest script \
+                 answer {:.0} ms",
+                (frames - f0) / t0.elapsed().as_secs_f64(),
+                slowest.as_secs_f64() * 1e3
+            );
+            browser.screenshot(&sim.join("nominal").join("web-1000.png"));
+            if let Ok(keep) = std::env::var("WEB_SCREENSHOT_1000_TO") {
+                let _ = std::fs::copy(sim.join("nominal").join("web-1000.png"), keep);
+            }
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the replay did not finish within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// The text a child prints on stdout, line by line, through a channel.
+fn lines_of(child: &mut Child) -> mpsc::Receiver<String> {
+    let stdout = child.stdout.take().expect("stdout");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    rx
+}
+
+#[test]
+fn monitor_web_attaches_to_a_running_swarm() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("run");
+    let cfg = config("case1-state.toml").to_string_lossy().into_owned();
+    let mut coord = Coordinator::start(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "2",
+        ],
+        &out,
+    );
+    coord.wait_state("spawned", Duration::from_secs(30));
+    let child = Command::new(bin())
+        .args(["monitor", "--web", "--web-linger", "20", "--out"])
+        .arg(&out)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starting monitor --web");
+    let mut monitor = Replay(child);
+    let rx = lines_of(&mut monitor.0);
+    let line = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("monitor --web printed no URL");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"));
+    let addr = url
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_owned();
+    let finished = coord.wait(Duration::from_secs(60));
+    assert!(finished.status.success(), "{}", finished.stderr);
+    let report = report(&out, "nominal");
+    let want: Vec<u64> = report.agents.iter().map(|a| a.events).collect();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    loop {
+        let (_, body) = get(&addr, "/state.json");
+        let v: Value = serde_json::from_str(&body).expect("state.json");
+        if v["frame"]["phase"] == "finished" && v["frame"]["events"] == serde_json::json!(want) {
+            assert_eq!(v["layout"]["scenario"], "nominal");
+            assert_eq!(v["frame"]["report_events"], serde_json::json!(want));
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "monitor --web never showed the report's counts {want:?}: {}",
+            v["frame"]
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }

@@ -15,7 +15,7 @@ use clap::{Parser, Subcommand};
 `run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
 the gains, the stress matrix and the assumptions; `monitor` watches a running swarm; \
 `generate` writes a scenario file for a large generated formation; `compare` runs the \
-triggering rules against each other."
+triggering rules against each other; `replay` serves the live view (`--web`) of a finished run."
 )]
 struct Cli {
     #[command(subcommand)]

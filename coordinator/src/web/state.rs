@@ -473,30 +473,13 @@ mod tests {
         let f = s.frame(0.2, 0, 100);
         assert_eq!((f.events[0], f.samples[0], f.rate[0]), (2, 1, 2.0));
         assert_eq!((f.x[0], f.instant), (Some(1.1), 11));
-        let mut r = common::report::Report {
-            scenario: "nominal".into(),
-            mode: "realtime".into(),
-            rule: String::new(),
-            scheme: "state".into(),
-            dt: 0.01,
-            steps: 1,
-            duration_s: 0.01,
-            final_leader_error: 0.5,
-            final_follower_error: 0.25,
-            final_stress_error: 0.0,
-            initial_error: Errors {
-                leader: 0.0,
-                follower: 0.0,
-                stress: 0.0,
-            },
-            plant: String::new(),
-            linear_plant: None,
-            agents: Vec::new(),
-            control: None,
-            network: None,
-            wall_s: 0.0,
-        };
-        r.agents.clear();
+        let r: common::report::Report = serde_json::from_value(serde_json::json!({
+            "scenario": "nominal", "mode": "realtime", "scheme": "state", "dt": 0.01,
+            "steps": 1, "duration_s": 0.01, "final_leader_error": 0.5,
+            "final_follower_error": 0.25, "final_stress_error": 0.0, "agents": [],
+            "initial_error": {"leader": 0.0, "follower": 0.0, "stress": 0.0}, "wall_s": 0.0
+        }))
+        .unwrap();
         s.set_report(&r);
         let f = s.frame(0.3, 0, 100);
         assert_eq!(f.final_errors.map(|e| e.follower), Some(0.25));
