@@ -24,6 +24,7 @@ use webdriver::Browser;
 /// (id, events, x, y) from its row's data attributes.
 const READ_PAGE: &str = "const s = document.getElementById('status'); \
     return { phase: s.dataset.phase, frames: Number(s.dataset.frames), \
+    frame_ms: s.dataset.frameMs, draw_ms: s.dataset.drawMs, \
     agents: Array.from(document.querySelectorAll('[data-agent]')).map(e => \
     [Number(e.dataset.agent), Number(e.dataset.events), e.dataset.x || '', e.dataset.y || '']) };";
 
@@ -300,8 +301,8 @@ fn replay_plays_the_trace_to_the_report() {
 }
 
 /// Not in the suite (about a minute): 1000 generated agents replayed in Chromium at
-/// real speed. Prints the frames per second the page gets and the slowest answer of
-/// the page to a script (it never freezes). `cargo test --release --workspace --test
+/// real speed. Prints the frames per second the page gets, the longest it took to
+/// file and to draw a frame, and how fast it answered WebDriver's scripts. `cargo test --release --workspace --test
 /// web -- --ignored --nocapture`.
 #[test]
 #[ignore]
@@ -326,22 +327,29 @@ fn a_thousand_agents_replayed_in_chromium() {
     browser.goto(&url);
     let deadline = Instant::now() + Duration::from_secs(60);
     let mut first: Option<(Instant, f64)> = None;
-    let mut slowest = Duration::ZERO;
+    let mut answers = Vec::new();
     loop {
         let t = Instant::now();
         let page = browser.script(READ_PAGE);
-        slowest = slowest.max(t.elapsed());
+        answers.push(t.elapsed().as_secs_f64() * 1e3);
         let frames = page["frames"].as_f64().unwrap_or(0.0);
         if page["phase"] == "running" && first.is_none() {
             first = Some((Instant::now(), frames));
         }
         if page["phase"] == "finished" {
             let (t0, f0) = first.expect("the page saw the replay running");
+            let first_answer = answers[0];
+            answers.sort_by(f64::total_cmp);
             eprintln!(
-                "1000 agents: the page got {:.1} frames/s while running; slowest script \
-                 answer {:.0} ms",
+                "1000 agents: the page got {:.1} frames/s while running; longest to file a \
+                 frame {} ms, to draw one {} ms; WebDriver script answers (ms): first \
+                 {first_answer:.0}, median {:.0}, slowest {:.0} of {}",
                 (frames - f0) / t0.elapsed().as_secs_f64(),
-                slowest.as_secs_f64() * 1e3
+                page["frame_ms"],
+                page["draw_ms"],
+                answers[answers.len() / 2],
+                answers[answers.len() - 1],
+                answers.len()
             );
             browser.screenshot(&sim.join("nominal").join("web-1000.png"));
             if let Ok(keep) = std::env::var("WEB_SCREENSHOT_1000_TO") {

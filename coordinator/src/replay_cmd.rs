@@ -226,7 +226,7 @@ pub async fn replay_command(args: ReplayArgs) -> Result<()> {
     let trace = args.run_dir.join("trace.csv");
     let (n, d, dt) = (swarm.n, swarm.system.dim(), swarm.dt);
     Playback::open(&trace, n, d)?;
-    let mode = format!("replay of a {} run at {}×", report.mode, args.speed);
+    let mode = format!("replay ({} run) at {}×", report.mode, args.speed);
     let plans = vec![plan.name.clone()];
     let layout = Layout::of(
         &swarm,

@@ -2,7 +2,8 @@
 // plan, then a `frame` per refresh), keeps only the newest frame and draws it on the
 // next animation frame, so a slow page skips frames instead of falling behind.
 // Every agent's table row carries data-agent, data-events, data-x and data-y, and
-// #status carries data-phase, data-frames and data-instant, for scripts and tests.
+// #status carries data-phase, data-frames and data-instant, for scripts and tests,
+// and data-frame-ms and data-draw-ms: the longest a frame took to file and to draw.
 "use strict";
 
 const $ = (id) => document.getElementById(id);
@@ -136,14 +137,23 @@ function onFrame(f) {
   prev = f;
   frame = f;
   dirty = true;
+  const took = performance.now() - now;
+  st.dataset.frameMs = Math.max(took, Number(st.dataset.frameMs || 0)).toFixed(1);
 }
 
+// Redraws: on every new frame, and while edges fade after a sample (at most every
+// 40 ms; not at all for large swarms, whose flashes hold until the next frame).
+// Everything of one style is one path, so a 1000-agent frame is a few strokes.
+let lastDraw = 0;
 function draw() {
   requestAnimationFrame(draw);
   const now = performance.now();
-  const flashing = flashUntil.some((t) => t > now);
-  if (!layout || !bounds || (!dirty && !flashing)) return;
-  dirty = flashing;
+  if (!layout || !bounds) return;
+  const n = layout.nominal.length;
+  const fading = n <= 200 && flashUntil.some((t) => t > now) && now - lastDraw > 40;
+  if (!dirty && !fading) return;
+  dirty = false;
+  lastDraw = now;
   const W = canvas.width, H = canvas.height, pad = 30;
   const spanX = Math.max(bounds.x1 - bounds.x0, 1e-9), spanY = Math.max(bounds.y1 - bounds.y0, 1e-9);
   const s = Math.min((W - 2 * pad) / spanX, (H - 2 * pad) / spanY);
@@ -151,77 +161,83 @@ function draw() {
   const X = (x) => ox + (x - bounds.x0) * s;
   const Y = (y) => H - (oy + (y - bounds.y0) * s);
   ctx.clearRect(0, 0, W, H);
-  const n = layout.nominal.length;
   const r = n > 200 ? 2 : n > 50 ? 3 : 6;
+  const edgePath = (points, edges) => {
+    ctx.beginPath();
+    edges.forEach(([a, b]) => {
+      const p = points(a - 1), q = points(b - 1);
+      if (p && q) { ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); }
+    });
+    ctx.stroke();
+  };
   // Nominal formation: dashed grey.
   ctx.setLineDash([3, 3]);
   ctx.strokeStyle = "#bdbdbd";
   ctx.lineWidth = 1;
-  ctx.beginPath();
-  layout.edges.forEach(([a, b]) => {
-    const p = layout.nominal[a - 1], q = layout.nominal[b - 1];
-    ctx.moveTo(X(p[0]), Y(p[1])); ctx.lineTo(X(q[0]), Y(q[1]));
-  });
-  ctx.stroke();
+  edgePath((i) => [X(layout.nominal[i][0]), Y(layout.nominal[i][1])], layout.edges);
   ctx.setLineDash([]);
   // Target formation in force: green rings.
   const seg = layout.segments[frame ? frame.segment : 0];
   ctx.strokeStyle = "#43a047";
   ctx.lineWidth = 1.5;
+  ctx.beginPath();
   seg.targets.forEach((p) => {
-    ctx.beginPath(); ctx.arc(X(p[0]), Y(p[1]), r + 3, 0, 2 * Math.PI); ctx.stroke();
+    ctx.moveTo(X(p[0]) + r + 3, Y(p[1]));
+    ctx.arc(X(p[0]), Y(p[1]), r + 3, 0, 2 * Math.PI);
   });
+  ctx.stroke();
   if (!frame) return;
   const pos = (i) => (frame.x[i] === null ? null : [X(frame.x[i]), Y(frame.y[i])]);
   // Trails.
   ctx.strokeStyle = "rgba(30,136,229,0.35)";
   ctx.lineWidth = 1;
+  ctx.beginPath();
   trails.forEach((t) => {
     if (t.length < 2) return;
-    ctx.beginPath();
     ctx.moveTo(X(t[0][0]), Y(t[0][1]));
     for (let k = 1; k < t.length; k++) ctx.lineTo(X(t[k][0]), Y(t[k][1]));
-    ctx.stroke();
-  });
-  // The graph between the agents now; an agent's edges flash after its sample.
-  ctx.strokeStyle = "rgba(120,144,156,0.5)";
-  ctx.beginPath();
-  layout.edges.forEach(([a, b]) => {
-    const p = pos(a - 1), q = pos(b - 1);
-    if (p && q) { ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); }
   });
   ctx.stroke();
+  // The graph between the agents now; an agent's edges flash after its sample
+  // (four shades of fading, one path each).
+  ctx.strokeStyle = "rgba(120,144,156,0.5)";
+  edgePath(pos, layout.edges);
+  const shades = [[], [], [], []];
   for (let i = 0; i < n; i++) {
-    const left = flashUntil[i] - now;
+    const left = n <= 200 ? (flashUntil[i] - now) / FLASH_MS : (flashUntil[i] > now ? 1 : 0);
     if (left <= 0) continue;
-    ctx.strokeStyle = `rgba(255,152,0,${(left / FLASH_MS).toFixed(2)})`;
-    ctx.lineWidth = 2.5;
-    ctx.beginPath();
-    adjacency[i].forEach((e) => {
-      const [a, b] = layout.edges[e];
-      const p = pos(a - 1), q = pos(b - 1);
-      if (p && q) { ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); }
-    });
-    ctx.stroke();
+    const bucket = shades[Math.min(3, Math.floor(left * 4))];
+    adjacency[i].forEach((e) => bucket.push(layout.edges[e]));
   }
+  ctx.lineWidth = n > 200 ? 1.5 : 2.5;
+  shades.forEach((edges, k) => {
+    if (!edges.length) return;
+    ctx.strokeStyle = `rgba(255,152,0,${((k + 1) / 4).toFixed(2)})`;
+    edgePath(pos, edges);
+  });
   // Agents: leaders as red squares, followers as blue dots; the dead hollow.
-  ctx.font = "11px sans-serif";
-  for (let i = 0; i < n; i++) {
-    const p = pos(i);
-    if (!p) continue;
-    const leader = layout.leader[i];
-    ctx.fillStyle = leader ? "#e53935" : "#1e88e5";
-    ctx.strokeStyle = ctx.fillStyle;
-    if (leader) {
-      if (frame.alive[i]) ctx.fillRect(p[0] - r, p[1] - r, 2 * r, 2 * r);
-      else ctx.strokeRect(p[0] - r, p[1] - r, 2 * r, 2 * r);
-    } else {
-      ctx.beginPath(); ctx.arc(p[0], p[1], r, 0, 2 * Math.PI);
-      if (frame.alive[i]) ctx.fill(); else ctx.stroke();
+  for (const leader of [false, true]) {
+    for (const alive of [true, false]) {
+      ctx.fillStyle = ctx.strokeStyle = leader ? "#e53935" : "#1e88e5";
+      ctx.lineWidth = 1;
+      ctx.beginPath();
+      for (let i = 0; i < n; i++) {
+        const p = pos(i);
+        if (!p || layout.leader[i] !== leader || frame.alive[i] !== alive) continue;
+        if (leader) ctx.rect(p[0] - r, p[1] - r, 2 * r, 2 * r);
+        else { ctx.moveTo(p[0] + r, p[1]); ctx.arc(p[0], p[1], r, 0, 2 * Math.PI); }
+      }
+      if (alive) ctx.fill(); else ctx.stroke();
     }
-    if (n <= 50) {
-      ctx.fillStyle = "#263238";
-      ctx.fillText(`${i + 1}${leader ? "L" : ""}`, p[0] + r + 2, p[1] - r - 1);
+  }
+  const st = $("status");
+  st.dataset.drawMs = Math.max(performance.now() - now, Number(st.dataset.drawMs || 0)).toFixed(1);
+  if (n <= 50) {
+    ctx.font = "11px sans-serif";
+    ctx.fillStyle = "#263238";
+    for (let i = 0; i < n; i++) {
+      const p = pos(i);
+      if (p) ctx.fillText(`${i + 1}${layout.leader[i] ? "L" : ""}`, p[0] + r + 2, p[1] - r - 1);
     }
   }
 }
