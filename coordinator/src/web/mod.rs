@@ -27,9 +27,10 @@ use server::Server;
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct WebFlags {
     /// Serve a live view of the swarm in a browser on this address (`--web` alone:
-    /// 127.0.0.1 on a port chosen at run time; `--web=127.0.0.1:8080` to choose).
-    /// The URL is printed and written to run.json (`web`). It only listens to the
-    /// run's traffic.
+    /// 127.0.0.1 on a port chosen at run time; `--web=127.0.0.1:8080` to choose, the
+    /// `=` is needed). The URL is printed (not by `run --quiet`); `run` also writes it to run.json (`web`),
+    /// `monitor` reads the scenario file from the run.json of the swarm it attaches
+    /// to. It only listens to the run's traffic.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true,
           default_missing_value = "127.0.0.1:0")]
     pub web: Option<String>,
@@ -60,6 +61,8 @@ pub struct LiveWeb {
     refresh: tokio::task::JoinHandle<()>,
     _listeners: Listeners,
     linger: Option<Duration>,
+    /// Print nothing (`run --quiet`).
+    quiet: bool,
 }
 
 impl LiveWeb {
@@ -82,6 +85,7 @@ impl LiveWeb {
             refresh,
             _listeners: listeners,
             linger,
+            quiet: false,
         })
     }
 
@@ -103,7 +107,8 @@ impl LiveWeb {
             config: config.display().to_string(),
             out: prepared.out.clone(),
         };
-        let web = LiveWeb::start(flags, session, follow).await?;
+        let mut web = LiveWeb::start(flags, session, follow).await?;
+        web.quiet = prepared.quiet;
         if !prepared.quiet {
             eprintln!("coordinator: live view at {}", web.url);
         }
@@ -129,21 +134,25 @@ impl LiveWeb {
         match self.linger {
             Some(d) if d.is_zero() => {}
             Some(d) => {
-                eprintln!(
-                    "coordinator: the live view stays at {} for {} s (Ctrl-C to end)",
-                    self.url,
-                    d.as_secs_f64()
-                );
+                if !self.quiet {
+                    eprintln!(
+                        "coordinator: the live view stays at {} for {} s (Ctrl-C to end)",
+                        self.url,
+                        d.as_secs_f64()
+                    );
+                }
                 tokio::select! {
                     _ = tokio::time::sleep(d) => {}
                     _ = crate::run::shutdown_signal() => {}
                 }
             }
             None => {
-                eprintln!(
-                    "coordinator: the live view stays at {} until Ctrl-C",
-                    self.url
-                );
+                if !self.quiet {
+                    eprintln!(
+                        "coordinator: the live view stays at {} until Ctrl-C",
+                        self.url
+                    );
+                }
                 crate::run::shutdown_signal().await;
             }
         }

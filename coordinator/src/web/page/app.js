@@ -20,6 +20,7 @@ let bounds = null;
 let dirty = true;
 let rows = [];
 let adjacency = [];
+let lastText = 0;
 const FLASH_MS = 250;
 
 function fmt(x, digits) {
@@ -83,7 +84,11 @@ function onFrame(f) {
   arrivals.push(now);
   while (arrivals.length && now - arrivals[0] > 1000) arrivals.shift();
   const n = layout.nominal.length;
-  const keep = Math.max(20, Math.min(400, Math.floor(40000 / n)));
+  const keep = Math.max(8, Math.min(400, Math.floor(10000 / n)));
+  // The table's text: every frame up to 200 agents, at most once a second above
+  // (and always the final one); the data-* attributes follow every frame.
+  const showText = n <= 200 || f.phase !== "running" || now - lastText > 1000;
+  if (showText) lastText = now;
   for (let i = 0; i < n; i++) {
     const x = f.x[i], y = f.y[i];
     if (x !== null && y !== null) {
@@ -99,13 +104,15 @@ function onFrame(f) {
     const r = rows[i];
     const ev = String(f.events[i]);
     if (r.tr.dataset.events !== ev) r.tr.dataset.events = ev;
-    set(r, "ev", r.ev, ev);
-    set(r, "rate", r.rate, f.rate[i].toFixed(0));
-    set(r, "alive", r.alive, f.alive[i] ? "yes" : "no");
     const xs = x === null ? "" : String(x), ys = y === null ? "" : String(y);
     if (r.tr.dataset.x !== xs) { r.tr.dataset.x = xs; r.tr.dataset.y = ys; }
-    set(r, "x", r.x, fmt(x, 2));
-    set(r, "y", r.y, fmt(y, 2));
+    if (showText) {
+      set(r, "ev", r.ev, ev);
+      set(r, "rate", r.rate, f.rate[i].toFixed(0));
+      set(r, "alive", r.alive, f.alive[i] ? "yes" : "no");
+      set(r, "x", r.x, fmt(x, 2));
+      set(r, "y", r.y, fmt(y, 2));
+    }
     const dead = f.phase === "running" && !f.alive[i];
     if (r.dead !== dead) { r.dead = dead; r.tr.classList.toggle("dead", dead); }
   }
