@@ -15,7 +15,8 @@ use clap::{Parser, Subcommand};
 `run` spawns one OS process per agent, talking over Zenoh only at events; `design` prints \
 the gains, the stress matrix and the assumptions; `monitor` watches a running swarm; \
 `generate` writes a scenario file for a large generated formation; `compare` runs the \
-triggering rules against each other; `host` carries agents onto another machine."
+triggering rules against each other; `host` carries agents onto another machine; `replay` \
+serves the live view (`--web`) of a finished run."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -39,6 +40,8 @@ enum Command {
     /// Run a host daemon: a router on this machine joined to the coordinator's, which
     /// starts the agents `run --hosts` places here.
     Host(coordinator::host::HostArgs),
+    /// Serve the live view of a finished run from its trace.csv and report.json.
+    Replay(coordinator::replay_cmd::ReplayArgs),
     /// Run one agent in this process (how `run` starts its agents).
     #[command(hide = true)]
     Agent(agent::AgentArgs),
@@ -80,6 +83,13 @@ fn run(command: Command) -> anyhow::Result<()> {
                 .enable_all()
                 .build()?;
             rt.block_on(coordinator::host::host_command(args))
+        }
+        Command::Replay(args) => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(1)
+                .enable_all()
+                .build()?;
+            rt.block_on(coordinator::replay_cmd::replay_command(args))
         }
         Command::Monitor(args) => {
             let rt = tokio::runtime::Builder::new_multi_thread()

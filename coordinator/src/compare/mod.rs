@@ -197,6 +197,7 @@ fn lockstep(
         max_restarts: None,
         auth_file: None,
         acl_file: None,
+        web: Default::default(),
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();

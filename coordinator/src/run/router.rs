@@ -93,6 +93,9 @@ pub struct RunInfo {
     pub agent_pids: Vec<u32>,
     /// The host each agent runs on (`local`: this machine), once spawned.
     pub agent_hosts: Vec<String>,
+    /// The live view's URL (`--web`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub web: Option<String>,
 }
 
 /// Writes `out/run.json` (write then rename: a reader never sees half a file).

@@ -46,6 +46,7 @@ pub async fn run_plans(
             state: "starting",
             agent_pids: Vec::new(),
             agent_hosts: Vec::new(),
+            web: prepared.web.clone(),
         };
         let (report, figures, t) =
             plan::execute(session, &opts, &prepared.swarm, p, &mut info, out)
