@@ -21,6 +21,8 @@ use anyhow::{Context, Result};
 use common::config::check_host_name;
 use common::keys::HostKeys;
 
+use crate::run::children;
+
 /// Arguments of `coordinator host`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct HostArgs {
@@ -68,23 +70,8 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         None => default_name(),
     };
     check_host_name(&name).map_err(|m| anyhow::anyhow!("--name: {m}"))?;
-    let auth_file = match &args.auth_file {
-        Some(path) => {
-            net::read_credentials(path)?;
-            Some(
-                std::fs::canonicalize(path)
-                    .with_context(|| format!("locating {}", path.display()))?,
-            )
-        }
-        None => None,
-    };
-    let (program, subcommand) = match &args.agent_bin {
-        Some(p) => (p.clone(), false),
-        None => (
-            std::env::current_exe().context("locating this executable")?,
-            true,
-        ),
-    };
+    let auth_file = children::checked_auth_file(args.auth_file.as_deref())?;
+    let (program, subcommand) = children::agent_program(args.agent_bin.as_deref())?;
     let dir = args
         .dir
         .clone()

@@ -39,6 +39,29 @@ pub struct SpawnSpec {
     pub auth_file: Option<PathBuf>,
 }
 
+/// The program that runs agents: a standalone `agent` binary (`--agent-bin`), or this
+/// executable with its `agent` subcommand (then the flag is true).
+pub fn agent_program(agent_bin: Option<&std::path::Path>) -> Result<(PathBuf, bool)> {
+    match agent_bin {
+        Some(p) => Ok((p.to_path_buf(), false)),
+        None => Ok((
+            std::env::current_exe().context("locating this executable")?,
+            true,
+        )),
+    }
+}
+
+/// An `--auth-file`, checked before any socket or process, as the absolute path the
+/// agents get.
+pub fn checked_auth_file(path: Option<&std::path::Path>) -> Result<Option<PathBuf>> {
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    net::read_credentials(path)?;
+    let abs = fs::canonicalize(path).with_context(|| format!("locating {}", path.display()))?;
+    Ok(Some(abs))
+}
+
 struct Slot {
     id: usize,
     pid: u32,

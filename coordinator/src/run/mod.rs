@@ -205,30 +205,14 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         ModeArg::Lockstep => Mode::Lockstep,
         ModeArg::Realtime => Mode::Realtime,
     };
-    let (program, subcommand) = match &args.agent_bin {
-        Some(p) => (p.clone(), false),
-        None => (
-            std::env::current_exe().context("locating this executable")?,
-            true,
-        ),
-    };
+    let (program, subcommand) = children::agent_program(args.agent_bin.as_deref())?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| crate::simulate::default_out(&swarm.name));
     let config = std::fs::canonicalize(&args.config)
         .with_context(|| format!("locating {}", args.config.display()))?;
-    let auth_file = match &args.auth_file {
-        Some(path) => {
-            // Checked here, before any socket or process; agents get the absolute path.
-            net::read_credentials(path)?;
-            Some(
-                std::fs::canonicalize(path)
-                    .with_context(|| format!("locating {}", path.display()))?,
-            )
-        }
-        None => None,
-    };
+    let auth_file = children::checked_auth_file(args.auth_file.as_deref())?;
     let access_control = args
         .acl_file
         .as_deref()
