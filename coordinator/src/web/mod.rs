@@ -117,7 +117,8 @@ impl LiveWeb {
 
     /// The command is over (`failure`: why not, if it failed): the page shows it, and
     /// stays for the linger (or until Ctrl-C) with the final state.
-    pub async fn end(self, failure: Option<String>) {
+    /// `signals` is the command's one listener, so a Ctrl-C already sent counts.
+    pub async fn end(self, failure: Option<String>, signals: &mut crate::run::Signals) {
         let interrupted = failure
             .as_deref()
             .is_some_and(|f| f.starts_with("interrupted by"));
@@ -143,7 +144,7 @@ impl LiveWeb {
                 }
                 tokio::select! {
                     _ = tokio::time::sleep(d) => {}
-                    _ = crate::run::shutdown_signal() => {}
+                    _ = signals.recv() => {}
                 }
             }
             None => {
@@ -153,7 +154,7 @@ impl LiveWeb {
                         self.url
                     );
                 }
-                crate::run::shutdown_signal().await;
+                signals.recv().await;
             }
         }
         self.refresh.abort();
@@ -212,12 +213,11 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
         .with_context(|| format!("connecting to {endpoint}"))?;
     let web = LiveWeb::start(&args.web, &session, follow).await?;
     println!("monitor: live view at {}", web.url);
-    let ctrl_c = crate::run::shutdown_signal();
-    tokio::pin!(ctrl_c);
+    let mut signals = crate::run::Signals::new();
     let pid = info["pid"].as_u64().unwrap_or(0);
     loop {
         tokio::select! {
-            _ = &mut ctrl_c => {
+            _ = signals.recv() => {
                 let _ = session.close().await;
                 return Ok(());
             }
@@ -233,7 +233,7 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
             break;
         }
     }
-    web.end(None).await;
+    web.end(None, &mut signals).await;
     let _ = session.close().await;
     Ok(())
 }
