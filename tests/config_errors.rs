@@ -480,3 +480,22 @@ fn placement_section_errors_name_the_field() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_missing_file_is_named_once() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let missing = dir.path().join("nowhere.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_coordinator"))
+        .arg("design")
+        .arg(&missing)
+        .output()
+        .expect("running the coordinator");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("cannot read {}", missing.display())),
+        "{err}"
+    );
+    // The I/O error once, not once for the message and again for its source.
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+}

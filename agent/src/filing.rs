@@ -35,7 +35,8 @@ pub(crate) struct Filer {
     pending: Vec<BTreeMap<Slot, (Sample, u64)>>,
     /// Samples dropped as malformed, misattributed or duplicated.
     pub dropped: u64,
-    /// Publish-to-receive latency of every valid sample, ns.
+    /// Publish-to-receive latency of every valid sample of the run, ns; initial
+    /// samples (the `Init` handshake, before the clock starts) are not counted.
     pub latencies_ns: Vec<u64>,
     /// The same, per neighbour (neighbour order), an even spread of at most
     /// `wire::LATENCY_KEEP`.
@@ -103,10 +104,14 @@ impl Filer {
         if !self.admission.sample_fresh(pos, &msg) {
             return;
         }
-        let latency_ns = recv_ns.saturating_sub(msg.sent_unix_ns);
-        self.latencies_ns.push(latency_ns);
-        if let Some(spread) = self.by_sender.get_mut(pos) {
-            spread.push(latency_ns);
+        // The run's samples only: the initial ones are the `Init` handshake, all
+        // sent at once before the clock starts (see `latencies_ns`).
+        if !msg.initial {
+            let latency_ns = recv_ns.saturating_sub(msg.sent_unix_ns);
+            self.latencies_ns.push(latency_ns);
+            if let Some(spread) = self.by_sender.get_mut(pos) {
+                spread.push(latency_ns);
+            }
         }
         let slot = (msg.instant, !msg.initial);
         let sample = msg.to_sample();

@@ -214,7 +214,9 @@ pub struct AgentWire {
     /// Real-time mode: ticks that started later than one period after their due time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tick_overruns: Option<u64>,
-    /// Real-time mode: publish-to-receive latency of the samples this agent received.
+    /// Real-time mode: publish-to-receive latency of the samples this agent received
+    /// during the run (the initial samples of the `Init` handshake, exchanged before
+    /// the clock starts, are not counted).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub latency_p50_us: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]

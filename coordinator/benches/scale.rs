@@ -1,16 +1,20 @@
 //! `cargo bench -p coordinator --bench scale [-- N ...]`: the runtime at swarm sizes
-//! (default 100, 300 and 1000 agents), each figure beside a floor measured in the
-//! same run: N bare processes that only wake at the same period (clock_nanosleep to
-//! an absolute deadline, no work), started by this benchmark itself.
+//! (default 100, 300 and 1000 agents), each figure beside floors measured in the
+//! same run and started by this benchmark itself (`floor/`): N bare processes that
+//! only wake at the same period (clock_nanosleep to an absolute deadline, no work),
+//! and N bare Zenoh clients with the agents' settings that only exchange the swarm's
+//! messages (lockstep: answer a broadcast step, publish samples at the swarm's event
+//! rate to as many neighbours; real time: tick at the period and publish at that rate).
 //!
 //! Per size: `generate` (a planar Delaunay formation of double integrators, local
 //! stress), `design` time, spawn → ready, lockstep instants per second, and a
 //! real-time run (100 ticks/s up to 300 agents, 25 ticks/s above) with tick
-//! overruns, sample latency p50/p99, CPU per agent-tick against the sleepers' CPU per
-//! wake, and each agent's memory (peak RSS from getrusage, private and proportional
+//! overruns, sample latency p50/p99, CPU per agent-tick against the floors' CPU, and
+//! each agent's memory (peak RSS from getrusage, private and proportional
 //! memory sampled mid-run from /proc). Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
 
+mod floor;
 mod support;
 
 use std::path::{Path, PathBuf};
@@ -40,82 +44,6 @@ fn check(out: std::process::Output, what: &str) -> Result<(), String> {
             String::from_utf8_lossy(&out.stderr).trim()
         ))
     }
-}
-
-// ---------------------------------------------------------------------------------
-// The floor: bare sleepers.
-
-/// CPU seconds (user + system) of this process so far.
-fn own_cpu() -> f64 {
-    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
-    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    s(ru.ru_utime) + s(ru.ru_stime)
-}
-
-/// This benchmark re-run as one sleeper: wake every `period_ns` for `ticks` ticks,
-/// then print the late ticks (more than one period late) and the CPU seconds of the
-/// loop alone (process start-up apart, as for the agents).
-fn sleeper(period_ns: u64, ticks: u64) {
-    let cpu0 = own_cpu();
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: plain libc calls on a stack timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut t) };
-    let mut late = 0u64;
-    for _ in 0..ticks {
-        let ns = t.tv_nsec as u64 + period_ns;
-        t.tv_sec += (ns / 1_000_000_000) as libc::time_t;
-        t.tv_nsec = (ns % 1_000_000_000) as libc::c_long;
-        unsafe {
-            libc::clock_nanosleep(
-                libc::CLOCK_MONOTONIC,
-                libc::TIMER_ABSTIME,
-                &t,
-                std::ptr::null_mut(),
-            )
-        };
-        let mut now = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) };
-        let behind =
-            (now.tv_sec - t.tv_sec) as i128 * 1_000_000_000 + (now.tv_nsec - t.tv_nsec) as i128;
-        if behind > period_ns as i128 {
-            late += 1;
-        }
-    }
-    println!("{late} {}", own_cpu() - cpu0);
-}
-
-/// N sleepers at `period`, for `ticks` each: (CPU µs per wake, late-tick fraction).
-fn floor(n: usize, period: Duration, ticks: u64) -> Result<(f64, f64), String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
-    let mut kids = Vec::with_capacity(n);
-    for _ in 0..n {
-        let child = Command::new(&exe)
-            .arg("--sleeper")
-            .arg(period.as_nanos().to_string())
-            .arg(ticks.to_string())
-            .stdout(Stdio::piped())
-            .spawn()
-            .map_err(|e| format!("starting a sleeper: {e}"))?;
-        kids.push(child);
-    }
-    let mut late = 0u64;
-    let mut cpu = 0.0;
-    for k in kids {
-        let out = k.wait_with_output().map_err(|e| e.to_string())?;
-        let text = String::from_utf8_lossy(&out.stdout).into_owned();
-        let mut it = text.split_whitespace();
-        late += it.next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
-        cpu += it.next().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    }
-    let wakes = (n as u64 * ticks) as f64;
-    Ok((cpu / wakes * 1e6, late as f64 / wakes))
 }
 
 // ---------------------------------------------------------------------------------
@@ -207,24 +135,34 @@ fn run_swarm(
 fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let config = tmp.join(format!("scale-{n}.toml"));
     let t = Instant::now();
-    check(
-        coordinator()
-            .args([
-                "generate",
-                "--agents",
-                &n.to_string(),
-                "--seed",
-                "7",
-                "--duration",
-                "4",
-                "--force",
-                "-o",
-            ])
-            .arg(&config)
-            .output()
-            .map_err(|e| e.to_string())?,
-        "generate",
-    )?;
+    let generated = coordinator()
+        .args([
+            "generate",
+            "--agents",
+            &n.to_string(),
+            "--seed",
+            "7",
+            "--duration",
+            "4",
+            "--force",
+            "-o",
+        ])
+        .arg(&config)
+        .output()
+        .map_err(|e| e.to_string())?;
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&generated.stdout),
+        String::from_utf8_lossy(&generated.stderr)
+    );
+    check(generated, "generate")?;
+    // "… degree mean 11.13, …": the Zenoh floor's talkers get the same degree.
+    let degree = said
+        .split("degree mean ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|d| d.trim().parse::<f64>().ok())
+        .ok_or_else(|| format!("no mean degree in generate's output: {said}"))?;
     let generate_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     check(
@@ -247,9 +185,9 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         .agents
         .iter()
         .filter_map(|a| a.wire.as_ref())
-        .map(|w| w.cpu_s)
+        .map(|w| w.cpu_s - w.cpu_setup_s)
         .sum();
-    let (floor_us, _) = floor(
+    let (floor_us, _) = floor::sleepers(
         n,
         Duration::from_nanos((1e9 / inst) as u64),
         (inst * 2.0) as u64,
@@ -257,14 +195,37 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let per = cpu / (n * r.steps) as f64 * 1e6;
     println!(
         "  lockstep: spawn → ready {ready_ms:.0} ms; {inst:.1} instants/s; agent CPU {per:.1} µs per agent-instant \
-         (floor: {floor_us:.1} µs per wake of {n} sleepers at that rate, {:.1}×)",
+         (start-up apart; floor: {floor_us:.1} µs per wake of {n} sleepers at that rate, {:.1}×)",
         per / floor_us
+    );
+    let events: u64 = r.agents.iter().map(|a| a.events).sum();
+    let every = ((n * r.steps) as f64 / events.max(1) as f64)
+        .round()
+        .max(1.0) as u64;
+    let degree_n = degree.round() as usize;
+    let (bare_inst, bare_us) = floor::zenoh::lockstep(n, degree_n, r.steps as u64, every)?;
+    println!(
+        "  lockstep floor, {n} bare Zenoh clients answering a broadcast step (a sample every {every}th step to {degree_n} others): {bare_inst:.1} instants/s \
+         (swarm ÷ floor {:.2}), {bare_us:.1} µs CPU per client-instant (swarm ÷ floor {:.1}×)",
+        inst / bare_inst,
+        per / bare_us
     );
 
     // Real time.
     let speedup = if n <= 300 { 1.0 } else { 0.25 };
     let period = Duration::from_secs_f64(0.01 / speedup);
-    let (r, rt, (private, pss)) = run_swarm(
+    let steps = r.steps;
+    let bare = floor::zenoh::realtime(n, degree_n, period, steps as u64, every)?;
+    println!(
+        "  real-time floor, {n} bare Zenoh clients at {:.0} ticks/s, each publishing every {every}th tick \
+         to {degree_n} others: overruns {:.2} %, latency p50 {:.0} µs, p99 {:.0} µs; {:.1} µs CPU per tick",
+        1.0 / period.as_secs_f64(),
+        100.0 * bare.overruns,
+        bare.p50_us,
+        bare.p99_us,
+        bare.cpu_us,
+    );
+    let swarm = run_swarm(
         &config,
         &tmp.join(format!("rt-{n}")),
         // A generous hang timeout: an overloaded machine shows up as overruns and
@@ -277,7 +238,14 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
             "--hang-timeout-ms",
             "5000",
         ],
-    )?;
+    );
+    let (r, rt, (private, pss)) = match swarm {
+        Ok(done) => done,
+        Err(e) => {
+            println!("  real time: the run failed: {e}");
+            return Ok(());
+        }
+    };
     let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
     let ticks = (n * r.steps) as f64;
     let overruns: u64 = wires.iter().filter_map(|w| w.tick_overruns).sum();
@@ -287,7 +255,7 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let mut p99: Vec<f64> = wires.iter().filter_map(|w| w.latency_p99_us).collect();
     let max99 = p99.iter().copied().fold(0.0, f64::max);
     let mut rss: Vec<f64> = wires.iter().map(|w| w.max_rss_kib as f64).collect();
-    let (floor_us, floor_late) = floor(n, period, r.steps as u64)?;
+    let (floor_us, floor_late) = floor::sleepers(n, period, r.steps as u64)?;
     let per = cpu / ticks * 1e6;
     println!(
         "  real time, {:.0} ticks/s: overruns {:.2} % (sleepers late {:.2} %); sample latency at the agents \
@@ -309,18 +277,18 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         private / 1024.0,
         pss / 1024.0
     );
+    println!(
+        "  real time ÷ its floor: latency p50 {:.1}×, p99 {:.1}×, CPU per tick {:.1}×",
+        median(&mut p50) / bare.p50_us,
+        median(&mut p99) / bare.p99_us,
+        per / bare.cpu_us
+    );
     Ok(())
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    if args.get(1).map(String::as_str) == Some("--sleeper") {
-        let period: u64 = args
-            .get(2)
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(10_000_000);
-        let ticks: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100);
-        sleeper(period, ticks);
+    if floor::child_role(&args) {
         return;
     }
     let sizes: Vec<usize> = args.iter().skip(1).filter_map(|s| s.parse().ok()).collect();

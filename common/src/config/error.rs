@@ -4,12 +4,10 @@
 /// what is wrong with its value; agent ids in messages are 1-based as in the paper.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    #[error("cannot read {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The I/O error is part of the message, not a `source`: a chain printed with
+    /// `{:#}` would otherwise say it twice.
+    #[error("cannot read {path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     /// TOML syntax, a wrong type or an unknown field (the message names it and the line).
     #[error("{message}")]
     Parse { message: String },

@@ -230,9 +230,9 @@ pub struct Swarm {
 impl Swarm {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &Path) -> Result<Swarm, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Io {
             path: path.display().to_string(),
-            source,
+            cause,
         })?;
         let stem = path
             .file_stem()

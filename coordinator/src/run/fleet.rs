@@ -183,6 +183,25 @@ impl Fleet {
         out
     }
 
+    /// The last line a local agent wrote to its log (its error, when it exited with
+    /// one it could not report over Zenoh), at most 300 characters; `None` for an
+    /// agent on a host daemon or an empty log.
+    pub fn last_log_line(&self, id: usize) -> Option<String> {
+        use std::io::{Read, Seek, SeekFrom};
+        if self.host_of(id) != LOCAL_HOST {
+            return None;
+        }
+        let mut f =
+            std::fs::File::open(self.dir.join("logs").join(format!("agent-{id}.log"))).ok()?;
+        let len = f.metadata().ok()?.len();
+        f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+        let mut tail = Vec::new();
+        f.read_to_end(&mut tail).ok()?;
+        let text = String::from_utf8_lossy(&tail);
+        let line = text.lines().rev().map(str::trim).find(|l| !l.is_empty())?;
+        Some(line.chars().take(300).collect())
+    }
+
     /// The scenario directory of the plan (this machine's).
     pub fn dir(&self) -> &Path {
         &self.dir

@@ -85,7 +85,9 @@ pub struct WireCounts {
     pub foreign_status: u64,
     pub status_received: u64,
     pub status_bytes: u64,
-    /// Publish-to-receive latency at the coordinator of every valid sample, ns.
+    /// Publish-to-receive latency at the coordinator of every valid sample of the run,
+    /// ns. Initial samples are not counted: they are the `Init` handshake, exchanged
+    /// all at once before the clock starts, with every agent waiting for all of them.
     pub latencies_ns: Vec<u64>,
 }
 
@@ -312,12 +314,13 @@ impl Inbox {
         }
         let i = id - 1;
         self.wire.sample_bytes[i] += bytes.len() as u64;
-        self.wire
-            .latencies_ns
-            .push(recv_ns.saturating_sub(msg.sent_unix_ns));
         if msg.initial {
             self.wire.initial[i] = true;
         } else {
+            // Latency of the run's samples only (see `latencies_ns`).
+            self.wire
+                .latencies_ns
+                .push(recv_ns.saturating_sub(msg.sent_unix_ns));
             self.wire.events[i].push(msg.instant);
         }
         self.last[i] = Some(msg);

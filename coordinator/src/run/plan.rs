@@ -157,11 +157,14 @@ impl PlanRun<'_> {
                         }
                     }
                 }
-                return RunFailure::Died {
-                    id,
-                    pid,
-                    how: describe(status),
-                };
+                let mut how = describe(status);
+                // An exit with a status is the agent's own error: say what it was.
+                if status.code().is_some() {
+                    if let Some(line) = self.fleet.last_log_line(id) {
+                        how = format!("{how}; its log ends: {line}");
+                    }
+                }
+                return RunFailure::Died { id, pid, how };
             }
             match self.inbox.next(deadline).await {
                 Some(Event::Status {

@@ -1,0 +1,120 @@
+//! The floors the scale benchmark prints its figures beside, each started by the
+//! benchmark itself as child processes of its own executable (`--sleeper`, `--echo`,
+//! `--talker`, dispatched by [`child_role`]):
+//!
+//! - bare sleepers: N processes that only wake at the same period (clock_nanosleep to
+//!   an absolute deadline, no work), the cost of waking N processes;
+//! - bare Zenoh clients ([`zenoh`]): N processes with the agents' Zenoh settings and
+//!   thread layout doing only the messaging of a run — the lockstep exchange (`Step`
+//!   broadcast, one reply each) or real-time publishing at the same period, rate and
+//!   degree — with no control law, trace or protocol: the cost of the messages alone.
+
+pub mod zenoh;
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// The benchmark's own runtime (the router side of the Zenoh floors).
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
+}
+
+/// Runs this process as one of the floors' children if its arguments say so.
+pub fn child_role(args: &[String]) -> bool {
+    match args.get(1).map(String::as_str) {
+        Some("--sleeper") => {
+            let period: u64 = args
+                .get(2)
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(10_000_000);
+            let ticks: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(100);
+            sleeper(period, ticks);
+            true
+        }
+        Some("--echo") => {
+            zenoh::echo_child(&args[2..]);
+            true
+        }
+        Some("--talker") => {
+            zenoh::talker_child(&args[2..]);
+            true
+        }
+        _ => false,
+    }
+}
+
+/// CPU seconds (user + system) of this process so far.
+pub fn own_cpu() -> f64 {
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(ru.ru_utime) + s(ru.ru_stime)
+}
+
+/// This benchmark re-run as one sleeper: wake every `period_ns` for `ticks` ticks,
+/// then print the late ticks (more than one period late) and the CPU seconds of the
+/// loop alone (process start-up apart, as for the agents).
+fn sleeper(period_ns: u64, ticks: u64) {
+    let cpu0 = own_cpu();
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: plain libc calls on a stack timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut t) };
+    let mut late = 0u64;
+    for _ in 0..ticks {
+        let ns = t.tv_nsec as u64 + period_ns;
+        t.tv_sec += (ns / 1_000_000_000) as libc::time_t;
+        t.tv_nsec = (ns % 1_000_000_000) as libc::c_long;
+        unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &t,
+                std::ptr::null_mut(),
+            )
+        };
+        let mut now = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) };
+        let behind =
+            (now.tv_sec - t.tv_sec) as i128 * 1_000_000_000 + (now.tv_nsec - t.tv_nsec) as i128;
+        if behind > period_ns as i128 {
+            late += 1;
+        }
+    }
+    println!("{late} {}", own_cpu() - cpu0);
+}
+
+/// N sleepers at `period`, for `ticks` each: (CPU µs per wake, late-tick fraction).
+pub fn sleepers(n: usize, period: Duration, ticks: u64) -> Result<(f64, f64), String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut kids = Vec::with_capacity(n);
+    for _ in 0..n {
+        let child = Command::new(&exe)
+            .arg("--sleeper")
+            .arg(period.as_nanos().to_string())
+            .arg(ticks.to_string())
+            .stdout(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("starting a sleeper: {e}"))?;
+        kids.push(child);
+    }
+    let mut late = 0u64;
+    let mut cpu = 0.0;
+    for k in kids {
+        let out = k.wait_with_output().map_err(|e| e.to_string())?;
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let mut it = text.split_whitespace();
+        late += it.next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+        cpu += it.next().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    }
+    let wakes = (n as u64 * ticks) as f64;
+    Ok((cpu / wakes * 1e6, late as f64 / wakes))
+}

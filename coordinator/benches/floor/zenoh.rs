@@ -1,0 +1,416 @@
+//! Bare Zenoh clients: the messaging of a run and nothing else, as the floor of the
+//! swarm's figures. Each child is a client of a router this benchmark opens, with the
+//! agents' settings (`net::client_config`, `net::declare_publisher`: express,
+//! `Block`) and thread layout (`ZENOH_RUNTIME = net::AGENT_ZENOH_RUNTIME`, a tokio
+//! runtime with one worker), and does no work besides its messages:
+//!
+//! - lockstep ([`lockstep`]): the benchmark broadcasts `Step k`, every client answers
+//!   `k` from inside the subscriber callback (as an agent answers `StepDone`), at the
+//!   swarm's event rate after publishing a sample to its `degree` ring neighbours,
+//!   and the next step goes out when all n answers are in;
+//! - real time ([`realtime`]): every client ticks at the period from a common start
+//!   plus its own phase (ids spread evenly over the period, as agents are) on the
+//!   runtime's timer, publishes a timestamp every `every`-th tick (the swarm's event
+//!   rate) and subscribes to `degree` others, recording each sample's latency.
+//!
+//! Neighbours form a ring lattice of the swarm's mean degree (not its Delaunay
+//! graph: the floor needs the same message counts, not the same geometry).
+
+use std::io::Write;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use zenoh::Wait;
+
+const STEP: &str = "floor/step";
+const START: &str = "floor/start";
+const ALIVE: &str = "floor/alive/*";
+
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
+}
+
+fn word(payload: &[u8]) -> u64 {
+    payload
+        .get(..8)
+        .and_then(|b| b.try_into().ok())
+        .map(u64::from_le_bytes)
+        .unwrap_or(u64::MAX)
+}
+
+/// A client's session and liveliness token, declared last (as agents do).
+async fn client(endpoint: &str) -> zenoh::Session {
+    let config = net::client_config(endpoint, 60_000).expect("a client config");
+    net::open(config)
+        .await
+        .expect("connecting to the benchmark's router")
+}
+
+/// `--echo ENDPOINT ID N DEGREE EVERY`: answers every `Step k` with `k` on
+/// `floor/done/ID`, first publishing a sample on `floor/ls/ID` (batched, so it rides
+/// with the answer, as an agent's sample rides with its `StepDone`) when
+/// `(k + ID) % EVERY = 0`, and subscribes to the samples of its ring neighbours; at
+/// `k = u64::MAX` it prints its CPU seconds since it was ready.
+pub fn echo_child(args: &[String]) {
+    let num = |i: usize| -> u64 { args[i].parse().expect("a number") };
+    let endpoint = args[0].clone();
+    let (id, n, degree, every) = (num(1), num(2) as usize, num(3) as usize, num(4).max(1));
+    runtime().block_on(async move {
+        let session = client(&endpoint).await;
+        let done = net::declare_publisher(&session, format!("floor/done/{id}"))
+            .await
+            .expect("a publisher");
+        let sample = net::declare_publisher_with(&session, format!("floor/ls/{id}"), false)
+            .await
+            .expect("a publisher");
+        let mut subs = Vec::new();
+        for j in ring(id as usize, n, degree) {
+            let sub = session
+                .declare_subscriber(format!("floor/ls/{j}"))
+                .callback(|s| {
+                    std::hint::black_box(s.payload().len());
+                })
+                .await
+                .expect("a subscriber");
+            subs.push(sub);
+        }
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        let tx = Mutex::new(Some(tx));
+        let _sub = session
+            .declare_subscriber(STEP)
+            .callback(move |s| {
+                let bytes = s.payload().to_bytes();
+                let k = word(&bytes);
+                if k == u64::MAX {
+                    if let Some(tx) = tx.lock().unwrap_or_else(|e| e.into_inner()).take() {
+                        let _ = tx.send(());
+                    }
+                    return;
+                }
+                if (k + id) % every == 0 {
+                    // About an agent's sample size (state, compensation, header).
+                    let _ = sample.put(vec![0u8; 96]).wait();
+                }
+                let _ = done.put(bytes.to_vec()).wait();
+            })
+            .await
+            .expect("a subscriber");
+        let _token = session
+            .liveliness()
+            .declare_token(format!("floor/alive/{id}"))
+            .await
+            .expect("a token");
+        let cpu0 = super::own_cpu();
+        let _ = rx.await;
+        println!("{}", super::own_cpu() - cpu0);
+        let _ = std::io::stdout().flush();
+        drop(subs);
+        let _ = session.close().await;
+    });
+}
+
+/// The ring lattice's neighbours of `id` (1-based) among `n`: ±1 … ±degree/2, and
+/// the antipode when `degree` is odd and `n` even.
+fn ring(id: usize, n: usize, degree: usize) -> Vec<usize> {
+    let at = |off: usize| (id - 1 + off) % n + 1;
+    let mut nb: Vec<usize> = (1..=degree / 2)
+        .flat_map(|h| [at(h), at(n - h % n)])
+        .collect();
+    if degree % 2 == 1 && n % 2 == 0 {
+        nb.push(at(n / 2));
+    }
+    nb.sort_unstable();
+    nb.dedup();
+    nb.retain(|&j| j != id);
+    nb
+}
+
+/// `--talker ENDPOINT ID N DEGREE PERIOD_NS TICKS EVERY`: see the module doc. Prints
+/// `cpu_s overruns p50_us p99_us` once its ticks are done.
+pub fn talker_child(args: &[String]) {
+    let num = |i: usize| -> u64 { args[i].parse().expect("a number") };
+    let endpoint = args[0].clone();
+    let (id, n, degree) = (num(1) as usize, num(2) as usize, num(3) as usize);
+    let (period_ns, ticks, every) = (num(4), num(5), num(6).max(1));
+    runtime().block_on(async move {
+        let session = client(&endpoint).await;
+        let publisher = net::declare_publisher(&session, format!("floor/rt/{id}"))
+            .await
+            .expect("a publisher");
+        let latencies = Arc::new(Mutex::new(Vec::<u64>::with_capacity(4096)));
+        let mut subs = Vec::new();
+        for j in ring(id, n, degree) {
+            let lat = Arc::clone(&latencies);
+            let sub = session
+                .declare_subscriber(format!("floor/rt/{j}"))
+                .callback(move |s| {
+                    let sent = word(&s.payload().to_bytes());
+                    let d = net::unix_ns().saturating_sub(sent);
+                    lat.lock().unwrap_or_else(|e| e.into_inner()).push(d);
+                })
+                .await
+                .expect("a subscriber");
+            subs.push(sub);
+        }
+        let (tx, rx) = tokio::sync::oneshot::channel::<u64>();
+        let tx = Mutex::new(Some(tx));
+        let _start = session
+            .declare_subscriber(START)
+            .callback(move |s| {
+                if let Some(tx) = tx.lock().unwrap_or_else(|e| e.into_inner()).take() {
+                    let _ = tx.send(word(&s.payload().to_bytes()));
+                }
+            })
+            .await
+            .expect("a subscriber");
+        let _token = session
+            .liveliness()
+            .declare_token(format!("floor/alive/{id}"))
+            .await
+            .expect("a token");
+        let start_unix = rx.await.expect("the start");
+        let cpu0 = super::own_cpu();
+        let now_unix = net::unix_ns();
+        let phase = (id as u64 - 1) * period_ns / n as u64;
+        let t0 = tokio::time::Instant::now()
+            + Duration::from_nanos(start_unix.saturating_sub(now_unix) + phase);
+        let period = Duration::from_nanos(period_ns);
+        let mut overruns = 0u64;
+        for k in 0..ticks {
+            let due = t0 + Duration::from_nanos(period_ns * k);
+            if due > tokio::time::Instant::now() {
+                tokio::time::sleep_until(due).await;
+            }
+            if tokio::time::Instant::now().saturating_duration_since(due) > period {
+                overruns += 1;
+            }
+            if (k + id as u64) % every == 0 {
+                let _ = publisher.put(net::unix_ns().to_le_bytes().to_vec()).await;
+            }
+        }
+        let cpu = super::own_cpu() - cpu0;
+        let mut lat = std::mem::take(&mut *latencies.lock().unwrap_or_else(|e| e.into_inner()));
+        lat.sort_unstable();
+        let q = |p: f64| {
+            lat.get(((lat.len() as f64 - 1.0) * p).round() as usize)
+                .map_or(f64::NAN, |&ns| ns as f64 / 1e3)
+        };
+        println!("{cpu} {overruns} {} {}", q(0.5), q(0.99));
+        let _ = std::io::stdout().flush();
+        drop(subs);
+        let _ = session.close().await;
+    });
+}
+
+/// The children, killed and reaped if the floor ends early.
+struct Kids(Vec<Child>);
+
+impl Drop for Kids {
+    fn drop(&mut self) {
+        for k in &mut self.0 {
+            let _ = k.kill();
+            let _ = k.wait();
+        }
+    }
+}
+
+impl Kids {
+    /// Every child's stdout, once all have exited.
+    fn outputs(mut self) -> Result<Vec<String>, String> {
+        let kids = std::mem::take(&mut self.0);
+        kids.into_iter()
+            .map(|k| {
+                let out = k.wait_with_output().map_err(|e| e.to_string())?;
+                Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+            })
+            .collect()
+    }
+}
+
+/// The benchmark's router and `n` children started with `args(id)`, all ready
+/// (every liveliness token seen within a minute).
+async fn start(
+    n: usize,
+    args: impl Fn(&str, usize) -> Vec<String>,
+) -> Result<(zenoh::Session, Kids), String> {
+    let config = net::router_config(&net::RouterOptions {
+        max_sessions: n,
+        ..net::RouterOptions::default()
+    })
+    .map_err(|e| e.to_string())?;
+    let session = net::open(config).await.map_err(|e| e.to_string())?;
+    let endpoint = net::bound_endpoint(&session)
+        .await
+        .map_err(|e| e.to_string())?;
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut kids = Kids(Vec::with_capacity(n));
+    for id in 1..=n {
+        let child = Command::new(&exe)
+            .args(args(&endpoint, id))
+            .env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("starting a bare client: {e}"))?;
+        kids.0.push(child);
+    }
+    // A liveliness subscriber with a callback, not `liveliness().get()`: with more
+    // than 256 matching tokens, zenoh 1.10's get (and a subscriber with history) on
+    // the default FIFO handler deadlocks, replaying the tokens into the full channel
+    // on the calling thread (eclipse-zenoh/zenoh#2678).
+    let seen = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let counter = Arc::clone(&seen);
+    let _alive = session
+        .liveliness()
+        .declare_subscriber(ALIVE)
+        .history(true)
+        .callback(move |s| {
+            if s.kind() == zenoh::sample::SampleKind::Put {
+                counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        })
+        .await
+        .map_err(|e| e.to_string())?;
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let ready = seen.load(std::sync::atomic::Ordering::Relaxed);
+        if ready >= n {
+            return Ok((session, kids));
+        }
+        if Instant::now() > deadline {
+            return Err(format!(
+                "only {ready} of {n} bare clients ready within 60 s"
+            ));
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// `n` echo clients over `instants` steps, each publishing a sample every `every`-th
+/// step to `degree` others: (instants per second, CPU µs per client-instant).
+pub fn lockstep(n: usize, degree: usize, instants: u64, every: u64) -> Result<(f64, f64), String> {
+    super::runtime().block_on(async {
+        let (session, kids) = start(n, |e, id| {
+            [
+                "--echo".to_owned(),
+                e.to_owned(),
+                id.to_string(),
+                n.to_string(),
+                degree.to_string(),
+                every.to_string(),
+            ]
+            .into()
+        })
+        .await?;
+        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<u64>();
+        let _sub = session
+            .declare_subscriber("floor/done/*")
+            .callback(move |s| {
+                let _ = tx.send(word(&s.payload().to_bytes()));
+            })
+            .await
+            .map_err(|e| e.to_string())?;
+        let step = net::declare_publisher(&session, STEP.to_owned())
+            .await
+            .map_err(|e| e.to_string())?;
+        let t = Instant::now();
+        for k in 0..instants {
+            step.put(k.to_le_bytes().to_vec())
+                .await
+                .map_err(|e| e.to_string())?;
+            let mut got = 0;
+            while got < n {
+                match tokio::time::timeout(Duration::from_secs(10), rx.recv()).await {
+                    Ok(Some(j)) if j == k => got += 1,
+                    Ok(Some(_)) => {}
+                    _ => return Err(format!("instant {k}: {got} of {n} answers within 10 s")),
+                }
+            }
+        }
+        let rate = instants as f64 / t.elapsed().as_secs_f64();
+        step.put(u64::MAX.to_le_bytes().to_vec())
+            .await
+            .map_err(|e| e.to_string())?;
+        let cpu: f64 = kids
+            .outputs()?
+            .iter()
+            .filter_map(|o| o.trim().parse::<f64>().ok())
+            .sum();
+        let _ = session.close().await;
+        Ok((rate, cpu / (n as u64 * instants) as f64 * 1e6))
+    })
+}
+
+/// What [`realtime`] measured: tick overruns (fraction), latency p50/p99 (µs,
+/// medians over clients), CPU µs per tick.
+pub struct Realtime {
+    pub overruns: f64,
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub cpu_us: f64,
+}
+
+/// `n` talkers at `period` for `ticks`, each publishing every `every`-th tick to
+/// `degree` subscribers.
+pub fn realtime(
+    n: usize,
+    degree: usize,
+    period: Duration,
+    ticks: u64,
+    every: u64,
+) -> Result<Realtime, String> {
+    super::runtime().block_on(async {
+        let (session, kids) = start(n, |e, id| {
+            [
+                "--talker".to_owned(),
+                e.to_owned(),
+                id.to_string(),
+                n.to_string(),
+                degree.to_string(),
+                period.as_nanos().to_string(),
+                ticks.to_string(),
+                every.to_string(),
+            ]
+            .into()
+        })
+        .await?;
+        let begin = net::unix_ns() + 500_000_000;
+        session
+            .put(START, begin.to_le_bytes().to_vec())
+            .await
+            .map_err(|e| e.to_string())?;
+        let outputs = tokio::task::spawn_blocking(move || kids.outputs())
+            .await
+            .map_err(|e| e.to_string())??;
+        let _ = session.close().await;
+        let (mut cpu, mut overruns) = (0.0, 0u64);
+        let (mut p50, mut p99) = (Vec::new(), Vec::new());
+        for o in &outputs {
+            let f: Vec<f64> = o
+                .split_whitespace()
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            if f.len() == 4 {
+                cpu += f[0];
+                overruns += f[1] as u64;
+                p50.push(f[2]);
+                p99.push(f[3]);
+            }
+        }
+        if p50.len() < n {
+            return Err(format!("{} of {n} talkers reported", p50.len()));
+        }
+        let ticks_all = (n as u64 * ticks) as f64;
+        Ok(Realtime {
+            overruns: overruns as f64 / ticks_all,
+            p50_us: crate::support::median(&mut p50),
+            p99_us: crate::support::median(&mut p99),
+            cpu_us: cpu / ticks_all * 1e6,
+        })
+    })
+}
