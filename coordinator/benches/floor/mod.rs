@@ -42,6 +42,34 @@ pub fn child_role(args: &[String]) -> bool {
             zenoh::talker_child(&args[2..]);
             true
         }
+        // The Zenoh floors alone, for experiments with their settings:
+        // `--floor-lockstep N DEGREE STEPS EVERY`, `--floor-realtime N DEGREE
+        // PERIOD_MS STEPS EVERY`.
+        Some("--floor-lockstep") => {
+            let a = |i: usize| args[i].parse::<u64>().expect("a number");
+            match zenoh::lockstep(a(2) as usize, a(3) as usize, a(4), a(5)) {
+                Ok((rate, cpu)) => {
+                    println!("{rate:.1} instants/s, {cpu:.1} µs CPU per client-instant")
+                }
+                Err(e) => eprintln!("{e}"),
+            }
+            true
+        }
+        Some("--floor-realtime") => {
+            let a = |i: usize| args[i].parse::<u64>().expect("a number");
+            let period = Duration::from_millis(a(4));
+            match zenoh::realtime(a(2) as usize, a(3) as usize, period, a(5), a(6)) {
+                Ok(r) => println!(
+                    "overruns {:.2} %, latency p50 {:.0} µs, p99 {:.0} µs, {:.1} µs CPU per tick",
+                    100.0 * r.overruns,
+                    r.p50_us,
+                    r.p99_us,
+                    r.cpu_us
+                ),
+                Err(e) => eprintln!("{e}"),
+            }
+            true
+        }
         _ => false,
     }
 }

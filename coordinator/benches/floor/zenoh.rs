@@ -43,9 +43,25 @@ fn word(payload: &[u8]) -> u64 {
         .unwrap_or(u64::MAX)
 }
 
+/// Extra Zenoh settings for experiments on the floor alone, from the environment:
+/// `AFFINE_FLOOR_ZENOH='transport/unicast/qos/enabled=false;…'` (JSON5 values),
+/// applied to the router and to every client.
+fn tweak(config: &mut zenoh::Config) {
+    let Ok(spec) = std::env::var("AFFINE_FLOOR_ZENOH") else {
+        return;
+    };
+    for kv in spec.split(';').filter(|s| !s.trim().is_empty()) {
+        let (k, v) = kv.split_once('=').expect("AFFINE_FLOOR_ZENOH: key=value;…");
+        config
+            .insert_json5(k.trim(), v.trim())
+            .unwrap_or_else(|e| panic!("AFFINE_FLOOR_ZENOH: {k}: {e}"));
+    }
+}
+
 /// A client's session and liveliness token, declared last (as agents do).
 async fn client(endpoint: &str) -> zenoh::Session {
-    let config = net::client_config(endpoint, 60_000).expect("a client config");
+    let mut config = net::client_config(endpoint, 60_000).expect("a client config");
+    tweak(&mut config);
     net::open(config)
         .await
         .expect("connecting to the benchmark's router")
@@ -238,11 +254,12 @@ async fn start(
     n: usize,
     args: impl Fn(&str, usize) -> Vec<String>,
 ) -> Result<(zenoh::Session, Kids), String> {
-    let config = net::router_config(&net::RouterOptions {
+    let mut config = net::router_config(&net::RouterOptions {
         max_sessions: n,
         ..net::RouterOptions::default()
     })
     .map_err(|e| e.to_string())?;
+    tweak(&mut config);
     let session = net::open(config).await.map_err(|e| e.to_string())?;
     let endpoint = net::bound_endpoint(&session)
         .await
