@@ -108,7 +108,7 @@ pub fn echo_child(args: &[String]) {
                     }
                     return;
                 }
-                if (k + id) % every == 0 {
+                if (k + id).is_multiple_of(every) {
                     // About an agent's sample size (state, compensation, header).
                     let _ = sample.put(vec![0u8; 96]).wait();
                 }
@@ -137,7 +137,7 @@ fn ring(id: usize, n: usize, degree: usize) -> Vec<usize> {
     let mut nb: Vec<usize> = (1..=degree / 2)
         .flat_map(|h| [at(h), at(n - h % n)])
         .collect();
-    if degree % 2 == 1 && n % 2 == 0 {
+    if degree % 2 == 1 && n.is_multiple_of(2) {
         nb.push(at(n / 2));
     }
     nb.sort_unstable();
@@ -205,7 +205,7 @@ pub fn talker_child(args: &[String]) {
             if tokio::time::Instant::now().saturating_duration_since(due) > period {
                 overruns += 1;
             }
-            if (k + id as u64) % every == 0 {
+            if (k + id as u64).is_multiple_of(every) {
                 let _ = publisher.put(net::unix_ns().to_le_bytes().to_vec()).await;
             }
         }
