@@ -1,7 +1,8 @@
 //! How the runtime fails (issue 3), with real processes on loopback: a killed or
 //! stopped agent stops the run within 2 s with a message naming it and leaves no
 //! process; a killed coordinator leaves no agent after 2 s; SIGTERM stops the swarm
-//! in order; a config error fails before any process or socket exists.
+//! in order; a config error fails before any process or socket exists; an agent that
+//! exits with an error is quoted from its log.
 //!
 //! Ports are chosen at run time, every wait has a deadline, and the swarms run one at
 //! a time (`runtime_support::serial`).
@@ -149,4 +150,41 @@ fn config_errors_fail_before_any_process() {
         );
         assert!(!out.join("run.json").exists(), "{args:?} started a run");
     }
+}
+
+/// An agent that exits with an error it cannot report over Zenoh (here a program
+/// that only prints it and exits 3): the failure names the agent and quotes the last
+/// line of its log.
+#[test]
+fn an_agent_exiting_with_an_error_is_quoted_from_its_log() {
+    use std::os::unix::fs::PermissionsExt;
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let script = tmp.path().join("broken-agent");
+    std::fs::write(
+        &script,
+        "#!/bin/sh\necho 'starting' >&2\necho 'error: no slice for this agent (test)' >&2\nexit 3\n",
+    )
+    .expect("writing the script");
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    let cfg = config("case1-state.toml").to_string_lossy().into_owned();
+    let mut c = Coordinator::start(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--agent-bin",
+            &script.to_string_lossy(),
+        ],
+        &tmp.path().join("run"),
+    );
+    let f = c.wait(Duration::from_secs(20));
+    assert!(!f.status.success(), "the coordinator must fail");
+    assert!(
+        f.stderr
+            .contains("exited with status 3; its log ends: error: no slice for this agent (test)"),
+        "{}",
+        f.stderr
+    );
 }
