@@ -135,27 +135,7 @@ fn run_swarm(
 fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let config = tmp.join(format!("scale-{n}.toml"));
     let t = Instant::now();
-    let generated = coordinator()
-        .args([
-            "generate",
-            "--agents",
-            &n.to_string(),
-            "--seed",
-            "7",
-            "--duration",
-            "4",
-            "--force",
-            "-o",
-        ])
-        .arg(&config)
-        .output()
-        .map_err(|e| e.to_string())?;
-    let said = format!(
-        "{}{}",
-        String::from_utf8_lossy(&generated.stdout),
-        String::from_utf8_lossy(&generated.stderr)
-    );
-    check(generated, "generate")?;
+    let said = support::generate(coordinator(), n, &["--duration", "4"], &config)?;
     // "… degree mean 11.13, …": the Zenoh floor's talkers get the same degree.
     let degree = said
         .split("degree mean ")

@@ -170,24 +170,7 @@ fn p99(xs: &mut [f64]) -> f64 {
 
 fn live(n: usize, tmp: &Path) {
     let config = tmp.join(format!("web-{n}.toml"));
-    let out = coordinator()
-        .args([
-            "generate",
-            "--agents",
-            &n.to_string(),
-            "--seed",
-            "7",
-            "--force",
-            "-o",
-        ])
-        .arg(&config)
-        .output()
-        .expect("generate");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::generate(coordinator(), n, &[], &config).expect("generate");
     let (cpu_plain, run_plain, _, plain) = run_cpu(&config, &tmp.join("plain"), false);
     drop(plain);
     let out = tmp.join("web");
@@ -259,24 +242,7 @@ fn live(n: usize, tmp: &Path) {
 /// The aggregation alone: filing samples and building frames for `n` agents.
 fn aggregation(n: usize, tmp: &Path) {
     let config = tmp.join(format!("agg-{n}.toml"));
-    let out = coordinator()
-        .args([
-            "generate",
-            "--agents",
-            &n.to_string(),
-            "--seed",
-            "7",
-            "--force",
-            "-o",
-        ])
-        .arg(&config)
-        .output()
-        .expect("generate");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    support::generate(coordinator(), n, &[], &config).expect("generate");
     let swarm = Arc::new(common::config::Swarm::load(&config).expect("the generated file"));
     let plan = plan_named(&swarm, "nominal").expect("a nominal plan");
     let plans = vec![plan.name.clone()];

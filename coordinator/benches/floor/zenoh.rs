@@ -67,6 +67,15 @@ async fn client(endpoint: &str) -> zenoh::Session {
         .expect("connecting to the benchmark's router")
 }
 
+/// Declares client `id`'s liveliness token, last (its subscribers are known first).
+async fn ready(session: &zenoh::Session, id: u64) -> zenoh::liveliness::LivelinessToken {
+    session
+        .liveliness()
+        .declare_token(format!("floor/alive/{id}"))
+        .await
+        .expect("a token")
+}
+
 /// `--echo ENDPOINT ID N DEGREE EVERY`: answers every `Step k` with `k` on
 /// `floor/done/ID`, first publishing a sample on `floor/ls/ID` (batched, so it rides
 /// with the answer, as an agent's sample rides with its `StepDone`) when
@@ -116,11 +125,7 @@ pub fn echo_child(args: &[String]) {
             })
             .await
             .expect("a subscriber");
-        let _token = session
-            .liveliness()
-            .declare_token(format!("floor/alive/{id}"))
-            .await
-            .expect("a token");
+        let _token = ready(&session, id).await;
         let cpu0 = super::own_cpu();
         let _ = rx.await;
         println!("{}", super::own_cpu() - cpu0);
@@ -184,11 +189,7 @@ pub fn talker_child(args: &[String]) {
             })
             .await
             .expect("a subscriber");
-        let _token = session
-            .liveliness()
-            .declare_token(format!("floor/alive/{id}"))
-            .await
-            .expect("a token");
+        let _token = ready(&session, id as u64).await;
         let start_unix = rx.await.expect("the start");
         let cpu0 = super::own_cpu();
         let now_unix = net::unix_ns();

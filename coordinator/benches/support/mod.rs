@@ -1,6 +1,8 @@
-//! What both benchmarks share: medians, and reading the JSON files a run leaves.
+//! What the benchmarks share: medians, reading the JSON files a run leaves, and
+//! generating a large formation.
 
 use std::path::Path;
+use std::process::Command;
 
 use common::report::Report;
 use serde_json::Value;
@@ -26,4 +28,29 @@ pub fn json(path: &Path) -> Result<Value, String> {
 pub fn report(path: &Path) -> Result<Report, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// `coordinator generate --agents n --seed 7 --force [extra] -o path` through `cmd`
+/// (the benchmark's coordinator command): what it printed, stdout then stderr.
+#[allow(dead_code)]
+pub fn generate(mut cmd: Command, n: usize, extra: &[&str], path: &Path) -> Result<String, String> {
+    let out = cmd
+        .args([
+            "generate",
+            "--agents",
+            &n.to_string(),
+            "--seed",
+            "7",
+            "--force",
+        ])
+        .args(extra)
+        .arg("-o")
+        .arg(path)
+        .output()
+        .map_err(|e| format!("generate: {e}"))?;
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        return Err(format!("generate: {}", stderr.trim()));
+    }
+    Ok(format!("{}{stderr}", String::from_utf8_lossy(&out.stdout)))
 }

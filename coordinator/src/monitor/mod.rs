@@ -6,6 +6,7 @@
 //! token, so it never disturbs the run. It exits when the coordinators it saw are
 //! gone (printing the final table), or on Ctrl-C.
 
+pub mod discover;
 mod state;
 mod view;
 
@@ -166,40 +167,14 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
 /// The endpoint and run id of the newest `run.json` under `out` whose coordinator is
 /// still alive.
 fn discover(out: &Path) -> Result<(String, String)> {
-    let mut best: Option<(std::time::SystemTime, String, String)> = None;
-    let mut stack = vec![out.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n == "run.json") {
-                let Ok(text) = std::fs::read_to_string(&path) else {
-                    continue;
-                };
-                let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
-                    continue;
-                };
-                let pid = v["pid"].as_u64().unwrap_or(0);
-                let live = pid > 0 && Path::new(&format!("/proc/{pid}")).exists();
-                let (Some(ep), Some(id)) = (v["endpoint"].as_str(), v["run_id"].as_str()) else {
-                    continue;
-                };
-                let mtime = e
-                    .metadata()
-                    .and_then(|m| m.modified())
-                    .unwrap_or(std::time::UNIX_EPOCH);
-                if live && best.as_ref().is_none_or(|b| mtime > b.0) {
-                    best = Some((mtime, ep.to_owned(), id.to_owned()));
-                }
-            }
-        }
-    }
-    match best {
-        Some((_, ep, id)) => Ok((ep, id)),
+    let found = discover::newest_live_run(out, |v| {
+        v["endpoint"].is_string() && v["run_id"].is_string()
+    });
+    match found {
+        Some((_, v)) => Ok((
+            v["endpoint"].as_str().unwrap_or_default().to_owned(),
+            v["run_id"].as_str().unwrap_or_default().to_owned(),
+        )),
         None => bail!(
             "no running swarm found under {} (no run.json of a live coordinator); pass --connect ENDPOINT",
             out.display()

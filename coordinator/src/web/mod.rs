@@ -241,40 +241,10 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
 /// The `run.json` to attach to: the newest one under `out` whose coordinator is alive
 /// (of run `run` if given).
 fn find_run_json(out: &Path, run: Option<&str>) -> Result<(PathBuf, serde_json::Value)> {
-    let mut best: Option<(std::time::SystemTime, PathBuf, serde_json::Value)> = None;
-    let mut stack = vec![out.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                stack.push(path);
-                continue;
-            }
-            if path.file_name().is_none_or(|n| n != "run.json") {
-                continue;
-            }
-            let Some(v) = std::fs::read_to_string(&path)
-                .ok()
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            else {
-                continue;
-            };
-            let pid = v["pid"].as_u64().unwrap_or(0);
-            let live = pid > 0 && Path::new(&format!("/proc/{pid}")).exists();
-            let ours = run.is_none_or(|r| v["run_id"] == r || v["base_run_id"] == r);
-            let mtime = e
-                .metadata()
-                .and_then(|m| m.modified())
-                .unwrap_or(std::time::UNIX_EPOCH);
-            if live && ours && best.as_ref().is_none_or(|b| mtime > b.0) {
-                best = Some((mtime, path, v));
-            }
-        }
-    }
-    best.map(|(_, p, v)| (p, v)).with_context(|| {
+    crate::monitor::discover::newest_live_run(out, |v| {
+        run.is_none_or(|r| v["run_id"] == r || v["base_run_id"] == r)
+    })
+    .with_context(|| {
         format!(
             "monitor --web: no run.json of a live coordinator under {}{} (the view needs \
              its scenario file and plans)",
