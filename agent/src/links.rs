@@ -1,6 +1,7 @@
 //! The agent's Zenoh declarations: subscribers to its neighbours' sample keys, to the
 //! coordinator's control keys and liveliness (all delivering to the [`Hub`]);
-//! publishers for its samples and status;
+//! senders for its samples and status (declared keys, not publishers: see
+//! `net::Sender`);
 //! its own liveliness token, declared last (once the subscribers are known to the
 //! router, the coordinator may start the run).
 
@@ -9,6 +10,7 @@ use std::sync::Arc;
 use common::control::Sample;
 use common::keys::RunKeys;
 use common::wire::{self, SampleMsg, Status};
+use net::Sender;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 use zenoh::Wait;
@@ -79,10 +81,12 @@ pub(crate) async fn subscribe(
 /// The agent's publishers, counting what they send. Its puts are synchronous
 /// (`zenoh::Wait`): the lockstep state machine publishes from inside a callback.
 pub(crate) struct Outbox {
-    sample: Publisher<'static>,
+    sample: Sender,
     /// The same key, not express: a lockstep sample rides in one write with the
     /// `StepDone` (express, same priority) that always follows it at once.
-    sample_batched: Publisher<'static>,
+    sample_batched: Sender,
+    /// A declared publisher: the router caches its route (no subscriber has this
+    /// exact key, so an undeclared key is routed afresh at every put).
     status: Publisher<'static>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
@@ -100,8 +104,8 @@ impl Outbox {
         id: usize,
     ) -> Result<Outbox, AgentError> {
         Ok(Outbox {
-            sample: net::declare_publisher(session, keys.sample(id)).await?,
-            sample_batched: net::declare_publisher_with(session, keys.sample(id), false).await?,
+            sample: Sender::declare(session, keys.sample(id), true).await?,
+            sample_batched: Sender::declare(session, keys.sample(id), false).await?,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
             sn: 0,
@@ -149,9 +153,7 @@ impl Outbox {
         };
         self.sn = self.sn.wrapping_add(1);
         publisher
-            .put(bytes)
-            .source_info(net::source_info(publisher, self.sn))
-            .wait()
+            .put_now(bytes, self.sn)
             .map_err(|e| AgentError::zenoh(format!("publishing the sample of instant {k}"), e))
     }
 

@@ -10,11 +10,15 @@ use crate::NetError;
 pub const AGENT_ZENOH_RUNTIME: &str = "(rx:(handover:app),acc:(handover:app),net:(handover:app),\
 tx:(handover:app),app:(worker_threads:1,max_blocking_threads:1))";
 
-/// Link lease: zenoh's default 10 s. A killed peer is noticed at once (its socket
-/// closes); a stopped one by the run's own deadlines (`--hang-timeout-ms`), not by
-/// the lease. A shorter lease (4 s was tried) closes healthy links while a thousand
-/// agent processes start at once on two cores and starve the keep-alives.
-pub const LEASE_MS: u64 = 10_000;
+/// Link lease: 30 s, three times zenoh's default. A killed peer is noticed at once
+/// (its socket closes); a stopped one by the run's own deadlines
+/// (`--hang-timeout-ms`), not by the lease. Why longer than the default: while a
+/// thousand agents declare their subscribers, the router's routing work (every new
+/// subscriber is checked against every session, and again against every other
+/// subscriber of its key) keeps some links unread for over 10 s on two cores; at
+/// 10 s those leases expired and the runs failed at start-up (measured 2026-12-17,
+/// three runs of three). A shorter lease (4 s was tried) failed the same way.
+pub const LEASE_MS: u64 = 30_000;
 
 fn set(config: &mut zenoh::Config, key: &'static str, value: &str) -> Result<(), NetError> {
     config

@@ -18,5 +18,5 @@ pub use config::{
 pub use error::NetError;
 pub use session::{
     bound_endpoint, declare_publisher, declare_publisher_with, open, session_source,
-    session_source_info, source_info, source_of, unix_ns, PRIORITY,
+    session_source_info, source_info, source_of, unix_ns, Sender, PRIORITY,
 };

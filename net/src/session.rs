@@ -69,6 +69,59 @@ pub async fn declare_publisher_with(
         })
 }
 
+/// A sender on one key with the project's settings, without a declared publisher.
+///
+/// Why not a `Publisher`: a declared publisher sends the router an interest in the
+/// subscribers of its key (for write-side filtering), and the router checks every
+/// interest of every session against each new subscriber. A thousand agents with two
+/// publishers and thirteen subscribers each made that about 4·10⁷ key matches at
+/// start-up, during which the router read no link and leases expired. The key is
+/// declared (a numeric id on the wire, as a publisher's), which costs no interest.
+#[derive(Debug, Clone)]
+pub struct Sender {
+    session: zenoh::Session,
+    key: zenoh::key_expr::KeyExpr<'static>,
+    express: bool,
+}
+
+impl Sender {
+    /// Declares `key` on `session`; puts are `Block`, [`PRIORITY`], express unless
+    /// `express` is false (see [`declare_publisher_with`] for batching).
+    pub async fn declare(
+        session: &zenoh::Session,
+        key: String,
+        express: bool,
+    ) -> Result<Sender, NetError> {
+        let declared =
+            session
+                .declare_keyexpr(key.clone())
+                .await
+                .map_err(|e| NetError::Declare {
+                    what: "a key expression",
+                    key,
+                    message: e.to_string(),
+                })?;
+        Ok(Sender {
+            session: session.clone(),
+            key: declared,
+            express,
+        })
+    }
+
+    /// Publishes `bytes` now (synchronous: callable from inside a Zenoh callback),
+    /// with the session's source info and sequence number `sn`.
+    pub fn put_now(&self, bytes: Vec<u8>, sn: u32) -> Result<(), zenoh::Error> {
+        use zenoh::Wait;
+        self.session
+            .put(&self.key, bytes)
+            .congestion_control(CongestionControl::Block)
+            .express(self.express)
+            .priority(PRIORITY)
+            .source_info(SourceInfo::new(self.session.id(), sn))
+            .wait()
+    }
+}
+
 /// Wall clock in ns since the Unix epoch (0 if the clock is before 1970).
 pub fn unix_ns() -> u64 {
     SystemTime::now()

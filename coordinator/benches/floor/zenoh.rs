@@ -90,9 +90,10 @@ pub fn echo_child(args: &[String]) {
         let done = net::declare_publisher(&session, format!("floor/done/{id}"))
             .await
             .expect("a publisher");
-        let sample = net::declare_publisher_with(&session, format!("floor/ls/{id}"), false)
+        // As the agents send their samples: a declared key, no publisher.
+        let sample = net::Sender::declare(&session, format!("floor/ls/{id}"), false)
             .await
-            .expect("a publisher");
+            .expect("a key");
         let mut subs = Vec::new();
         for j in ring(id as usize, n, degree) {
             let sub = session
@@ -119,7 +120,7 @@ pub fn echo_child(args: &[String]) {
                 }
                 if (k + id).is_multiple_of(every) {
                     // About an agent's sample size (state, compensation, header).
-                    let _ = sample.put(vec![0u8; 96]).wait();
+                    let _ = sample.put_now(vec![0u8; 96], 0);
                 }
                 let _ = done.put(bytes.to_vec()).wait();
             })
@@ -160,9 +161,9 @@ pub fn talker_child(args: &[String]) {
     let (period_ns, ticks, every) = (num(4), num(5), num(6).max(1));
     runtime().block_on(async move {
         let session = client(&endpoint).await;
-        let publisher = net::declare_publisher(&session, format!("floor/rt/{id}"))
+        let publisher = net::Sender::declare(&session, format!("floor/rt/{id}"), true)
             .await
-            .expect("a publisher");
+            .expect("a key");
         let latencies = Arc::new(Mutex::new(Vec::<u64>::with_capacity(4096)));
         let mut subs = Vec::new();
         for j in ring(id, n, degree) {
@@ -207,7 +208,7 @@ pub fn talker_child(args: &[String]) {
                 overruns += 1;
             }
             if (k + id as u64).is_multiple_of(every) {
-                let _ = publisher.put(net::unix_ns().to_le_bytes().to_vec()).await;
+                let _ = publisher.put_now(net::unix_ns().to_le_bytes().to_vec(), 0);
             }
         }
         let cpu = super::own_cpu() - cpu0;
