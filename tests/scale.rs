@@ -107,8 +107,10 @@ fn two_hundred_agents_in_real_time() {
             "nominal",
             "--mode",
             "realtime",
+            // 25 ticks/s: 200 agents at 50 ticks/s were at the edge of these two
+            // cores (an agent silent for 1 s once in a full suite run, 2026-12-17).
             "--speedup",
-            "0.5",
+            "0.25",
             "--trace-every",
             "5",
             "--quiet",

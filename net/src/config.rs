@@ -17,7 +17,7 @@ tx:(handover:app),app:(worker_threads:1,max_blocking_threads:1))";
 /// subscriber is checked against every session, and again against every other
 /// subscriber of its key) keeps some links unread for over 10 s on two cores; at
 /// 10 s those leases expired and the runs failed at start-up (measured 2026-12-17,
-/// three runs of three). A shorter lease (4 s was tried) failed the same way.
+/// four runs of four). A shorter lease (4 s was tried) failed the same way.
 pub const LEASE_MS: u64 = 30_000;
 
 fn set(config: &mut zenoh::Config, key: &'static str, value: &str) -> Result<(), NetError> {
@@ -34,6 +34,10 @@ fn common(config: &mut zenoh::Config) -> Result<(), NetError> {
     set(config, "scouting/multicast/enabled", "false")?;
     set(config, "scouting/gossip/enabled", "false")?;
     set(config, "transport/link/tx/lease", &LEASE_MS.to_string())?;
+    // The same headroom for the router's answer to a declaration's interest: at 10 s
+    // (the default) hundreds of agents logged "Didn't receive DeclareFinal" while a
+    // thousand started, which zenoh documents as possibly incomplete discovery.
+    set(config, "routing/interests/timeout", &LEASE_MS.to_string())?;
     Ok(())
 }
 

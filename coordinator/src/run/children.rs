@@ -225,11 +225,35 @@ impl Drop for Children {
     }
 }
 
+/// Whether some child of this process has exited, without reaping it (waitid with
+/// `WNOWAIT`): one system call per poll instead of one `try_wait` per child, which at
+/// a thousand agents every 20 ms was 50,000 calls a second.
+fn some_child_exited() -> bool {
+    // SAFETY: waitid only writes into the zeroed siginfo we pass; with WNOWAIT it
+    // leaves the child waitable for `try_wait` below.
+    let mut info: libc::siginfo_t = unsafe { std::mem::zeroed() };
+    let r = unsafe {
+        libc::waitid(
+            libc::P_ALL,
+            0,
+            &mut info,
+            libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+        )
+    };
+    // 0 with no pid: children, none exited; -1: none at all (ECHILD) or an error,
+    // in which case scanning is the safe answer only if there are children.
+    match r {
+        0 => (unsafe { info.si_pid() }) != 0,
+        _ => std::io::Error::last_os_error().raw_os_error() != Some(libc::ECHILD),
+    }
+}
+
 /// Reaps the children that exited; returns those not reported yet.
 fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, ExitStatus)> {
     let mut out = Vec::new();
+    let scan = some_child_exited();
     for s in lock(slots).iter_mut() {
-        if s.exit.is_none() {
+        if scan && s.exit.is_none() {
             if let Ok(Some(status)) = s.child.try_wait() {
                 s.exit = Some(status);
             }
