@@ -103,9 +103,10 @@ impl Outbox {
         keys: &RunKeys,
         id: usize,
     ) -> Result<Outbox, AgentError> {
+        let sample = Sender::declare(session, keys.sample(id), true).await?;
         Ok(Outbox {
-            sample: Sender::declare(session, keys.sample(id), true).await?,
-            sample_batched: Sender::declare(session, keys.sample(id), false).await?,
+            sample_batched: sample.with_express(false),
+            sample,
             status: net::declare_publisher(session, keys.status(id)).await?,
             bytes_sent: 0,
             sn: 0,

@@ -75,13 +75,17 @@ pub async fn declare_publisher_with(
 /// subscribers of its key (for write-side filtering), and the router checks every
 /// interest of every session against each new subscriber. A thousand agents with two
 /// publishers and thirteen subscribers each made that about 4·10⁷ key matches at
-/// start-up, during which the router read no link and leases expired. The key is
+/// start-up, during which the router read no link and leases expired (the agents'
+/// samples go out on a `Sender`; their status stays on a publisher, whose route the
+/// router caches). The key is
 /// declared (a numeric id on the wire, as a publisher's), which costs no interest.
 #[derive(Debug, Clone)]
 pub struct Sender {
     session: zenoh::Session,
     key: zenoh::key_expr::KeyExpr<'static>,
     express: bool,
+    /// The session's entity id, for the source info of every put.
+    source: zenoh::session::EntityGlobalId,
 }
 
 impl Sender {
@@ -105,7 +109,16 @@ impl Sender {
             session: session.clone(),
             key: declared,
             express,
+            source: session.id(),
         })
+    }
+
+    /// The same declared key, with puts express or not.
+    pub fn with_express(&self, express: bool) -> Sender {
+        Sender {
+            express,
+            ..self.clone()
+        }
     }
 
     /// Publishes `bytes` now (synchronous: callable from inside a Zenoh callback),
@@ -117,7 +130,7 @@ impl Sender {
             .congestion_control(CongestionControl::Block)
             .express(self.express)
             .priority(PRIORITY)
-            .source_info(SourceInfo::new(self.session.id(), sn))
+            .source_info(SourceInfo::new(self.source, sn))
             .wait()
     }
 }

@@ -1,7 +1,7 @@
 //! Bare Zenoh clients: the messaging of a run and nothing else, as the floor of the
 //! swarm's figures. Each child is a client of a router this benchmark opens, with the
-//! agents' settings (`net::client_config`, `net::declare_publisher`: express,
-//! `Block`) and thread layout (`ZENOH_RUNTIME = net::AGENT_ZENOH_RUNTIME`, a tokio
+//! agents' settings (`net::client_config`; samples on a `net::Sender`, answers on
+//! `net::declare_publisher`: express, `Block`) and thread layout (`ZENOH_RUNTIME = net::AGENT_ZENOH_RUNTIME`, a tokio
 //! runtime with one worker), and does no work besides its messages:
 //!
 //! - lockstep ([`lockstep`]): the benchmark broadcasts `Step k`, every client answers
