@@ -259,9 +259,10 @@ impl Core {
         s
     }
 
-    /// Step (c) of the current instant: one Euler step with the samples held now.
-    pub fn advance(&mut self) {
-        self.node.advance();
+    /// Step (c) of the current instant: one Euler step with the samples held now;
+    /// `Err` when it diverged (a quantity left non-finite).
+    pub fn advance(&mut self) -> Result<(), AgentError> {
+        self.node.advance().map_err(AgentError::Diverged)
     }
 
     /// Records the final row of the trace (the state after the last instant) and

@@ -34,6 +34,8 @@ pub enum AgentError {
     Protocol(String),
     #[error("target: {0}")]
     Target(String),
+    #[error("{0}")]
+    Diverged(common::control::Diverged),
     #[error("writing the trace {path}: {message}")]
     Trace { path: String, message: String },
 }

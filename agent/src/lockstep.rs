@@ -224,7 +224,9 @@ impl Instants {
                 self.core.receive(pos, slot.0, s);
             }
         }
-        self.core.advance();
+        if let Err(e) = self.core.advance() {
+            return self.finish(Err(e));
+        }
         self.k += 1;
         if self.k >= self.settings.steps {
             self.finish(Ok(Ended::Completed));

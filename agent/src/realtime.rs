@@ -92,7 +92,7 @@ pub(crate) async fn run(
             out.sample(k, false, &s).await?;
             last_sent = Some(Instant::now());
         }
-        core.advance();
+        core.advance()?;
         if last_sent.is_none_or(|t| t.elapsed() >= heartbeat) {
             out.status(&Status::Heartbeat { k }).await?;
             last_sent = Some(Instant::now());

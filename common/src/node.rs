@@ -23,7 +23,7 @@ use nalgebra::DVector;
 
 use crate::channel::{Inbound, LinkStats};
 use crate::config::Role;
-use crate::control::{Agent, Sample};
+use crate::control::{Agent, Diverged, Sample};
 use crate::slice::AgentSlice;
 
 /// One agent and the samples it holds.
@@ -212,13 +212,20 @@ impl Node {
     }
 
     /// Step (c): holds the samples delayed to this instant, then one Euler step with
-    /// the samples held now.
-    pub fn advance(&mut self) {
+    /// the samples held now. `Err` when the step left a quantity non-finite: the run
+    /// has diverged and must stop (the node is then not to be stepped again).
+    pub fn advance(&mut self) -> Result<(), Diverged> {
         self.release_due(self.steps_done);
         let nbrs: Vec<&Sample> = self.nbr.iter().collect();
         let t = self.current as f64 * self.dt;
-        self.agent.advance(t, self.dt, &self.own, &nbrs);
+        let stepped = self.agent.advance(t, self.dt, &self.own, &nbrs);
         self.steps_done += 1;
+        stepped.map_err(|quantity| Diverged {
+            agent: self.id(),
+            instant: self.current,
+            time_s: t,
+            quantity,
+        })
     }
 
     /// Instants of the events so far.

@@ -13,11 +13,13 @@ use crate::config::{Role, Swarm};
 use crate::control::Adaptive;
 use crate::plant::Vehicle;
 
+mod formed;
 mod hosts;
 mod table;
 
+pub use formed::{diameter, max_error, targets_at, Formed, Tracker, DEFAULT_TOLERANCE};
 pub use hosts::{host_pair_latency, HostPairLatency};
-pub use table::{event_table, network_line};
+pub use table::{event_table, formed_line, network_line};
 
 /// Formation errors at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -266,6 +268,10 @@ pub struct Report {
     pub final_follower_error: f64,
     pub final_stress_error: f64,
     pub initial_error: Errors,
+    /// Whether the formation formed (within `--tolerance` of its diameter) and since
+    /// when (t_ε); set by `simulate` and `run`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formed: Option<Formed>,
     /// The true plant: "linear" or "unicycle".
     #[serde(default)]
     pub plant: String,
@@ -369,6 +375,7 @@ pub fn build_report(
         final_follower_error: fin.follower,
         final_stress_error: fin.stress,
         initial_error,
+        formed: None,
         plant: swarm.plant.name().to_owned(),
         linear_plant: None,
         agents,

@@ -10,10 +10,20 @@
 //! tₖ. The agent process does exactly the same with samples that came over Zenoh.
 
 use crate::config::{Plan, Role, Swarm};
+use crate::control::Diverged;
 use crate::design::CompensationError;
 use crate::node::Node;
 use crate::report::AgentOutcome;
 use crate::slice::AgentSlice;
+
+/// Why an instant of the reference could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    #[error(transparent)]
+    Target(#[from] TargetError),
+    #[error(transparent)]
+    Diverged(#[from] Diverged),
+}
 
 /// A target that a leader could not accept (cannot happen with a validated
 /// `Swarm`, whose targets were all checked).
@@ -124,9 +134,9 @@ impl<'a> Reference<'a> {
     }
 
     /// Runs instant tₖ: (a), (b), (c). Returns which agents triggered.
-    pub fn step(&mut self) -> Result<&[bool], TargetError> {
+    pub fn step(&mut self) -> Result<&[bool], StepError> {
         self.decide()?;
-        self.advance();
+        self.advance()?;
         Ok(&self.triggered)
     }
 
@@ -158,12 +168,18 @@ impl<'a> Reference<'a> {
     }
 
     /// Step (c) of instant tₖ: one Euler step of every agent with the samples
-    /// including those of tₖ; then moves on to tₖ₊₁.
-    pub fn advance(&mut self) {
+    /// including those of tₖ; then moves on to tₖ₊₁. `Err` names the first agent (in
+    /// id order) whose step diverged; the run must stop there.
+    pub fn advance(&mut self) -> Result<(), Diverged> {
+        let mut first = Ok(());
         for node in &mut self.nodes {
-            node.advance();
+            let stepped = node.advance();
+            if first.is_ok() {
+                first = stepped;
+            }
         }
         self.k += 1;
+        first
     }
 
     /// Instants of agent i's events so far.

@@ -371,7 +371,7 @@ mod tests {
         let mut csv = AgentCsv::new(meta, 1, &mut bytes).unwrap();
         for k in 0..3 {
             csv.record(k, node.agent(), false, k == 2).unwrap();
-            node.advance();
+            node.advance().unwrap();
         }
         csv.finish().unwrap();
         let t = AgentTrace::read_csv(&meta, 1, bytes.as_slice()).unwrap();

@@ -113,6 +113,72 @@ fn stress_text(stress: &common::design::StressDesign) -> String {
     s
 }
 
+/// The stress's conditioning and scale, the slowest mode, the hops from the leaders
+/// and the warnings: whether and how fast this design can form.
+fn forming_text(swarm: &Swarm) -> String {
+    let mut s = String::new();
+    if let Some(c) = &swarm.stress.conditioning {
+        let _ = writeln!(
+            s,
+            "conditioned stress: cond(Ω_ff) {} with equal weights → {} after {} iterations ({} clique terms, {} neighbourhood terms)",
+            num(c.initial_condition),
+            num(c.condition),
+            c.iterations,
+            c.clique_terms,
+            c.neighbourhood_terms
+        );
+    }
+    let sc = &swarm.stress_scale;
+    let _ = writeln!(
+        s,
+        "stress scale s = {} ({}); admissible s ≤ {} (dt·s·λ_max(Ω_ff)·max dᵢ ≤ 1), stability limit s < {} (< 2)",
+        num(sc.scale),
+        if sc.auto {
+            "auto: the largest admissible"
+        } else {
+            "formation.stress_scale"
+        },
+        num(sc.admissible),
+        num(sc.limit)
+    );
+    let _ = writeln!(
+        s,
+        "  max dᵢ estimated d₀ + s·G = {} (G = {}), so dt·s·λ_max(Ω_ff)·max dᵢ ≈ {:.2}",
+        num(sc.d_max),
+        num(sc.growth),
+        sc.q
+    );
+    let modes = swarm.modes();
+    let mut rates = vec![format!("A + BK {}/s", num(modes.state))];
+    if let Some(r) = modes.estimator {
+        rates.insert(0, format!("estimator d₀·λ_min(Ω_ff) = {}/s", num(r)));
+    }
+    if let Some(r) = modes.observer {
+        rates.push(format!("observer A + FC {}/s", num(r)));
+    }
+    let _ = writeln!(
+        s,
+        "slowest mode: {} s, {} (rates: {})",
+        num(modes.time_constant_s()),
+        modes.limited_by(),
+        rates.join(", ")
+    );
+    let all_hops = swarm.hops_to_leaders();
+    let hops: Vec<usize> = swarm.followers().filter_map(|i| all_hops[i]).collect();
+    if !hops.is_empty() {
+        let far = hops.iter().copied().max().unwrap_or(0);
+        let mean = hops.iter().sum::<usize>() as f64 / hops.len() as f64;
+        let _ = writeln!(
+            s,
+            "hops from a follower to its nearest leader: at most {far}, mean {mean:.2}"
+        );
+    }
+    for w in swarm.warnings(swarm.duration) {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
 fn complex_eigs(m: &DMatrix<f64>) -> String {
     let mut eigs: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
     eigs.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
@@ -168,6 +234,7 @@ pub fn design_text(swarm: &Swarm) -> String {
         swarm.edges.len()
     );
     s.push_str(&stress_text(&swarm.stress));
+    s.push_str(&forming_text(swarm));
     let dp = swarm.position_components.len();
     let _ = writeln!(s, "assumptions:");
     let _ = writeln!(

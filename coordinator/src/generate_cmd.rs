@@ -9,7 +9,8 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use common::config::generate::{
-    generate, GenerateOptions, GraphRule, LeaderPlacement, Plant, StressOutput,
+    default_leaders, default_placement, generate, GenerateOptions, GraphRule, LeaderPlacement,
+    Plant, StressOutput,
 };
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -32,6 +33,9 @@ pub enum PlacementArg {
     Corners,
     /// Uniformly in the box, like the followers.
     Random,
+    /// Spread through the formation (farthest-point sampling of the drawn agents), so
+    /// that every follower is within a few hops of a leader.
+    Spread,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -68,12 +72,13 @@ pub struct GenerateArgs {
     /// Dimension of the positions: 2 or 3.
     #[arg(long, default_value_t = 2)]
     pub dim: usize,
-    /// Number of leaders, at least dim + 1 [default: dim + 1].
+    /// Number of leaders, at least dim + 1 [default: a tenth of --agents, at least
+    /// dim + 1; dim + 1 for --graph stacked].
     #[arg(long)]
     pub leaders: Option<usize>,
-    /// Where the leaders are.
-    #[arg(long, value_enum, default_value_t = PlacementArg::Hull)]
-    pub leader_placement: PlacementArg,
+    /// Where the leaders are [default: spread; hull for --graph stacked].
+    #[arg(long, value_enum)]
+    pub leader_placement: Option<PlacementArg>,
     /// Graph rule [default: delaunay for --dim 2, knn for --dim 3].
     #[arg(long, value_enum)]
     pub graph: Option<GraphArg>,
@@ -124,11 +129,15 @@ pub fn options(args: &GenerateArgs) -> Result<GenerateOptions> {
         (Some(GraphArg::Stacked), None) => GraphRule::Stacked,
     };
     Ok(GenerateOptions {
-        leaders: args.leaders.unwrap_or(defaults.leaders),
+        leaders: args
+            .leaders
+            .unwrap_or_else(|| default_leaders(args.agents, args.dim, graph)),
         placement: match args.leader_placement {
-            PlacementArg::Hull => LeaderPlacement::Hull,
-            PlacementArg::Corners => LeaderPlacement::Corners,
-            PlacementArg::Random => LeaderPlacement::Random,
+            None => default_placement(graph),
+            Some(PlacementArg::Hull) => LeaderPlacement::Hull,
+            Some(PlacementArg::Corners) => LeaderPlacement::Corners,
+            Some(PlacementArg::Random) => LeaderPlacement::Random,
+            Some(PlacementArg::Spread) => LeaderPlacement::Spread,
         },
         graph,
         plant: match args.plant {

@@ -17,4 +17,5 @@ pub mod progress;
 pub mod replay_cmd;
 pub mod run;
 pub mod simulate;
+pub mod tolerance;
 pub mod web;

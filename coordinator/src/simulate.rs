@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use common::config::{Plan, Swarm};
-use common::report::{build_report, event_table, Report};
+use common::report::{build_report, event_table, max_error, targets_at, Report, Tracker};
 use common::sim::Reference;
 use common::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
 
@@ -35,6 +35,10 @@ pub struct SimulateArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    /// The formation counts as formed when every agent is within this fraction of the
+    /// target formation's diameter (report.json's `formed`).
+    #[arg(long, default_value_t = common::report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
+    pub tolerance: f64,
     #[command(flatten)]
     pub network: crate::network_args::NetworkArgs,
 }
@@ -50,16 +54,24 @@ pub struct Simulated {
 
 /// Runs one plan on the reference simulator, recording every agent's trace.
 pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
-    simulate_plan_with(swarm, plan, &indicatif::ProgressBar::hidden(), None)
+    simulate_plan_with(
+        swarm,
+        plan,
+        &indicatif::ProgressBar::hidden(),
+        None,
+        common::report::DEFAULT_TOLERANCE,
+    )
 }
 
 /// [`simulate_plan`], advancing `progress` by one per instant; with `trace`, every
-/// `trace.1`-th instant is streamed to the CSV file `trace.0` as it is computed.
+/// `trace.1`-th instant is streamed to the CSV file `trace.0` as it is computed;
+/// `tolerance` (relative to the formation's diameter) judges whether it formed.
 pub fn simulate_plan_with(
     swarm: &Swarm,
     plan: &Plan,
     progress: &indicatif::ProgressBar,
     trace: Option<(&Path, u64)>,
+    tolerance: f64,
 ) -> Result<Simulated> {
     let started = Instant::now();
     let mut sim = Reference::new(swarm, plan).context("setting the leader targets")?;
@@ -91,12 +103,20 @@ pub fn simulate_plan_with(
         }
         Ok(())
     };
+    let mut formed = Tracker::new(swarm, plan, tolerance);
     while !sim.done() {
         // Row k: the state at tₖ and whether the agent broadcast at tₖ.
         let k = sim.k as u64;
+        formed.observe(
+            k,
+            max_error(
+                sim.nodes.iter().map(|n| n.agent().p()),
+                targets_at(swarm, plan, sim.k),
+            ),
+        );
         let triggered = sim.decide().context("running an instant")?.to_vec();
         record(&sim, k, &triggered, false)?;
-        sim.advance();
+        sim.advance()?;
         if sim.k % 64 == 0 {
             progress.set_position(sim.k as u64);
         }
@@ -107,7 +127,7 @@ pub fn simulate_plan_with(
         csv.finish().context("writing the trace")?;
     }
     let outcomes = sim.outcomes();
-    let report = build_report(
+    let mut report = build_report(
         swarm,
         plan,
         "in-process",
@@ -116,6 +136,8 @@ pub fn simulate_plan_with(
         None,
         started.elapsed().as_secs_f64(),
     );
+    let end = report.final_leader_error.max(report.final_follower_error);
+    report.formed = Some(formed.finish(steps, end, true));
     Ok(Simulated {
         report,
         traces: recorders.into_iter().map(Recorder::into_trace).collect(),
@@ -131,6 +153,9 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
         swarm.set_rule(rule)?;
     }
     let plans = swarm.plans(&args.scenario)?;
+    if !args.quiet {
+        crate::tolerance::print_warnings(&swarm);
+    }
     let out = args.out.clone().unwrap_or_else(|| default_out(&swarm.name));
     let mut reports = Vec::new();
     let mut entries = Vec::new();
@@ -138,7 +163,13 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
         let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
         let dir = output::scenario_dir(&out, &plan.name)?;
         let trace = dir.join("trace.csv");
-        let mut sim = simulate_plan_with(&swarm, plan, &bar, Some((&trace, args.trace_every)))?;
+        let mut sim = simulate_plan_with(
+            &swarm,
+            plan,
+            &bar,
+            Some((&trace, args.trace_every)),
+            args.tolerance,
+        )?;
         let linear = crate::linear_plant::compare(&swarm, plan, &mut sim.report)?;
         output::write_report(&dir, &sim.report)?;
         output::write_events(&dir, &sim.events, swarm.dt)?;

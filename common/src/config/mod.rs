@@ -11,6 +11,7 @@
 mod error;
 pub mod generate;
 mod network;
+mod outlook;
 mod placement;
 mod plant;
 pub mod raw;
@@ -26,7 +27,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::control::trigger::{RuleOptions, TriggerRule, RULE_NAMES};
-use crate::design::{Compensation, StressDesign};
+use crate::design::{Compensation, ScaleAnalysis, StressDesign};
 use crate::plant::PlantModel;
 
 pub use error::ConfigError;
@@ -198,7 +199,10 @@ pub struct Swarm {
     pub position_components: Vec<usize>,
     /// 0-based undirected edges as given in the file.
     pub edges: Vec<(usize, usize)>,
+    /// Ω in force: the design (or the file's stress) times `stress_scale.scale`.
     pub stress: StressDesign,
+    /// The scale of Ω and the admissible range for the Euler step (`design::scale`).
+    pub stress_scale: ScaleAnalysis,
     /// Neighbours of each agent in ascending index, with wᵢⱼ = −Ωᵢⱼ.
     pub neighbours: Vec<Vec<Neighbour>>,
     pub trigger_leader: TriggerParams,

@@ -73,11 +73,24 @@ pub struct RawFormation {
     /// (same order); an alternative to `stress` for large swarms.
     pub stress_weights: Option<Vec<f64>>,
     /// How to design the stress when neither `stress` nor `stress_weights` is given:
-    /// "sdp", "local" or "auto" (default; SDP up to 60 agents, local above).
+    /// "sdp", "local", "conditioned" or "auto" (default; SDP up to 60 agents,
+    /// conditioned above).
     pub stress_method: Option<String>,
+    /// The factor Ω is scaled by: "auto" (the largest admissible for the Euler step at
+    /// dt, `design::scale`; the default for a designed stress) or a positive number
+    /// (1 is the default for an explicit stress, which is never rescaled unless asked).
+    pub stress_scale: Option<RawScale>,
     /// 0-based state components that carry positions (default: those not identically
     /// zero in `nominal`).
     pub position_components: Option<Vec<i64>>,
+}
+
+/// `formation.stress_scale`: `"auto"` or a number.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum RawScale {
+    Number(f64),
+    Word(String),
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -51,7 +51,6 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     stress::check_leaders_span(&positions, &leaders)
         .map_err(|e| ConfigError::invalid("formation.leaders", e.to_string()))?;
     let stress = super::stress::resolve_stress(&raw.formation, &positions, &edges, &leaders)?;
-    let neighbours = super::stress::neighbours_of(&stress, &edges, &roles);
 
     // --- trigger, adaptive, simulation -----------------------------------------
     let trigger_leader = trigger_params("trigger.leader", &raw.trigger.leader)?;
@@ -75,6 +74,19 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
     // --- scenarios and maneuvers -------------------------------------------------
     let scenarios = resolve_scenarios(&raw, &nominal, &roles, &system.compensation)?;
     let maneuvers = resolve_maneuvers(&raw, &scenarios)?;
+    let (stress, stress_scale) = super::stress::resolve_scale(
+        &raw.formation,
+        stress,
+        &super::stress::ScaleInputs {
+            roles: &roles,
+            scenarios: &scenarios,
+            maneuvers: &maneuvers,
+            compensation: &system.compensation,
+            d0: adaptive.d0,
+            dt,
+        },
+    )?;
+    let neighbours = super::stress::neighbours_of(&stress, &edges, &roles);
     let network = super::Network::resolve(raw.network.as_ref(), n)?;
     let recovery = super::Recovery::resolve(raw.recovery.as_ref())?;
     let placement = super::Placement::resolve(raw.placement.as_ref(), n)?;
@@ -90,6 +102,7 @@ pub fn resolve(raw: RawConfig, default_name: &str) -> Result<Swarm> {
         position_components,
         edges,
         stress,
+        stress_scale,
         neighbours,
         trigger_leader,
         trigger_follower,

@@ -3,6 +3,7 @@
 
 use nalgebra::DVector;
 
+use super::finite::{scalar, vector, Quantity};
 use super::linalg::{euler, matvec, norm2, observer_derivative};
 use super::{dist2, AgentSpec, Sample};
 use crate::config::{AdaptiveInit, Scheme};
@@ -88,13 +89,14 @@ impl FollowerState {
         dt: f64,
         own: &Sample,
         neighbours: &[&Sample],
-    ) {
+    ) -> Result<(), Quantity> {
         let (theta, _) = combined(spec, own, neighbours);
         // uᵢ = K p̂ᵢ + ŷᵢ (3), or K ẑᵢ + ŷᵢ (40).
         let mut u = matvec(&spec.k_gain, &own.state);
         for i in 0..u.len() {
             u[i] += own.comp[i];
         }
+        vector(&u, Quantity::Input)?;
         // ẏᵢ = −dᵢθ̂ᵢ, ḋᵢ = θ̂ᵢᵀθ̂ᵢ (3).
         let mut dy = theta.clone();
         for v in dy.iter_mut() {
@@ -114,5 +116,11 @@ impl FollowerState {
         self.d += dt * dd;
         self.varphi += dt * dvarphi;
         self.phi += dt * dphi;
+        vector(&self.p, Quantity::State)?;
+        vector(&self.z, Quantity::Observer)?;
+        vector(&self.y, Quantity::Estimate)?;
+        scalar(self.d, Quantity::CouplingGain)?;
+        scalar(self.varphi, Quantity::Varphi)?;
+        scalar(self.phi, Quantity::Phi)
     }
 }

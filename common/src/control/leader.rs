@@ -2,6 +2,7 @@
 
 use nalgebra::DVector;
 
+use super::finite::{scalar, vector, Quantity};
 use super::linalg::{euler, matvec, observer_derivative};
 use super::{dist2, AgentSpec, Sample};
 use crate::config::Scheme;
@@ -49,12 +50,19 @@ impl LeaderState {
         self.gamma * eps2 - off_target - spec.trigger.mu * (-spec.trigger.varpi * t).exp()
     }
 
-    pub(crate) fn advance(&mut self, spec: &AgentSpec, plant: &mut Plant, dt: f64, own: &Sample) {
+    pub(crate) fn advance(
+        &mut self,
+        spec: &AgentSpec,
+        plant: &mut Plant,
+        dt: f64,
+        own: &Sample,
+    ) -> Result<(), Quantity> {
         // uᵢ = K p̂ᵢ + vᵢ (2), or K ẑᵢ + vᵢ (40).
         let mut u = matvec(&spec.k_gain, &own.state);
         for i in 0..u.len() {
             u[i] += self.v[i];
         }
+        vector(&u, Quantity::Input)?;
         // γ̇ᵢ = ‖ε‖² (7.1)/(43.1), with the values at tₖ.
         let dgamma = dist2(&own.state, self.measured(spec));
         // ż (40) with pᵢ(tₖ), then the plant's step of pᵢ (`crate::plant`).
@@ -64,5 +72,8 @@ impl LeaderState {
             euler(&mut self.z, dt, &dz);
         }
         self.gamma += dt * dgamma;
+        vector(&self.p, Quantity::State)?;
+        vector(&self.z, Quantity::Observer)?;
+        scalar(self.gamma, Quantity::Gamma)
     }
 }

@@ -14,6 +14,7 @@
 //!    step of every state of the agent, the true state pᵢ through its plant
 //!    (`crate::plant`: linear (1), or the unicycle (56) in its own coordinates).
 
+mod finite;
 mod follower;
 mod leader;
 pub(crate) mod linalg;
@@ -25,6 +26,7 @@ use crate::config::{Neighbour, Role, Scheme, TriggerParams};
 use crate::plant::Plant;
 use crate::slice::AgentSlice;
 
+pub use finite::{Diverged, Quantity};
 pub use follower::FollowerState;
 pub use leader::LeaderState;
 pub use trigger::{Trigger, TriggerRule};
@@ -218,7 +220,16 @@ impl Agent {
     /// `static` rule the adaptive parameters are put back to their values before the
     /// step (their initial values), which is the same as not integrating their laws:
     /// within a step every derivative uses the values at tₖ.
-    pub fn advance(&mut self, t: f64, dt: f64, own: &Sample, neighbours: &[&Sample]) {
+    ///
+    /// `Err` names the first quantity the step left non-finite (the input, a state,
+    /// an adaptive parameter or the rule's internal variable): the run has diverged.
+    pub fn advance(
+        &mut self,
+        t: f64,
+        dt: f64,
+        own: &Sample,
+        neighbours: &[&Sample],
+    ) -> Result<(), Quantity> {
         debug_assert_eq!(neighbours.len(), self.spec.neighbours.len());
         let f_after = self
             .trigger
@@ -227,15 +238,20 @@ impl Agent {
         let frozen = (!self.trigger.adapts()).then(|| self.adaptive());
         let spec = &self.spec;
         let plant = &mut self.plant;
-        match &mut self.state {
+        let stepped = match &mut self.state {
             AgentState::Leader(l) => l.advance(spec, plant, dt, own),
             AgentState::Follower(f) => f.advance(spec, plant, dt, own, neighbours),
-        }
+        };
         if let Some(a) = frozen {
             self.restore_adaptive(&a);
         }
+        stepped?;
         if let Some(f) = f_after {
             self.trigger.after_step(dt, f);
+        }
+        match self.trigger.eta() {
+            Some(eta) => finite::scalar(eta, Quantity::Eta),
+            None => Ok(()),
         }
     }
 

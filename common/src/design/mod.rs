@@ -4,9 +4,12 @@
 //! matrices; no I/O.
 
 pub mod compensation;
+pub mod modes;
 pub mod riccati;
+pub mod scale;
 pub mod stress;
 
 pub use compensation::{Compensation, CompensationError};
 pub use riccati::{observer_gain, state_feedback, RiccatiError};
+pub use scale::ScaleAnalysis;
 pub use stress::{StressDesign, StressError};

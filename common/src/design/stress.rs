@@ -25,9 +25,12 @@
 //! release mode and 10–20 s unoptimized (the `hundred_agents` test prints the time).
 
 mod check;
+mod cliques;
+mod conditioned;
 mod design;
 mod error;
 mod generic;
+mod lanczos;
 mod local;
 mod sdp;
 mod sparse;
@@ -37,7 +40,11 @@ use std::collections::BTreeMap;
 use nalgebra::DMatrix;
 
 pub use check::{check_stress, check_stress_weights};
-pub use design::{StressDesign, StressMethod, DENSE_MAX_AGENTS, SDP_MAX_AGENTS, SPECTRUM_FEW};
+pub use conditioned::design_stress_conditioned;
+pub use design::{
+    Conditioning, StressDesign, StressMethod, DENSE_MAX_AGENTS, SDP_MAX_AGENTS, SPECTRUM_FEW,
+    STRESS_METHOD_NAMES,
+};
 pub use error::{EdgeFault, LeaderFault, StressError};
 pub use generic::generic_formation;
 pub use local::design_stress_local;
@@ -302,6 +309,7 @@ fn evaluate_weights(
         n: prob.n,
         edges: prob.edges.clone(),
         diagonal,
+        conditioning: None,
     })
 }
 
@@ -411,6 +419,11 @@ pub fn design_stress_with(
 ) -> Result<StressDesign, StressError> {
     match method.for_agents(positions.nrows()) {
         StressMethod::Local => design_stress_local(positions, edges, leaders),
+        StressMethod::Conditioned => {
+            let (mut design, conditioning) = design_stress_conditioned(positions, edges, leaders)?;
+            design.conditioning = conditioning;
+            Ok(design)
+        }
         _ => design_stress(positions, edges, leaders),
     }
 }

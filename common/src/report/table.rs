@@ -99,6 +99,9 @@ pub fn event_table(report: &Report) -> String {
         report.initial_error.leader,
         report.initial_error.follower
     );
+    if let Some(line) = formed_line(report) {
+        let _ = writeln!(s, "{line}");
+    }
     if let Some(line) = network_line(report) {
         let _ = writeln!(s, "{line}");
     }
@@ -121,6 +124,30 @@ pub fn event_table(report: &Report) -> String {
         );
     }
     s
+}
+
+/// "formed: yes, …" or "formed: NO, …": the verdict of [`super::Formed`].
+pub fn formed_line(report: &Report) -> Option<String> {
+    let f = report.formed.as_ref()?;
+    let within = format!(
+        "{:.1e} × diameter {:.3} = {:.3e}",
+        f.tolerance_rel, f.diameter, f.tolerance
+    );
+    Some(if f.converged {
+        let since = match f.t_eps_s {
+            Some(t) => format!("since t_ε = {t:.2} s"),
+            None => "t_ε unknown (no full trace)".to_owned(),
+        };
+        format!(
+            "formed: yes, within {within} {since} (largest error {:.2e} at the end)",
+            f.final_error
+        )
+    } else {
+        format!(
+            "formed: NO, largest error {:.2e} at the end is above {within}",
+            f.final_error
+        )
+    })
 }
 
 /// "network (seed 3: loss 0.2, delay 2+0..=2 instants, 0+[0, 0) ms): …" — what the

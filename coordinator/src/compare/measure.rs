@@ -66,7 +66,7 @@ pub fn in_process(swarm: &Swarm, plan: &Plan, seed: u64) -> Result<RunMeasure> {
         );
         integral += e * swarm.dt;
         sim.decide().context("running an instant")?;
-        sim.advance();
+        sim.advance()?;
     }
     let outcomes = sim.outcomes();
     let report =

@@ -192,6 +192,7 @@ fn lockstep(
         run_id: Some(format!("cmp{}-{rule}-{seed}", std::process::id())),
         trace_every: 1,
         quiet: true,
+        tolerance: common::report::DEFAULT_TOLERANCE,
         network: crate::network_args::NetworkArgs::default(),
         restart: None,
         max_restarts: None,

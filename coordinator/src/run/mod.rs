@@ -112,6 +112,10 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
+    /// The formation counts as formed when every agent is within this fraction of the
+    /// target formation's diameter (report.json's `formed`, from the agents' traces).
+    #[arg(long, default_value_t = common::report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
+    pub tolerance: f64,
     #[command(flatten)]
     pub network: crate::network_args::NetworkArgs,
     /// What to do when an agent process dies mid-run: `never` restart it (the run
@@ -168,6 +172,9 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         swarm.set_rule(rule)?;
     }
     let plans = swarm.plans(&args.scenario)?;
+    if !args.quiet {
+        crate::tolerance::print_warnings(&swarm);
+    }
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number, not {}", args.speedup);
     }
@@ -248,6 +255,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             quiet: args.quiet,
             auth_file,
             hosts,
+            tolerance: args.tolerance,
         },
         hosts_timeout: Duration::from_millis(args.hosts_timeout_ms),
     })

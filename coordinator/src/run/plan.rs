@@ -48,6 +48,8 @@ pub struct Options {
     pub auth_file: Option<PathBuf>,
     /// Where each agent runs (`--hosts`); `None`: every agent is a child of this process.
     pub hosts: Option<HostPlan>,
+    /// `--tolerance`: the fraction of the formation's diameter it must come within.
+    pub tolerance: f64,
 }
 
 /// What the run logic hears from the swarm, failures aside.
@@ -348,9 +350,10 @@ pub async fn execute(
         dir,
         swarm,
         run.plan,
-        &report,
+        &mut report,
         &run.inbox.wire,
         opts.trace_every,
+        opts.tolerance,
         linear.as_deref(),
     )?;
     drop(run);

@@ -3,11 +3,14 @@
 //! coordinator counted on the wire, `events.csv` from the instants seen on the wire,
 //! and `trace.csv` merged from the agents' own trace files.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use common::config::{Plan, Swarm};
-use common::report::{build_report, AgentOutcome, AgentWire, ControlTotals, Report};
+use common::report::{
+    build_report, targets_at, AgentOutcome, AgentWire, ControlTotals, Formed, Report, Tracker,
+};
 use common::trace::{merge_agent_csvs, AgentTrace, TraceMeta, FIGURE_ROWS};
 use common::wire::Mode;
 use nalgebra::DVector;
@@ -113,21 +116,22 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
 /// file per agent while merging); larger swarms keep `trace/agent-<id>.csv` only.
 pub const MERGE_LIMIT: usize = 200;
 
-/// Writes `report.json`, `events.csv` (as seen on the wire), `trace.csv` (streamed
-/// from the agents' own trace files) and the figures (from a decimated read of
-/// them, with the linear plant's traces beside a unicycle run's); returns the
-/// figures' paths. Memory does not grow with the run's length.
+/// Writes `report.json` (with `formed`, judged at `tolerance` from the agents' traces),
+/// `events.csv` (as seen on the wire), `trace.csv` (streamed from the agents' own trace
+/// files) and the figures (from a decimated read of them, with the linear plant's
+/// traces beside a unicycle run's); returns the figures' paths. Memory does not grow
+/// with the run's length.
+#[allow(clippy::too_many_arguments)]
 pub fn write(
     dir: &Path,
     swarm: &Swarm,
     plan: &Plan,
-    report: &Report,
+    report: &mut Report,
     wire: &WireCounts,
     trace_every: u64,
+    tolerance: f64,
     linear: Option<&[AgentTrace]>,
 ) -> Result<Vec<PathBuf>> {
-    output::write_report(dir, report)?;
-    output::write_events(dir, &wire.events, swarm.dt)?;
     let path_of = |i: usize| dir.join("trace").join(format!("agent-{}.csv", i + 1));
     let open = |i: usize| {
         let path = path_of(i);
@@ -141,6 +145,16 @@ pub fn write(
         .filter(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0))
         .map(|a| a.id)
         .collect();
+    report.formed = Some(formed(
+        swarm,
+        plan,
+        report,
+        tolerance,
+        restarted.is_empty(),
+        &open,
+    )?);
+    output::write_report(dir, report)?;
+    output::write_events(dir, &wire.events, swarm.dt)?;
     if !restarted.is_empty() {
         // A restarted agent's trace is in pieces (`agent-<id>.before-restart-<n>.csv`
         // up to its death, `agent-<id>.csv` from its resumption): no merged trace and
@@ -171,6 +185,47 @@ pub fn write(
         traces.push(trace);
     }
     crate::figures::write_scenario_figures_with(dir, swarm, plan, report, &traces, linear)
+}
+
+/// Whether the run formed and since when: the largest error over the agents at every
+/// row of their traces (`traced`: every agent has one whole trace, else t_ε is
+/// unknown and only the final states judge), one agent's trace in memory at a time.
+fn formed<R: std::io::Read>(
+    swarm: &Swarm,
+    plan: &Plan,
+    report: &Report,
+    tolerance: f64,
+    traced: bool,
+    open: &dyn Fn(usize) -> Result<R>,
+) -> Result<Formed> {
+    let mut tracker = Tracker::new(swarm, plan, tolerance);
+    if traced {
+        let mut worst: BTreeMap<u64, f64> = BTreeMap::new();
+        for i in 0..swarm.n {
+            let trace = AgentTrace::read_csv(&TraceMeta::of_swarm(swarm, i), 1, open(i)?)
+                .with_context(|| format!("reading agent {}'s trace", i + 1))?;
+            for (r, &k) in trace.ks.iter().enumerate() {
+                let target = &targets_at(swarm, plan, (k as usize).min(plan.steps - 1))[i];
+                let e: f64 = trace
+                    .p_at(r)
+                    .iter()
+                    .zip(target.iter())
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                let slot = worst.entry(k).or_insert(0.0);
+                // NaN never compares above: keep it, it is "not within".
+                if e.is_nan() || e > *slot {
+                    *slot = e;
+                }
+            }
+        }
+        for (k, e) in worst {
+            tracker.observe(k, e);
+        }
+    }
+    let end = report.final_leader_error.max(report.final_follower_error);
+    Ok(tracker.finish(plan.steps as u64, end, traced))
 }
 
 /// The rows to keep of a trace written every `every` instants so that about

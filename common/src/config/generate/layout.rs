@@ -33,6 +33,14 @@ pub enum LeaderPlacement {
     Corners,
     /// Drawn like the followers, uniformly in the box.
     Random,
+    /// Spread through the formation for conditioning: every agent is drawn uniformly
+    /// in the box, then the leaders are picked by farthest-point sampling (the agent
+    /// nearest the corner (−E, …, −E) first, then each time the agent farthest from
+    /// the leaders picked so far). Assumption 1 needs only dim + 1 leaders, but the
+    /// followers' slowest mode (λ_min(Ω_ff)) collapses as the number of hops between a
+    /// follower and its nearest leader grows: leaders spread this way keep every
+    /// follower within a few hops of one.
+    Spread,
 }
 
 impl LeaderPlacement {
@@ -41,6 +49,7 @@ impl LeaderPlacement {
             LeaderPlacement::Hull => "hull",
             LeaderPlacement::Corners => "corners",
             LeaderPlacement::Random => "random",
+            LeaderPlacement::Spread => "spread",
         }
     }
 }
@@ -129,7 +138,7 @@ pub fn layout(
             }
             corners.into_iter().take(leaders).collect()
         }
-        LeaderPlacement::Random => Vec::new(),
+        LeaderPlacement::Random | LeaderPlacement::Spread => Vec::new(),
     };
     let mut positions = DMatrix::zeros(agents, dim);
     let mut seen: HashSet<Vec<u64>> = HashSet::with_capacity(agents);
@@ -154,12 +163,65 @@ pub fn layout(
         }
         row += 1;
     }
+    if placement == LeaderPlacement::Spread {
+        positions = leaders_first(&positions, &farthest_points(&positions, leaders));
+    }
     let ids: Vec<usize> = (0..leaders).collect();
     check_leaders_span(&positions, &ids).map_err(|source| GenerateError::LeadersNotSpanning {
         placement: placement.name(),
         reason: source,
     })?;
     Ok(positions)
+}
+
+/// `count` rows of `positions` by farthest-point sampling (see
+/// [`LeaderPlacement::Spread`]), in the order picked. Ties go to the lower row.
+pub fn farthest_points(positions: &DMatrix<f64>, count: usize) -> Vec<usize> {
+    let (n, dim) = positions.shape();
+    let count = count.min(n);
+    if count == 0 {
+        return Vec::new();
+    }
+    let dist2 = |a: usize, b: usize| -> f64 {
+        (0..dim)
+            .map(|c| (positions[(a, c)] - positions[(b, c)]).powi(2))
+            .sum()
+    };
+    let corner = |a: usize| -> f64 { (0..dim).map(|c| positions[(a, c)]).sum() };
+    let first = (0..n)
+        .min_by(|&a, &b| corner(a).total_cmp(&corner(b)).then(a.cmp(&b)))
+        .unwrap_or(0);
+    let mut picked = vec![first];
+    let mut nearest: Vec<f64> = (0..n).map(|a| dist2(a, first)).collect();
+    while picked.len() < count {
+        let mut best = 0;
+        for a in 1..n {
+            if nearest[a] > nearest[best] {
+                best = a;
+            }
+        }
+        picked.push(best);
+        for (a, d) in nearest.iter_mut().enumerate() {
+            *d = d.min(dist2(a, best));
+        }
+    }
+    picked
+}
+
+/// The rows of `positions` reordered: the rows `first` (in that order), then the
+/// others in their order.
+fn leaders_first(positions: &DMatrix<f64>, first: &[usize]) -> DMatrix<f64> {
+    let (n, dim) = positions.shape();
+    let mut is_first = vec![false; n];
+    for &r in first {
+        is_first[r] = true;
+    }
+    let order: Vec<usize> = first
+        .iter()
+        .copied()
+        .chain((0..n).filter(|&r| !is_first[r]))
+        .collect();
+    DMatrix::from_fn(n, dim, |r, c| positions[(order[r], c)])
 }
 
 #[cfg(test)]
@@ -192,12 +254,72 @@ mod tests {
     }
 
     #[test]
+    fn farthest_points_cover_the_formation() {
+        // A 10×10 grid: four spread points are the four corners, then the centre.
+        let grid = DMatrix::from_fn(100, 2, |r, c| {
+            if c == 0 {
+                (r % 10) as f64
+            } else {
+                (r / 10) as f64
+            }
+        });
+        let picked = farthest_points(&grid, 5);
+        assert_eq!(picked[0], 0, "the corner (-E, -E) first");
+        assert_eq!(picked[1], 99, "then the opposite corner");
+        let mut corners = picked[..4].to_vec();
+        corners.sort_unstable();
+        assert_eq!(corners, vec![0, 9, 90, 99]);
+        let centre = (grid[(picked[4], 0)], grid[(picked[4], 1)]);
+        assert!(
+            (4.0..=5.0).contains(&centre.0) && (4.0..=5.0).contains(&centre.1),
+            "{centre:?}"
+        );
+        // Every grid point within 3 steps of a leader once 10% are picked.
+        let picked = farthest_points(&grid, 10);
+        for r in 0..100 {
+            let d = picked
+                .iter()
+                .map(|&l| {
+                    ((grid[(r, 0)] - grid[(l, 0)]).powi(2) + (grid[(r, 1)] - grid[(l, 1)]).powi(2))
+                        .sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= 3.0, "point {r} is {d} from the nearest leader");
+        }
+    }
+
+    #[test]
+    fn spread_leaders_come_first_and_are_drawn_points() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let random = layout(60, 2, 6, LeaderPlacement::Random, 10.0, &mut rng).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let spread = layout(60, 2, 6, LeaderPlacement::Spread, 10.0, &mut rng).unwrap();
+        // The same drawn points, reordered: the leaders are the farthest-point picks.
+        let picked = farthest_points(&random, 6);
+        for (row, &r) in picked.iter().enumerate() {
+            assert_eq!(spread.row(row), random.row(r));
+        }
+        let mut a: Vec<Vec<u64>> = random
+            .row_iter()
+            .map(|r| r.iter().map(|x| x.to_bits()).collect())
+            .collect();
+        let mut b: Vec<Vec<u64>> = spread
+            .row_iter()
+            .map(|r| r.iter().map(|x| x.to_bits()).collect())
+            .collect();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
+    }
+
+    #[test]
     fn every_placement_spans() {
         for dim in [2, 3] {
             for placement in [
                 LeaderPlacement::Hull,
                 LeaderPlacement::Corners,
                 LeaderPlacement::Random,
+                LeaderPlacement::Spread,
             ] {
                 let mut rng = ChaCha8Rng::seed_from_u64(3);
                 let p = layout(50, dim, dim + 1, placement, 10.0, &mut rng).unwrap();

@@ -5,7 +5,7 @@
 //! What is generated: generic nominal positions in R^dim ([`layout`]), leaders that
 //! affinely span R^dim (Assumption 1, checked), a graph from a geometric rule
 //! ([`graph`]), the agents' dynamics ([`plant`]), and the rest of a scenario file with
-//! the same parameters as the paper's cases. The file says `stress_method = "local"`:
+//! the same parameters as the paper's cases. The file says `stress_method = "conditioned"`:
 //! a dense n×n Ω would be 10⁶ numbers at n = 1,000, so the stress is left to the
 //! loader; [`StressOutput::Dense`] designs it here instead, for small n only.
 //!
@@ -41,7 +41,7 @@ pub const MAX_DENSE_AGENTS: usize = 200;
 /// How the stress matrix gets into the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StressOutput {
-    /// `stress_method = "local"`: the loader computes Ω; no matrix in the file.
+    /// `stress_method = "conditioned"`: the loader computes Ω; no matrix in the file.
     Local,
     /// Ω designed now (Zhao 2018, as `design_stress`) and written as an n×n `stress`.
     Dense,
@@ -75,20 +75,22 @@ pub struct GenerateOptions {
 }
 
 impl GenerateOptions {
-    /// The defaults of `coordinator generate` for `agents` agents in R^dim: dim + 1
-    /// leaders on the hull, Delaunay (with diagonals) in 2-D and the k = 4·dim nearest in 3-D, double
-    /// integrators, seed 1, extent 10, duration 10 s, a local stress.
+    /// The defaults of `coordinator generate` for `agents` agents in R^dim:
+    /// [`default_leaders`] spread through the formation, Delaunay (with diagonals) in
+    /// 2-D and the k = 4·dim nearest in 3-D, double integrators, seed 1, extent 10,
+    /// duration 10 s, a designed stress.
     pub fn new(agents: usize, dim: usize) -> Self {
+        let graph = if dim == 2 {
+            GraphRule::Delaunay
+        } else {
+            GraphRule::Knn { k: 4 * dim }
+        };
         GenerateOptions {
             agents,
             dim,
-            leaders: dim + 1,
-            placement: LeaderPlacement::Hull,
-            graph: if dim == 2 {
-                GraphRule::Delaunay
-            } else {
-                GraphRule::Knn { k: 4 * dim }
-            },
+            leaders: default_leaders(agents, dim, graph),
+            placement: default_placement(graph),
+            graph,
             plant: Plant::DoubleIntegrator,
             seed: 1,
             extent: 10.0,
@@ -123,6 +125,29 @@ impl GenerateOptions {
             s.push_str(" --stress dense");
         }
         s
+    }
+}
+
+/// The default number of leaders: a tenth of the agents (rounded up), at least the
+/// dim + 1 of Assumption 1; dim + 1 on the stacked graph, whose leaders are the corners
+/// of its enclosing simplex. Why a tenth: the followers' slowest mode scales with
+/// λ_min(Ω_ff), which collapses when a few leaders localize many followers many hops
+/// away; with a tenth spread through the formation every follower is within two or
+/// three hops of a leader and λ_min(Ω_ff)/λ_max(Ω_ff) no longer falls with n.
+pub fn default_leaders(agents: usize, dim: usize, graph: GraphRule) -> usize {
+    match graph {
+        GraphRule::Stacked => dim + 1,
+        _ => agents.div_ceil(10).max(dim + 1),
+    }
+}
+
+/// The default leader placement: spread through the formation
+/// ([`LeaderPlacement::Spread`]), except on the stacked graph (its simplex corners,
+/// [`LeaderPlacement::Hull`]).
+pub fn default_placement(graph: GraphRule) -> LeaderPlacement {
+    match graph {
+        GraphRule::Stacked => LeaderPlacement::Hull,
+        _ => LeaderPlacement::Spread,
     }
 }
 
@@ -386,6 +411,8 @@ pub fn generate(o: &GenerateOptions) -> Result<Generated, GenerateError> {
 pub fn generic_swarm_toml(n: usize, seed: u64) -> Result<String, GenerateError> {
     let o = GenerateOptions {
         graph: GraphRule::Stacked,
+        leaders: default_leaders(n, 2, GraphRule::Stacked),
+        placement: default_placement(GraphRule::Stacked),
         plant: Plant::Rotating,
         seed,
         extent: 1.0,

@@ -17,6 +17,8 @@ fn options(agents: usize, dim: usize, graph: GraphRule, plant: Plant) -> Generat
         graph,
         plant,
         seed: 7,
+        leaders: default_leaders(agents, dim, graph),
+        placement: default_placement(graph),
         ..GenerateOptions::new(agents, dim)
     }
 }
@@ -54,7 +56,7 @@ fn check_file(g: &Generated, o: &GenerateOptions) {
         f.position_components,
         Some(comps.iter().map(|&c| c as i64).collect())
     );
-    assert_eq!(f.stress_method.as_deref(), Some("local"));
+    assert_eq!(f.stress_method.as_deref(), Some("conditioned"));
     assert!(f.stress.is_none());
     assert_eq!(raw.system.a.len(), d);
     assert_eq!(raw.system.b[0].len(), o.dim);

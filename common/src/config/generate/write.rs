@@ -139,7 +139,7 @@ pub(super) fn scenario_toml(
             }
             s.push_str("]\n\n");
         }
-        None => s.push_str("stress_method = \"local\"\n\n"),
+        None => s.push_str("stress_method = \"conditioned\"\n\n"),
     }
 
     s.push_str(

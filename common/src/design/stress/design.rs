@@ -18,9 +18,28 @@ pub enum StressMethod {
     /// The sum of PSD stresses of the closed neighbourhoods ([`super::design_stress_local`]);
     /// roughly linear in n.
     Local,
-    /// `Sdp` for n ≤ [`SDP_MAX_AGENTS`], `Local` above.
+    /// Clique and neighbourhood stresses weighted for the best λ_min(Ω_ff)/λ_max(Ω_ff)
+    /// a first-order method finds ([`super::design_stress_conditioned`]); for large n.
+    Conditioned,
+    /// `Sdp` for n ≤ [`SDP_MAX_AGENTS`], `Conditioned` above.
     #[default]
     Auto,
+}
+
+/// Every method's name, as in `formation.stress_method`.
+pub const STRESS_METHOD_NAMES: [&str; 4] = ["sdp", "local", "conditioned", "auto"];
+
+/// How the conditioned method went ([`StressMethod::Conditioned`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditioning {
+    /// cond(Ω_ff) = λ_max/λ_min with every term weighted equally.
+    pub initial_condition: f64,
+    /// cond(Ω_ff) reached.
+    pub condition: f64,
+    pub iterations: usize,
+    /// Rank-1 clique terms and neighbourhood (SDP) terms.
+    pub clique_terms: usize,
+    pub neighbourhood_terms: usize,
 }
 
 impl StressMethod {
@@ -28,8 +47,28 @@ impl StressMethod {
     pub fn for_agents(self, n: usize) -> StressMethod {
         match self {
             StressMethod::Auto if n <= SDP_MAX_AGENTS => StressMethod::Sdp,
-            StressMethod::Auto => StressMethod::Local,
+            StressMethod::Auto => StressMethod::Conditioned,
             other => other,
+        }
+    }
+
+    /// The method called `name` (one of [`STRESS_METHOD_NAMES`]).
+    pub fn named(name: &str) -> Option<StressMethod> {
+        Some(match name {
+            "sdp" => StressMethod::Sdp,
+            "local" => StressMethod::Local,
+            "conditioned" => StressMethod::Conditioned,
+            "auto" => StressMethod::Auto,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            StressMethod::Sdp => "sdp",
+            StressMethod::Local => "local",
+            StressMethod::Conditioned => "conditioned",
+            StressMethod::Auto => "auto",
         }
     }
 }
@@ -72,6 +111,8 @@ pub struct StressDesign {
     pub(super) edges: Vec<(usize, usize)>,
     /// Ω_ii (Σ_j w_ij for a designed stress; the given diagonal for an explicit Ω).
     pub(super) diagonal: Vec<f64>,
+    /// The conditioned method's figures (None for the other methods).
+    pub conditioning: Option<Conditioning>,
 }
 
 impl StressDesign {
@@ -117,6 +158,19 @@ impl StressDesign {
     /// λ_max(Ω_ff), `None` without followers.
     pub fn omega_ff_max(&self) -> Option<f64> {
         self.omega_ff_eigenvalues.last().copied()
+    }
+
+    /// The same stress times `s` > 0: weights, diagonal and every eigenvalue scale; the
+    /// rank, the kernel and the formation do not.
+    pub fn scaled(&self, s: f64) -> StressDesign {
+        let times = |xs: &[f64]| xs.iter().map(|x| x * s).collect::<Vec<f64>>();
+        StressDesign {
+            weights: times(&self.weights),
+            eigenvalues: times(&self.eigenvalues),
+            omega_ff_eigenvalues: times(&self.omega_ff_eigenvalues),
+            diagonal: times(&self.diagonal),
+            ..self.clone()
+        }
     }
 
     /// Condition number λ_max(Ω_ff)/λ_min(Ω_ff), `None` without followers.

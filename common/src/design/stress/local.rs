@@ -28,6 +28,7 @@
 
 use nalgebra::DMatrix;
 
+use super::cliques::adjacency;
 use super::{
     centered, diagonal_of, equilibrium_matrix, evaluate_weights, leaders_span, normalized,
     numerical, omega_from_weights, sdp, validate, StressDesign, StressError, CHECK_TOL,
@@ -69,37 +70,11 @@ pub fn design_stress_local(
     let (mut pc, rms) = centered(&normalized(positions));
     pc /= rms;
 
-    let mut adj: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
-    for (e, &(i, j)) in prob.edges.iter().enumerate() {
-        adj[i].push((j, e));
-        adj[j].push((i, e));
-    }
-    for list in &mut adj {
-        list.sort_unstable();
-    }
-
+    let adj = adjacency(n, &prob.edges);
     let mut w = vec![0.0; m];
     let mut without = 0;
     for v in 0..n {
-        let mut nodes: Vec<usize> = adj[v].iter().map(|&(u, _)| u).collect();
-        nodes.push(v);
-        nodes.sort_unstable();
-        let mut local_edges = Vec::new();
-        let mut ids = Vec::new();
-        for (a, &i) in nodes.iter().enumerate() {
-            for &(j, e) in &adj[i] {
-                if j > i {
-                    if let Ok(b) = nodes.binary_search(&j) {
-                        local_edges.push((a, b));
-                        ids.push(e);
-                    }
-                }
-            }
-        }
-        let term = match local_stress(&pc, &nodes, &local_edges)? {
-            Some(wl) => ids.iter().copied().zip(wl).collect(),
-            None => clique_stress(&pc, v, &adj)?,
-        };
+        let term = neighbourhood_term(&pc, v, &adj)?;
         if term.is_empty() {
             without += 1;
         }
@@ -140,6 +115,36 @@ pub fn design_stress_local(
             source: Box::new(e),
         },
         other => other,
+    })
+}
+
+/// The local term of v: a PSD stress of v's closed neighbourhood (v, its neighbours and
+/// the graph's edges among them) as (edge, weight) pairs with ‖w_v‖₂ = 1, from the
+/// small SDP of [`local_stress`] or else the clique construction of [`clique_stress`];
+/// empty if the neighbourhood carries none.
+pub(super) fn neighbourhood_term(
+    pc: &DMatrix<f64>,
+    v: usize,
+    adj: &[Vec<(usize, usize)>],
+) -> Result<Vec<(usize, f64)>, StressError> {
+    let mut nodes: Vec<usize> = adj[v].iter().map(|&(u, _)| u).collect();
+    nodes.push(v);
+    nodes.sort_unstable();
+    let mut local_edges = Vec::new();
+    let mut ids = Vec::new();
+    for (a, &i) in nodes.iter().enumerate() {
+        for &(j, e) in &adj[i] {
+            if j > i {
+                if let Ok(b) = nodes.binary_search(&j) {
+                    local_edges.push((a, b));
+                    ids.push(e);
+                }
+            }
+        }
+    }
+    Ok(match local_stress(pc, &nodes, &local_edges)? {
+        Some(wl) => ids.iter().copied().zip(wl).collect(),
+        None => clique_stress(pc, v, adj)?,
     })
 }
 

@@ -24,10 +24,8 @@ use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
 use super::design::SPECTRUM_FEW;
+use super::lanczos::lanczos;
 use super::{numerical, sdp, StressError, CHECK_TOL};
-
-/// Lanczos steps (with full reorthogonalization) per spectrum estimate.
-const LANCZOS_STEPS: usize = 80;
 
 /// A symmetric sparse matrix: diagonal plus the upper off-diagonal entries (i < j).
 pub(super) struct SymSparse {
@@ -62,7 +60,7 @@ impl SymSparse {
     }
 
     /// The principal submatrix on `rows` (ascending) and, for the other indices, the map.
-    fn principal(&self, rows: &[usize]) -> SymSparse {
+    pub(super) fn principal(&self, rows: &[usize]) -> SymSparse {
         let mut at = vec![usize::MAX; self.n];
         for (k, &r) in rows.iter().enumerate() {
             at[r] = k;
@@ -120,7 +118,7 @@ impl SymSparse {
     }
 
     /// Cholesky factor of A + shift·I in RCM order; `None` if not positive definite.
-    fn cholesky(&self, shift: f64) -> Option<Factor> {
+    pub(super) fn cholesky(&self, shift: f64) -> Option<Factor> {
         let order = self.rcm();
         let mut new_of = vec![0; self.n];
         for (new, &old) in order.iter().enumerate() {
@@ -140,7 +138,7 @@ impl SymSparse {
 }
 
 /// A sparse Cholesky factor with its ordering.
-struct Factor {
+pub(super) struct Factor {
     chol: CscCholesky<f64>,
     order: Vec<usize>,
 }
@@ -159,64 +157,10 @@ impl Factor {
         out
     }
 
-    fn solve_vec(&self, b: &DVector<f64>) -> DVector<f64> {
+    pub(super) fn solve_vec(&self, b: &DVector<f64>) -> DVector<f64> {
         let m = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
         DVector::from_column_slice(self.solve(&m).as_slice())
     }
-}
-
-/// Ritz values (ascending) of `apply` after up to [`LANCZOS_STEPS`] Lanczos steps with full
-/// reorthogonalization, from a fixed start vector; `project` keeps the iterates in an
-/// invariant subspace (identity if none). Exact when the dimension is at most the steps.
-fn lanczos(
-    dim: usize,
-    apply: impl Fn(&DVector<f64>) -> DVector<f64>,
-    project: impl Fn(&mut DVector<f64>),
-) -> Result<Vec<f64>, StressError> {
-    let mut v = DVector::from_fn(dim, |i, _| {
-        1.0 + ((i as u64).wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0
-    });
-    project(&mut v);
-    let norm = v.norm();
-    if sdp::not_above(norm, 0.0) {
-        return Ok(Vec::new());
-    }
-    v /= norm;
-    let mut basis: Vec<DVector<f64>> = vec![v];
-    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
-    let mut scale = 0.0_f64;
-    for k in 0..LANCZOS_STEPS.min(dim) {
-        let mut w = apply(&basis[k]);
-        project(&mut w);
-        let a = basis[k].dot(&w);
-        alpha.push(a);
-        for _ in 0..2 {
-            for q in &basis {
-                let c = q.dot(&w);
-                w.axpy(-c, q, 1.0);
-            }
-        }
-        let b = w.norm();
-        scale = scale.max(a.abs()).max(b);
-        if !b.is_finite() || b <= 1e-13 * scale || k + 1 == LANCZOS_STEPS.min(dim) {
-            break;
-        }
-        beta.push(b);
-        basis.push(w / b);
-    }
-    let m = alpha.len();
-    let t = DMatrix::from_fn(m, m, |r, c| {
-        if r == c {
-            alpha[r]
-        } else if r + 1 == c {
-            beta[r]
-        } else if c + 1 == r {
-            beta[c]
-        } else {
-            0.0
-        }
-    });
-    sdp::sym_eigenvalues(&t).map_err(numerical)
 }
 
 /// The first and last `SPECTRUM_FEW` of an ascending list (all of it if short).
