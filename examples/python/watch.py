@@ -26,6 +26,7 @@ eclipse-zenoh, pinned to the version tested with the project's zenoh 1.10 router
 import argparse
 import json
 import math
+import os
 import queue
 import re
 import signal
@@ -210,7 +211,11 @@ def watch(args):
                 continue
             info = sample.source_info
             source = str(info.source_id.zid) if info is not None else None
-            print(line(parsed[0], msg, source, payload if args.hex else None), flush=True)
+            try:
+                print(line(parsed[0], msg, source, payload if args.hex else None), flush=True)
+            except BrokenPipeError:  # e.g. piped into `head`: stop quietly
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+                break
             printed += 1
     finally:
         sub.undeclare()
