@@ -356,3 +356,55 @@ fn a_missing_file_is_named_once() {
     // The I/O error once, not once for the message and again for its source.
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
 }
+
+#[test]
+fn the_stress_scale_is_chosen_or_checked() {
+    let text = case("case1-state.toml");
+    expect_invalid(
+        &replace_once(&text, "stress_scale = 1.0", "stress_scale = \"fast\""),
+        "formation.stress_scale",
+        "neither \"auto\" nor a number",
+    );
+    expect_invalid(
+        &replace_once(&text, "stress_scale = 1.0", "stress_scale = -2.0"),
+        "formation.stress_scale",
+        "not a positive number",
+    );
+    let one = Swarm::from_toml(&text, "c1").unwrap();
+    assert!(!one.stress_scale.auto && one.stress_scale.scale == 1.0);
+    let two = Swarm::from_toml(
+        &replace_once(&text, "stress_scale = 1.0", "stress_scale = 2.0"),
+        "c1",
+    )
+    .unwrap();
+    let auto = Swarm::from_toml(
+        &replace_once(&text, "stress_scale = 1.0", "stress_scale = \"auto\""),
+        "c1",
+    )
+    .unwrap();
+    assert!(auto.stress_scale.auto && auto.stress_scale.admissible());
+    assert_eq!(auto.stress_scale.scale, auto.stress_scale.admissible);
+    for ((a, b), c) in one
+        .neighbours
+        .iter()
+        .zip(&two.neighbours)
+        .zip(&auto.neighbours)
+    {
+        for ((x, y), z) in a.iter().zip(b).zip(c) {
+            assert_eq!(y.weight, 2.0 * x.weight);
+            assert_eq!(z.weight, auto.stress_scale.scale * x.weight);
+        }
+    }
+    // Without the line a designed stress is scaled automatically.
+    let unset = Swarm::from_toml(&replace_once(&text, "stress_scale = 1.0", ""), "c1").unwrap();
+    assert_eq!(unset.stress_scale.scale, auto.stress_scale.scale);
+    // A scale far beyond the Euler step's limit loads, with a warning that says so.
+    let huge = Swarm::from_toml(
+        &replace_once(&text, "stress_scale = 1.0", "stress_scale = 40.0"),
+        "c1",
+    )
+    .unwrap();
+    assert!(huge.stress_scale.beyond_limit());
+    let warnings = huge.warnings(huge.duration).join("\n");
+    assert!(warnings.contains("expected to diverge"), "{warnings}");
+}

@@ -19,10 +19,13 @@
 //! large, decays at about s·dᵢ·Ωᵢᵢ, so
 //!   Δdᵢ ≈ ∫‖θᵢ‖² dt ≈ s·G,   G = maxᵢ ‖Σ_{j∈V_l} wᵢⱼvⱼ‖² / (2·d₀·Ωᵢᵢ)
 //! (unscaled w, Ω; a maneuver adds one such term per target switch, with the change of
-//! the vⱼ). This estimate is not a bound; measured on generated formations of 100–1000
-//! agents it exceeds the growth the runs show by 1.2–1.6× (`cargo bench -p common --bench
-//! convergence`). The proven bound, Σᵢ Δdᵢ ≤ V₀/((2 − q)·d₀) from summing the contraction,
-//! holds for the sum over all followers and is too loose to choose s from at large n.
+//! the vⱼ; G is the largest over the file's scenarios and maneuvers). This estimate is
+//! not a bound: it neglects the coupling between followers and the growth of dᵢ itself,
+//! which both shorten the transient. Measured on the formations of the convergence
+//! benchmark (10 to 1000 agents, `cargo bench -p common --bench convergence`), the
+//! largest dᵢ the runs reach is 1.3–3.4× below d₀ + s·G. The proven bound,
+//! Σᵢ Δdᵢ ≤ V₀/((2 − q)·d₀) from summing the contraction over the steps, holds for the
+//! sum over all followers and is too loose to choose s from at large n.
 //!
 //! The rule: the admissible scales are those with dt·s·λ_max(Ω_ff)·(d₀ + s·G) ≤ 1, half
 //! the stability limit 2 (a margin of 2 for the estimate and for the sampled θ̂ the

@@ -33,10 +33,13 @@ pub enum LeaderPlacement {
     Corners,
     /// Drawn like the followers, uniformly in the box.
     Random,
-    /// Spread through the formation for conditioning: every agent is drawn uniformly
-    /// in the box, then the leaders are picked by farthest-point sampling (the agent
-    /// nearest the corner (−E, …, −E) first, then each time the agent farthest from
-    /// the leaders picked so far). Assumption 1 needs only dim + 1 leaders, but the
+    /// Spread through the formation for conditioning: the first min(leaders, 2^dim)
+    /// leaders where [`LeaderPlacement::Hull`] puts them (the box's corners, or three
+    /// points 120° apart for three leaders in 2-D), so that the leaders' hull is the
+    /// formation's; the other agents drawn uniformly in the box, and the remaining
+    /// leaders picked among them by farthest-point sampling, each time the agent
+    /// farthest from the leaders picked so far. Assumption 1 needs only dim + 1
+    /// leaders, but the
     /// followers' slowest mode (λ_min(Ω_ff)) collapses as the number of hops between a
     /// follower and its nearest leader grows: leaders spread this way keep every
     /// follower within a few hops of one.
@@ -127,6 +130,7 @@ pub fn layout(
 ) -> Result<DMatrix<f64>, GenerateError> {
     let fixed: Vec<Vec<f64>> = match placement {
         LeaderPlacement::Hull => hull_points(dim, leaders),
+        LeaderPlacement::Spread => hull_points(dim, leaders.min(1 << dim)),
         LeaderPlacement::Corners => {
             let corners = unit_corners(dim);
             if leaders > corners.len() {
@@ -138,7 +142,7 @@ pub fn layout(
             }
             corners.into_iter().take(leaders).collect()
         }
-        LeaderPlacement::Random | LeaderPlacement::Spread => Vec::new(),
+        LeaderPlacement::Random => Vec::new(),
     };
     let mut positions = DMatrix::zeros(agents, dim);
     let mut seen: HashSet<Vec<u64>> = HashSet::with_capacity(agents);
@@ -163,8 +167,10 @@ pub fn layout(
         }
         row += 1;
     }
-    if placement == LeaderPlacement::Spread {
-        positions = leaders_first(&positions, &farthest_points(&positions, leaders));
+    if placement == LeaderPlacement::Spread && leaders > fixed.len() {
+        let already: Vec<usize> = (0..fixed.len()).collect();
+        let picked = spread_from(&positions, &already, leaders);
+        positions = leaders_first(&positions, &picked);
     }
     let ids: Vec<usize> = (0..leaders).collect();
     check_leaders_span(&positions, &ids).map_err(|source| GenerateError::LeadersNotSpanning {
@@ -174,25 +180,43 @@ pub fn layout(
     Ok(positions)
 }
 
-/// `count` rows of `positions` by farthest-point sampling (see
-/// [`LeaderPlacement::Spread`]), in the order picked. Ties go to the lower row.
+/// `count` rows of `positions` by farthest-point sampling, the row nearest the corner
+/// (−E, …, −E) first, in the order picked. Ties go to the lower row.
 pub fn farthest_points(positions: &DMatrix<f64>, count: usize) -> Vec<usize> {
     let (n, dim) = positions.shape();
-    let count = count.min(n);
-    if count == 0 {
+    if count == 0 || n == 0 {
         return Vec::new();
     }
+    let corner = |a: usize| -> f64 { (0..dim).map(|c| positions[(a, c)]).sum() };
+    let first = (0..n)
+        .min_by(|&a, &b| corner(a).total_cmp(&corner(b)).then(a.cmp(&b)))
+        .unwrap_or(0);
+    spread_from(positions, &[first], count)
+}
+
+/// `count` rows of `positions`: the rows `already` (picked first, in order), then by
+/// farthest-point sampling, each time the row farthest from those picked so far (see
+/// [`LeaderPlacement::Spread`]). Ties go to the lower row.
+pub fn spread_from(positions: &DMatrix<f64>, already: &[usize], count: usize) -> Vec<usize> {
+    let (n, dim) = positions.shape();
+    let count = count.min(n);
     let dist2 = |a: usize, b: usize| -> f64 {
         (0..dim)
             .map(|c| (positions[(a, c)] - positions[(b, c)]).powi(2))
             .sum()
     };
-    let corner = |a: usize| -> f64 { (0..dim).map(|c| positions[(a, c)]).sum() };
-    let first = (0..n)
-        .min_by(|&a, &b| corner(a).total_cmp(&corner(b)).then(a.cmp(&b)))
-        .unwrap_or(0);
-    let mut picked = vec![first];
-    let mut nearest: Vec<f64> = (0..n).map(|a| dist2(a, first)).collect();
+    let mut picked: Vec<usize> = already.iter().copied().take(count).collect();
+    if picked.is_empty() {
+        return picked;
+    }
+    let mut nearest: Vec<f64> = (0..n)
+        .map(|a| {
+            picked
+                .iter()
+                .map(|&p| dist2(a, p))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
     while picked.len() < count {
         let mut best = 0;
         for a in 1..n {
@@ -291,15 +315,19 @@ mod tests {
     #[test]
     fn spread_leaders_come_first_and_are_drawn_points() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let random = layout(60, 2, 6, LeaderPlacement::Random, 10.0, &mut rng).unwrap();
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
         let spread = layout(60, 2, 6, LeaderPlacement::Spread, 10.0, &mut rng).unwrap();
-        // The same drawn points, reordered: the leaders are the farthest-point picks.
-        let picked = farthest_points(&random, 6);
-        for (row, &r) in picked.iter().enumerate() {
-            assert_eq!(spread.row(row), random.row(r));
+        // The four corners first (where `hull` puts four leaders), then two of the
+        // drawn agents, picked by farthest-point sampling from the corners.
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let hull = layout(60, 2, 4, LeaderPlacement::Hull, 10.0, &mut rng).unwrap();
+        for row in 0..4 {
+            assert_eq!(spread.row(row), hull.row(row));
         }
-        let mut a: Vec<Vec<u64>> = random
+        let picked = spread_from(&hull, &[0, 1, 2, 3], 6);
+        for (row, &r) in picked.iter().enumerate() {
+            assert_eq!(spread.row(row), hull.row(r));
+        }
+        let mut a: Vec<Vec<u64>> = hull
             .row_iter()
             .map(|r| r.iter().map(|x| x.to_bits()).collect())
             .collect();
