@@ -1,8 +1,11 @@
 //! Zenoh configurations of the two ends, following docs/notes on zenoh 1.10:
 //! agents are `client`s connected to the coordinator, the coordinator is a `router`
 //! listening on loopback; multicast scouting and gossip are off everywhere (unreliable
-//! in containers, and not needed: every endpoint is given).
+//! in containers, and not needed: every endpoint is given). User/password credentials
+//! (`--auth-file`), access control (`--acl-file`) and TLS (`--tls-*`, whose keys are
+//! written by `tls.rs`) are set here on both ends.
 
+use crate::tls::{is_tls, Tls};
 use crate::NetError;
 
 /// Thread layout for agent processes (set as `ZENOH_RUNTIME` when spawning them):
@@ -20,7 +23,11 @@ tx:(handover:app),app:(worker_threads:1,max_blocking_threads:1))";
 /// four runs of four). A shorter lease (4 s was tried) failed the same way.
 pub const LEASE_MS: u64 = 30_000;
 
-fn set(config: &mut zenoh::Config, key: &'static str, value: &str) -> Result<(), NetError> {
+pub(crate) fn set(
+    config: &mut zenoh::Config,
+    key: &'static str,
+    value: &str,
+) -> Result<(), NetError> {
     config
         .insert_json5(key, value)
         .map_err(|e| NetError::Config {
@@ -95,7 +102,28 @@ pub fn client_config_with(
     connect_timeout_ms: u64,
     credentials: Option<&Credentials>,
 ) -> Result<zenoh::Config, NetError> {
+    client_config_tls(endpoint, connect_timeout_ms, credentials, None)
+}
+
+/// [`client_config_with`] over TLS when `tls` is given: `endpoint` must then be a
+/// `tls/HOST:PORT` one (zenoh would ignore the files on any other); the router's
+/// certificate is checked against the CA and must name the endpoint's host, and this
+/// client presents its own certificate if it has one (mutual TLS).
+pub fn client_config_tls(
+    endpoint: &str,
+    connect_timeout_ms: u64,
+    credentials: Option<&Credentials>,
+    tls: Option<&Tls>,
+) -> Result<zenoh::Config, NetError> {
     let mut c = zenoh::Config::default();
+    if let Some(tls) = tls {
+        if !is_tls(endpoint) {
+            return Err(NetError::TlsSetup(format!(
+                "TLS files are given but {endpoint} is not a tls/HOST:PORT endpoint"
+            )));
+        }
+        tls.apply_client(&mut c)?;
+    }
     if let Some(cr) = credentials {
         set(&mut c, "transport/auth/usrpwd/user", &json_string(&cr.user))?;
         set(
@@ -142,6 +170,10 @@ pub struct RouterOptions {
     /// Zenoh access control (the JSON5 of the `access_control` object: rules,
     /// subjects, policies), e.g. read-only users beside the swarm's (`--acl-file`).
     pub access_control: Option<String>,
+    /// TLS: `listen` and every `connect` endpoint are then `tls/…`; the router
+    /// presents the certificate, and with a CA it requires its clients' certificates
+    /// (mutual TLS) and presents its own to the routers it joins.
+    pub tls: Option<Tls>,
 }
 
 impl Default for RouterOptions {
@@ -153,6 +185,7 @@ impl Default for RouterOptions {
             connect: Vec::new(),
             credentials: None,
             access_control: None,
+            tls: None,
         }
     }
 }
@@ -162,6 +195,7 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
     let mut c = zenoh::Config::default();
     set(&mut c, "mode", "\"router\"")?;
     common(&mut c)?;
+    router_tls(&mut c, options)?;
     set(
         &mut c,
         "listen/endpoints",
@@ -213,6 +247,30 @@ pub fn router_config(options: &RouterOptions) -> Result<zenoh::Config, NetError>
     Ok(c)
 }
 
+/// The TLS keys of a router, and its endpoints checked against them: with TLS files
+/// every endpoint is `tls/` (zenoh would ignore the files on a `tcp/` one); listening
+/// on `tls/` needs them.
+fn router_tls(c: &mut zenoh::Config, options: &RouterOptions) -> Result<(), NetError> {
+    match &options.tls {
+        Some(tls) => {
+            let plain = std::iter::once(&options.listen)
+                .chain(&options.connect)
+                .find(|e| !is_tls(e));
+            if let Some(e) = plain {
+                return Err(NetError::TlsSetup(format!(
+                    "TLS files are given but {e} is not a tls/HOST:PORT endpoint"
+                )));
+            }
+            tls.apply_router(c)
+        }
+        None if is_tls(&options.listen) => Err(NetError::TlsSetup(format!(
+            "listening on {} needs a TLS certificate and its key",
+            options.listen
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The `access_control` object in an ACL file (JSON5), read and checked by building
 /// a router configuration with it, so that a bad file fails before any socket.
 pub fn read_access_control(path: &std::path::Path) -> Result<String, NetError> {
@@ -237,7 +295,7 @@ fn serde_json_string_list(items: &[&str]) -> String {
     format!("[{}]", quoted.join(","))
 }
 
-fn json_string(s: &str) -> String {
+pub(crate) fn json_string(s: &str) -> String {
     let mut out = String::with_capacity(s.len() + 2);
     out.push('"');
     for c in s.chars() {

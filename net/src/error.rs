@@ -12,6 +12,18 @@ pub enum NetError {
     },
     #[error("auth file {path}: {message}")]
     Auth { path: String, message: String },
+    /// A TLS file (`--tls-ca`, `--tls-cert`, `--tls-key`) missing, unreadable or not
+    /// what it should be; `what` is "CA certificate", "certificate" or "private key".
+    #[error("TLS {what} file {path}: {message}")]
+    Tls {
+        what: &'static str,
+        path: String,
+        message: String,
+    },
+    /// TLS files and endpoints that do not fit together (e.g. a `tcp/` endpoint with
+    /// TLS files, which zenoh would silently ignore).
+    #[error("{0}")]
+    TlsSetup(String),
     #[error("access-control file {path}: {message}")]
     Acl { path: String, message: String },
     #[error("opening the zenoh session: {0}")]

@@ -4,19 +4,22 @@
 //! coordinator, which is a router on loopback; multicast scouting and gossip off), for
 //! opening a session and reading back the port the router bound, and for the
 //! publication settings every sample and status uses (reliable `Block`, express, one
-//! priority so an agent's samples and status stay in order). The protocol itself lives
+//! priority so an agent's samples and status stay in order), and for who may join: user
+//! and password, access control, TLS (`tls.rs`). The protocol itself lives
 //! in `common::wire` and `common::keys`; this crate only moves bytes.
 
 mod config;
 mod error;
 mod session;
+mod tls;
 
 pub use config::{
-    client_config, client_config_with, read_access_control, read_credentials, router_config,
-    Credentials, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS,
+    client_config, client_config_tls, client_config_with, read_access_control, read_credentials,
+    router_config, Credentials, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS,
 };
 pub use error::NetError;
 pub use session::{
     bound_endpoint, declare_publisher, declare_publisher_with, open, session_source,
     session_source_info, source_info, source_of, unix_ns, Sender, PRIORITY,
 };
+pub use tls::{Identity, Tls};
