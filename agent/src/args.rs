@@ -1,5 +1,7 @@
 //! The command line of one agent process, shared by the standalone `agent` binary
-//! and the coordinator's hidden `coordinator agent` subcommand.
+//! and the coordinator's hidden `coordinator agent` subcommand; and the TLS flags,
+//! which every command that opens a Zenoh session shares (`agent`, `run`, `host`,
+//! `monitor`), so that they mean the same everywhere.
 
 use std::path::PathBuf;
 
@@ -44,4 +46,61 @@ pub struct AgentArgs {
     /// the scenario) at start, in ms.
     #[arg(long, default_value_t = 10_000)]
     pub connect_timeout_ms: u64,
+    // TLS to the router (--connect is then a tls/HOST:PORT endpoint).
+    #[command(flatten)]
+    pub tls: TlsArgs,
+}
+
+/// `--tls-ca`, `--tls-cert`, `--tls-key`: zenoh's TLS transport (endpoints
+/// `tls/HOST:PORT`). Checked once ([`TlsArgs::read`]) before any session or process.
+#[derive(Debug, Clone, Default, clap::Args)]
+#[command(next_help_heading = "TLS (zenoh transport_tls, endpoints tls/HOST:PORT)")]
+pub struct TlsArgs {
+    /// The CA certificate (PEM) that signed the swarm's certificates. A client checks
+    /// its router's certificate against it (that certificate must name the address
+    /// dialled, as an IP or DNS subject alternative name, e.g. 127.0.0.1); a router
+    /// given it accepts only clients that present a certificate it signed (mutual TLS).
+    #[arg(long, value_name = "FILE")]
+    pub tls_ca: Option<PathBuf>,
+    /// This process's certificate (PEM, the leaf first), with --tls-key: a router
+    /// presents it to its clients; a client, or a router joining another, presents
+    /// it to a router that asks for one (mutual TLS).
+    #[arg(long, value_name = "FILE", requires = "tls_key")]
+    pub tls_cert: Option<PathBuf>,
+    /// The private key (PEM: PKCS#8, PKCS#1 or SEC1) of --tls-cert.
+    #[arg(long, value_name = "FILE", requires = "tls_cert")]
+    pub tls_key: Option<PathBuf>,
+}
+
+impl TlsArgs {
+    /// The files, read and checked (None without any of the flags); an error names
+    /// the file and what is wrong with it.
+    pub fn read(&self) -> Result<Option<net::Tls>, net::NetError> {
+        net::Tls::read(
+            self.tls_ca.as_deref(),
+            self.tls_cert.as_deref(),
+            self.tls_key.as_deref(),
+        )
+    }
+
+    /// Whether any of the flags was given.
+    pub fn any(&self) -> bool {
+        self.tls_ca.is_some() || self.tls_cert.is_some() || self.tls_key.is_some()
+    }
+}
+
+/// The flags that hand checked TLS files on to a child process (an agent).
+pub fn tls_flags(tls: &net::Tls) -> Vec<std::ffi::OsString> {
+    let mut out = Vec::new();
+    if let Some(ca) = &tls.ca {
+        out.push("--tls-ca".into());
+        out.push(ca.clone().into_os_string());
+    }
+    if let Some(id) = &tls.identity {
+        out.push("--tls-cert".into());
+        out.push(id.cert.clone().into_os_string());
+        out.push("--tls-key".into());
+        out.push(id.key.clone().into_os_string());
+    }
+    out
 }

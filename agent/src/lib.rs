@@ -36,7 +36,7 @@ use common::slice::AgentSlice;
 use common::wire::{self, Status};
 use tokio::sync::mpsc;
 
-pub use args::AgentArgs;
+pub use args::{tls_flags, AgentArgs, TlsArgs};
 pub use error::AgentError;
 pub use mailbox::Shutdown;
 pub use protocol::Summary;
@@ -108,8 +108,13 @@ async fn run_process(args: &AgentArgs) -> Result<Summary, AgentError> {
         Some(path) => Some(net::read_credentials(path)?),
         None => None,
     };
-    let config =
-        net::client_config_with(&args.connect, args.connect_timeout_ms, credentials.as_ref())?;
+    let tls = args.tls.read()?;
+    let config = net::client_config_tls(
+        &args.connect,
+        args.connect_timeout_ms,
+        credentials.as_ref(),
+        tls.as_ref(),
+    )?;
     let session = net::open(config).await?;
     let result = match fetch_slice(&session, &keys, args).await {
         Ok((slice, coordinator)) => run(args, slice, coordinator, &session, shutdown).await,

@@ -30,15 +30,18 @@ enum Command {
     /// Print P, K (Q, F), Ω and its eigenvalues, the compensation terms and the assumptions.
     Design(coordinator::design_cmd::DesignArgs),
     /// Spawn one agent process per agent and run the swarm over Zenoh.
+    #[command(after_help = RUN_TLS)]
     Run(Box<coordinator::run::RunArgs>),
     /// Run the triggering rules on the same initial states and compare events and errors.
     Compare(coordinator::compare::CompareArgs),
     /// Attach to a running swarm and show each agent's events, rate, last sample, liveness.
+    #[command(after_help = CLIENT_TLS)]
     Monitor(coordinator::monitor::MonitorArgs),
     /// Write a scenario file for a large generated formation (e.g. 1000 agents).
     Generate(coordinator::generate_cmd::GenerateArgs),
     /// Run a host daemon: a router on this machine joined to the coordinator's, which
     /// starts the agents `run --hosts` places here.
+    #[command(after_help = HOST_TLS)]
     Host(coordinator::host::HostArgs),
     /// Serve the live view of a finished run from its trace.csv and report.json.
     Replay(coordinator::replay_cmd::ReplayArgs),
@@ -46,6 +49,22 @@ enum Command {
     #[command(hide = true)]
     Agent(agent::AgentArgs),
 }
+
+/// What the shared --tls-* flags mean on each command (their own help is the same
+/// everywhere).
+const RUN_TLS: &str = "TLS: the coordinator's own router needs all three --tls-* files. It then \
+listens on tls/127.0.0.1:0 (or --listen, a tls/ endpoint), presents --tls-cert, accepts only \
+clients whose certificate --tls-ca signed (mutual TLS), and hands the three files to its agents. \
+The certificate must name the addresses clients dial (127.0.0.1 for its own agents). With \
+--connect (a client of another router) the files are a client's: --tls-ca alone may do. \
+Combines with --auth-file and --acl-file.";
+const HOST_TLS: &str = "TLS: all three --tls-* files. This host's router listens on \
+tls/127.0.0.1:0 (or --listen, a tls/ endpoint), presents --tls-cert to its agents and requires \
+theirs (mutual TLS), joins --connect (a tls/ endpoint) presenting the same certificate, and hands \
+the three files to its agents. Combines with --auth-file.";
+const CLIENT_TLS: &str = "TLS: to watch a run over TLS (its endpoint is tls/…), give --tls-ca; \
+a router with mutual TLS (every `run` and `host` over TLS) also wants --tls-cert and --tls-key \
+signed by its CA.";
 
 fn main() -> ExitCode {
     let cli = Cli::parse();

@@ -181,7 +181,7 @@ fn lockstep(
         mode: crate::run::ModeArg::Lockstep,
         trigger: None,
         out: Some(dir.clone()),
-        listen: "tcp/127.0.0.1:0".to_owned(),
+        listen: None,
         connect: None,
         hosts: None,
         hosts_timeout_ms: 30_000,
@@ -198,6 +198,7 @@ fn lockstep(
         auth_file: None,
         acl_file: None,
         web: Default::default(),
+        tls: Default::default(),
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();
@@ -206,7 +207,7 @@ fn lockstep(
         .enable_all()
         .build()?;
     let reports = rt.block_on(async {
-        let (session, endpoint) = crate::run::open_router(&run_args.listen, swarm.n, None).await?;
+        let (session, endpoint) = crate::run::open_router("tcp/127.0.0.1:0", swarm.n, None).await?;
         let r = crate::run::run_on(
             &prepared,
             &session,

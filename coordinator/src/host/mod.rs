@@ -9,7 +9,8 @@
 //! hand out their traces and logs, stop), reports its agents' exits on its `events`
 //! key, and ends a run's agents when that run's coordinator token goes away. It serves
 //! one run after the other, or several at once, until SIGINT or SIGTERM, when it
-//! kills and reaps every agent it started.
+//! kills and reaps every agent it started. With the `--tls-*` files its router listens
+//! on `tls/`, joins `--connect` over TLS, and its agents connect with the same files.
 
 mod runs;
 
@@ -27,12 +28,14 @@ use crate::run::children;
 #[derive(Debug, Clone, clap::Args)]
 pub struct HostArgs {
     /// The router to join: the coordinator's endpoint (`coordinator run --listen`) or
-    /// a `zenohd`'s, e.g. tcp/192.168.1.10:7447. Retried until it is up.
+    /// a `zenohd`'s, e.g. tcp/192.168.1.10:7447 (tls/… with the --tls-* files).
+    /// Retried until it is up.
     #[arg(long, value_name = "ENDPOINT")]
     pub connect: String,
-    /// Where this host's own router listens; its agents connect here.
-    #[arg(long, default_value = "tcp/127.0.0.1:0")]
-    pub listen: String,
+    /// Where this host's own router listens; its agents connect here [default:
+    /// tcp/127.0.0.1:0, or tls/127.0.0.1:0 with the --tls-* files].
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Option<String>,
     /// The name `run --hosts` uses for this host (default: the machine's hostname).
     #[arg(long)]
     pub name: Option<String>,
@@ -51,6 +54,12 @@ pub struct HostArgs {
     /// Run the agents from this standalone `agent` binary instead of this executable.
     #[arg(long)]
     pub agent_bin: Option<PathBuf>,
+    // TLS: all three files. This host's router listens on tls/, presents
+    // --tls-cert to its agents and requires theirs (signed by --tls-ca: mutual TLS),
+    // and joins --connect (a tls/ endpoint) presenting the same certificate; its
+    // agents get the same files.
+    #[command(flatten)]
+    pub tls: agent::TlsArgs,
 }
 
 /// A validated `host` command.
@@ -61,6 +70,8 @@ pub struct HostOptions {
     pub program: PathBuf,
     pub subcommand: bool,
     pub auth_file: Option<PathBuf>,
+    /// The TLS files (checked) its agents connect with.
+    pub tls: Option<net::Tls>,
 }
 
 /// `coordinator host`: open the router, serve until SIGINT/SIGTERM.
@@ -71,6 +82,12 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
     };
     check_host_name(&name).map_err(|m| anyhow::anyhow!("--name: {m}"))?;
     let auth_file = children::checked_auth_file(args.auth_file.as_deref())?;
+    let tls = args.tls.read()?;
+    crate::run::router_tls_complete(tls.as_ref())?;
+    let listen = args.listen.clone().unwrap_or_else(|| {
+        let proto = if tls.is_some() { "tls" } else { "tcp" };
+        format!("{proto}/127.0.0.1:0")
+    });
     let (program, subcommand) = children::agent_program(args.agent_bin.as_deref())?;
     let dir = args
         .dir
@@ -88,22 +105,18 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         .map(net::read_access_control)
         .transpose()?;
     let config = net::router_config(&net::RouterOptions {
-        listen: args.listen.clone(),
+        listen: listen.clone(),
         auth_file: auth_file.clone(),
         connect: vec![args.connect.clone()],
         credentials,
         access_control,
+        tls: tls.clone(),
         ..net::RouterOptions::default()
     })
-    .with_context(|| {
-        format!(
-            "configuring the router ({} → {})",
-            args.listen, args.connect
-        )
-    })?;
+    .with_context(|| format!("configuring the router ({listen} → {})", args.connect))?;
     let session = net::open(config)
         .await
-        .with_context(|| format!("listening on {}", args.listen))?;
+        .with_context(|| format!("listening on {listen}"))?;
     let endpoint = net::bound_endpoint(&session).await?;
     eprintln!(
         "coordinator host {name}: router on {endpoint}, joining {}",
@@ -115,6 +128,7 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         program,
         subcommand,
         auth_file,
+        tls,
     };
     let result = serve(&session, &endpoint, &opts, crate::run::shutdown_signal()).await;
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;

@@ -198,6 +198,7 @@ impl<'a> Runs<'a> {
             hang_timeout_ms: order.hang_timeout_ms,
             connect_timeout_ms: order.connect_timeout_ms,
             auth_file: self.opts.auth_file.clone(),
+            tls: self.opts.tls.clone(),
         };
         let ids: Vec<usize> = order.ids.iter().map(|&i| i as usize).collect();
         let (exits, run) = (self.exits_tx.clone(), order.run_id.clone());

@@ -47,6 +47,11 @@ pub struct MonitorArgs {
     pub attach_timeout_s: f64,
     #[command(flatten)]
     pub web: crate::web::WebFlags,
+    // TLS to the router (a tls/ endpoint): --tls-ca checks the router; a router with
+    // mutual TLS (every `run` and `host` over TLS) also wants --tls-cert and
+    // --tls-key, signed by its CA. Last: the flags carry their own help heading.
+    #[command(flatten)]
+    pub tls: agent::TlsArgs,
 }
 
 pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
@@ -64,7 +69,8 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
         Some(path) => Some(net::read_credentials(path)?),
         None => None,
     };
-    let config = net::client_config_with(&endpoint, 2000, credentials.as_ref())?;
+    let tls = args.tls.read()?;
+    let config = net::client_config_tls(&endpoint, 2000, credentials.as_ref(), tls.as_ref())?;
     let session = net::open(config)
         .await
         .with_context(|| format!("connecting to {endpoint}"))?;

@@ -37,6 +37,9 @@ pub struct SpawnSpec {
     pub connect_timeout_ms: u64,
     /// The router's auth file, passed on to the agents (`--auth-file`).
     pub auth_file: Option<PathBuf>,
+    /// TLS files, checked, passed on to the agents (`--tls-ca`, `--tls-cert`,
+    /// `--tls-key`): they check the router with the CA and present the certificate.
+    pub tls: Option<net::Tls>,
 }
 
 /// The program that runs agents: a standalone `agent` binary (`--agent-bin`), or this
@@ -291,6 +294,9 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         .arg("--exit-with-parent");
     if let Some(path) = &spec.auth_file {
         cmd.arg("--auth-file").arg(path);
+    }
+    if let Some(tls) = &spec.tls {
+        cmd.args(agent::tls_flags(tls));
     }
     cmd.stdin(Stdio::null())
         .stdout(Stdio::null())

@@ -64,10 +64,11 @@ pub struct RunArgs {
     /// Output directory (default: out/<config name>, as `simulate`).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Zenoh endpoint the router listens on (port 0: chosen by the system). Host
-    /// daemons on other machines connect here: listen on an address they reach.
-    #[arg(long, default_value = "tcp/127.0.0.1:0", conflicts_with = "connect")]
-    pub listen: String,
+    /// Zenoh endpoint the router listens on (port 0: chosen by the system) [default:
+    /// tcp/127.0.0.1:0, or tls/127.0.0.1:0 with the --tls-* files]. Host daemons on other
+    /// machines connect here: listen on an address they reach.
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "connect")]
+    pub listen: Option<String>,
     /// Use an existing Zenoh router (e.g. a stock `zenohd`) at this endpoint instead
     /// of embedding one: the coordinator and its local agents are its clients.
     #[arg(long, value_name = "ENDPOINT")]
@@ -125,6 +126,12 @@ pub struct RunArgs {
     pub max_restarts: Option<u32>,
     #[command(flatten)]
     pub web: crate::web::WebFlags,
+    // TLS. The coordinator's own router needs all three files: it listens on tls/,
+    // presents --tls-cert, and accepts only clients with a certificate signed by
+    // --tls-ca (mutual TLS); its agents get the same files. With --connect (a
+    // client of that router) --tls-ca alone may do.
+    #[command(flatten)]
+    pub tls: agent::TlsArgs,
 }
 
 /// `--restart`.
@@ -148,6 +155,8 @@ pub struct Prepared {
     hosts_timeout: Duration,
     /// The router's access control (`--acl-file`), checked.
     access_control: Option<String>,
+    /// Where the embedded router listens (`--listen`, or its default).
+    listen: String,
 }
 
 impl Prepared {
@@ -218,11 +227,19 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         .as_deref()
         .map(net::read_access_control)
         .transpose()?;
-    if auth_file.is_none() && !is_loopback(&args.listen) {
+    let tls = args.tls.read()?;
+    if args.connect.is_none() {
+        router_tls_complete(tls.as_ref())?;
+    }
+    let listen = args.listen.clone().unwrap_or_else(|| {
+        let proto = if tls.is_some() { "tls" } else { "tcp" };
+        format!("{proto}/127.0.0.1:0")
+    });
+    let mutual = tls.as_ref().is_some_and(net::Tls::mutual);
+    if args.connect.is_none() && auth_file.is_none() && !mutual && !is_loopback(&listen) {
         eprintln!(
-            "coordinator: warning: listening on {} without --auth-file: anyone who reaches \
-             it can join the run's keys",
-            args.listen
+            "coordinator: warning: listening on {listen} without --auth-file or --tls-ca: \
+             anyone who reaches it can join the run's keys"
         );
     }
     Ok(Prepared {
@@ -233,6 +250,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         mode,
         quiet: args.quiet,
         access_control,
+        listen,
         web: None,
         options: plan::Options {
             program,
@@ -247,10 +265,32 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
             max_restarts,
             quiet: args.quiet,
             auth_file,
+            tls,
             hosts,
         },
         hosts_timeout: Duration::from_millis(args.hosts_timeout_ms),
     })
+}
+
+/// A router of this program over TLS (`run` without `--connect`, `host`) needs every
+/// file: its certificate to listen, and the CA with which its own agents check it —
+/// and with which it then checks them (mutual TLS).
+pub(crate) fn router_tls_complete(tls: Option<&net::Tls>) -> Result<()> {
+    let Some(tls) = tls else {
+        return Ok(());
+    };
+    if tls.identity.is_none() {
+        bail!(
+            "TLS on this router needs --tls-cert and --tls-key (what it presents to its clients)"
+        );
+    }
+    if tls.ca.is_none() {
+        bail!(
+            "TLS on this router needs --tls-ca: its agents check the router's certificate \
+             with it, and the router requires theirs (mutual TLS)"
+        );
+    }
+    Ok(())
 }
 
 /// Whether a zenoh endpoint (`tcp/127.0.0.1:0`, `unixsock-stream/...`) is reachable
@@ -281,7 +321,12 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
     }
     let (session, endpoint) = match &args.connect {
         Some(endpoint) => {
-            let session = router::connect(endpoint, prepared.options.auth_file.as_deref()).await?;
+            let session = router::connect(
+                endpoint,
+                prepared.options.auth_file.as_deref(),
+                prepared.options.tls.as_ref(),
+            )
+            .await?;
             eprintln!(
                 "coordinator: run {} on the router at {endpoint}",
                 prepared.base_run_id
@@ -290,10 +335,11 @@ pub async fn run_command(args: RunArgs) -> Result<()> {
         }
         None => {
             let (session, endpoint) = router::open_with(
-                &args.listen,
+                &prepared.listen,
                 prepared.swarm.n,
                 prepared.options.auth_file.as_deref(),
                 prepared.access_control.clone(),
+                prepared.options.tls.clone(),
             )
             .await?;
             eprintln!(

@@ -46,6 +46,8 @@ pub struct Options {
     pub quiet: bool,
     /// The router's user/password dictionary, if it authenticates its clients.
     pub auth_file: Option<PathBuf>,
+    /// TLS files (checked) the local agents connect with.
+    pub tls: Option<net::Tls>,
     /// Where each agent runs (`--hosts`); `None`: every agent is a child of this process.
     pub hosts: Option<HostPlan>,
 }
@@ -289,6 +291,7 @@ pub async fn execute(
         hang_timeout_ms: opts.hang.as_millis() as u64,
         connect_timeout_ms: opts.ready_timeout.as_millis() as u64,
         auth_file: opts.auth_file.clone(),
+        tls: opts.tls.clone(),
     };
     let spawned = Instant::now();
     let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;

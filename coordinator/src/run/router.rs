@@ -1,6 +1,8 @@
 //! The coordinator's Zenoh router session (listening on loopback, port chosen at run
-//! time unless `--listen` says otherwise), the run id, and `DIR/run.json`, which tells
-//! other tools (`monitor`, tests) where to find the running swarm.
+//! time unless `--listen` says otherwise; over TLS with the `--tls-*` files), or its
+//! client session on an existing router (`--connect`), the run id, and
+//! `DIR/run.json`, which tells other tools (`monitor`, tests) where to find the
+//! running swarm.
 
 use std::path::{Path, PathBuf};
 
@@ -13,21 +15,24 @@ pub async fn open(
     n: usize,
     auth_file: Option<&Path>,
 ) -> Result<(zenoh::Session, String)> {
-    open_with(listen, n, auth_file, None).await
+    open_with(listen, n, auth_file, None, None).await
 }
 
-/// [`open`] with zenoh access control (`--acl-file`, already read and checked).
+/// [`open`] with zenoh access control (`--acl-file`) and TLS (`--tls-*`), both
+/// already read and checked.
 pub async fn open_with(
     listen: &str,
     n: usize,
     auth_file: Option<&Path>,
     access_control: Option<String>,
+    tls: Option<net::Tls>,
 ) -> Result<(zenoh::Session, String)> {
     let config = net::router_config(&net::RouterOptions {
         listen: listen.to_owned(),
         max_sessions: n,
         auth_file: auth_file.map(Path::to_path_buf),
         access_control,
+        tls,
         ..net::RouterOptions::default()
     })
     .with_context(|| format!("configuring the router to listen on {listen}"))?;
@@ -39,10 +44,15 @@ pub async fn open_with(
 }
 
 /// Opens a client session on an existing router at `endpoint` (`run --connect`, e.g.
-/// a stock `zenohd`), logging in with the first entry of `auth_file` if given.
-pub async fn connect(endpoint: &str, auth_file: Option<&Path>) -> Result<zenoh::Session> {
+/// a stock `zenohd`), logging in with the first entry of `auth_file` if given, over
+/// TLS with `tls`.
+pub async fn connect(
+    endpoint: &str,
+    auth_file: Option<&Path>,
+    tls: Option<&net::Tls>,
+) -> Result<zenoh::Session> {
     let credentials = auth_file.map(net::read_credentials).transpose()?;
-    let config = net::client_config_with(endpoint, 10_000, credentials.as_ref())
+    let config = net::client_config_tls(endpoint, 10_000, credentials.as_ref(), tls)
         .with_context(|| format!("configuring a client of {endpoint}"))?;
     net::open(config)
         .await

@@ -207,7 +207,8 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
         Some(p) => Some(net::read_credentials(p)?),
         None => None,
     };
-    let zconfig = net::client_config_with(&endpoint, 2000, credentials.as_ref())?;
+    let tls = args.tls.read()?;
+    let zconfig = net::client_config_tls(&endpoint, 2000, credentials.as_ref(), tls.as_ref())?;
     let session = net::open(zconfig)
         .await
         .with_context(|| format!("connecting to {endpoint}"))?;
