@@ -1,11 +1,13 @@
 //! Helpers of the integration tests (runtime, monitor, reference): running the
 //! `coordinator` binary with deadlines, polling `run.json` for the swarm's state,
-//! reading reports, and looking at /proc.
+//! reading reports, and looking at /proc; `hosts` makes network namespaces and runs
+//! host daemons, `certs` makes TLS certificates.
 //! Every wait here has a deadline; a child the test started is killed if the test
 //! fails (its guard's Drop).
 
 #![allow(dead_code)]
 
+pub mod certs;
 pub mod hosts;
 
 use std::path::{Path, PathBuf};
