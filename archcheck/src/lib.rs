@@ -9,6 +9,7 @@
 //! as rustc finds them, and names are followed through `use` and re-exports, but not
 //! through macros or trait methods. That is enough to see which file needs which.
 
+pub mod deps;
 pub mod graph;
 pub mod lex;
 pub mod parse;
