@@ -26,9 +26,11 @@ pub struct Finding {
 }
 
 /// Runs `cargo tree` in the workspace with `args` and returns its output; cargo is
-/// the one running the tests (`CARGO`), else `cargo` from `PATH`.
+/// the one running the tests (`CARGO`), else the one that built this crate, else
+/// `cargo` from `PATH`.
 pub fn cargo_tree(root: &Path, args: &[&str]) -> Result<String, String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
+    let built_by = option_env!("CARGO").unwrap_or("cargo");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| built_by.to_owned());
     let out = Command::new(&cargo)
         .arg("tree")
         .args(args)
