@@ -129,7 +129,11 @@ pub fn crate_roots(member: &Member) -> Vec<(String, PathBuf)> {
     out
 }
 
-/// Every `.rs` file under `root`, sorted, skipping `target` and hidden directories.
+/// Directories that hold no code of ours: build output, and `vendor/` (copies of
+/// dependencies, patched where upstream has a bug, kept as upstream wrote them).
+const NOT_OURS: [&str; 2] = ["target", "vendor"];
+
+/// Every `.rs` file under `root`, sorted, skipping [`NOT_OURS`] and hidden directories.
 pub fn rust_files(root: &Path) -> io::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     let mut dirs = vec![root.to_path_buf()];
@@ -141,7 +145,7 @@ pub fn rust_files(root: &Path) -> io::Result<Vec<PathBuf>> {
             let name = name.to_string_lossy();
             let kind = entry.file_type()?;
             if kind.is_dir() {
-                if name != "target" && !name.starts_with('.') {
+                if !NOT_OURS.contains(&name.as_ref()) && !name.starts_with('.') {
                     dirs.push(path);
                 }
             } else if kind.is_file() && name.ends_with(".rs") {
