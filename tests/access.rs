@@ -11,8 +11,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use common::keys::RunKeys;
-use common::wire::{self, Control, SampleMsg};
+use wire::keys::RunKeys;
+use wire::{self, Control, SampleMsg};
 use runtime_support::*;
 
 /// As the observer: counts the samples it receives while it publishes forgeries on

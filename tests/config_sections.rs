@@ -6,7 +6,7 @@ mod config_support;
 
 use std::process::Command;
 
-use common::config::{ConfigError, Swarm};
+use design::config::{ConfigError, Swarm};
 use config_support::*;
 
 #[test]

@@ -7,8 +7,8 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use common::config::Swarm;
-use common::trace::AgentTrace;
+use design::config::Swarm;
+use control::trace::AgentTrace;
 use coordinator::figures::{write_scenario_figures, write_summary, SummaryEntry, FIGURES};
 use coordinator::simulate::simulate_plan;
 

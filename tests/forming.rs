@@ -35,7 +35,7 @@ fn generate(dir: &Path, n: usize, duration: f64) -> PathBuf {
 
 /// The formation formed within the target: converged at 1e-2 of the diameter, t_ε
 /// within the run, no NaN anywhere in the report.
-fn assert_formed(r: &common::report::Report, within_s: f64) {
+fn assert_formed(r: &report::Report, within_s: f64) {
     let f = r.formed.expect("report.json has `formed`");
     assert_eq!(f.tolerance_rel, 1e-2);
     assert!(

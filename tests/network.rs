@@ -13,7 +13,7 @@ mod runtime_support;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::report::Report;
+use report::Report;
 use runtime_support::*;
 
 fn bits(xs: &[f64]) -> Vec<u64> {

@@ -107,7 +107,7 @@ fn leader_event_rates_are_near_the_papers() {
         for a in report(dir.path(), row)
             .agents
             .iter()
-            .filter(|a| a.role == common::config::Role::Leader)
+            .filter(|a| a.role == design::config::Role::Leader)
         {
             assert!(
                 (0.01..0.05).contains(&a.event_rate),
@@ -178,7 +178,7 @@ fn the_control_core_depends_on_neither_zenoh_nor_tokio() {
         .args([
             "tree",
             "-p",
-            "common",
+            "control",
             "-e",
             "normal",
             "--prefix",
@@ -196,12 +196,12 @@ fn the_control_core_depends_on_neither_zenoh_nor_tokio() {
     );
     assert!(
         tree.contains("nalgebra"),
-        "the tree lists common's dependencies:\n{tree}"
+        "the tree lists control's dependencies:\n{tree}"
     );
     for banned in ["zenoh", "tokio", "async-std", "mio"] {
         assert!(
             !tree.lines().any(|l| l.starts_with(&format!("{banned} "))),
-            "common depends on {banned}:\n{tree}"
+            "control depends on {banned}:\n{tree}"
         );
     }
 }

@@ -11,7 +11,7 @@ mod runtime_support;
 use std::path::Path;
 use std::time::Duration;
 
-use common::control::trigger::RULE_NAMES;
+
 use runtime_support::*;
 
 fn bits(xs: &[f64]) -> Vec<u64> {
@@ -55,7 +55,7 @@ fn every_rule_lockstep_equals_simulate(case: &str) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let cfg = with_duration(case, 2.0, tmp.path());
     let cfg = cfg.to_string_lossy().into_owned();
-    for rule in RULE_NAMES {
+    for rule in control::trigger::names() {
         let (sim, run) = (
             tmp.path().join(format!("sim-{rule}")),
             tmp.path().join(format!("run-{rule}")),

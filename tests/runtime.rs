@@ -19,8 +19,8 @@ mod runtime_support;
 use std::path::Path;
 use std::time::Duration;
 
-use common::config::Swarm;
-use common::report::Report;
+use design::config::Swarm;
+use report::Report;
 use runtime_support::*;
 
 fn bits(xs: &[f64]) -> Vec<u64> {

@@ -16,7 +16,7 @@ mod runtime_support;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use common::report::Report;
+use report::Report;
 use runtime_support::*;
 
 const N: usize = 200;

@@ -17,9 +17,9 @@ mod runtime_support;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use common::config::Swarm;
-use common::keys::{parse_agent_key, RunKeys};
-use common::wire::{self, Control, SampleMsg, Status};
+use design::config::Swarm;
+use wire::keys::{parse_agent_key, RunKeys};
+use wire::{self, Control, SampleMsg, Status};
 use runtime_support::*;
 use zenoh::pubsub::Publisher;
 use zenoh::sample::Sample;
@@ -229,7 +229,7 @@ fn flood(endpoint: &str, run_id: &str, swarm: &Swarm) -> Sent {
 }
 
 /// Every rejection counted where it belongs, every event counted once.
-fn assert_counted(r: &common::report::Report, swarm: &Swarm, sent: &Sent) {
+fn assert_counted(r: &report::Report, swarm: &Swarm, sent: &Sent) {
     let c = r.control.as_ref().expect("control totals");
     let sum = |v: &[u64]| v.iter().sum::<u64>();
     assert_eq!(

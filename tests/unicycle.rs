@@ -7,8 +7,8 @@ mod runtime_support;
 
 use std::time::Duration;
 
-use common::config::{ConfigError, Swarm};
-use common::report::Report;
+use design::config::{ConfigError, Swarm};
+use report::Report;
 use runtime_support::*;
 
 fn unicycle_text() -> String {
@@ -114,20 +114,22 @@ fn unicycles_converge_on_all_six_rows() {
             "{row}: {r:?} vs {lin:?}"
         );
         for a in &r.agents {
-            let v = a.vehicle.expect("every agent is a unicycle");
+            assert!(a.vehicle.is_some(), "every agent is a unicycle");
+            let v = |name: &str| a.figure(name);
+            let fig = |name: &str| v(name).unwrap_or_else(|| panic!("{row}: agent {}: no {name}", a.id));
             assert!(
                 a.final_state.iter().all(|x| x.is_finite()),
                 "{row}: agent {}",
                 a.id
             );
-            assert!(v.final_speed.abs() < 0.05, "{row}: agent {} {v:?}", a.id);
-            assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&v.final_heading_rad));
-            let rest = v.at_rest_from_s.expect("at rest at the end, in the guard");
-            assert!(rest < 20.0, "{row}: agent {} {v:?}", a.id);
+            assert!(fig("final_speed").abs() < 0.05, "{row}: agent {} {:?}", a.id, a.vehicle);
+            assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&fig("final_heading_rad")));
+            let rest = v("at_rest_from_s").expect("at rest at the end, in the guard");
+            assert!(rest < 20.0, "{row}: agent {} {:?}", a.id, a.vehicle);
             let at_rest = r.steps - (rest / r.dt).round() as usize;
-            let on_the_way = v.guard_steps as usize - at_rest;
-            assert!(on_the_way <= 250, "{row}: agent {} {v:?}", a.id);
-            assert!(v.max_turn_rate.is_finite(), "{row}: agent {}", a.id);
+            let on_the_way = fig("guard_steps") as usize - at_rest;
+            assert!(on_the_way <= 250, "{row}: agent {} {:?}", a.id, a.vehicle);
+            assert!(fig("max_turn_rate").is_finite(), "{row}: agent {}", a.id);
             assert!(a.events > 0, "{row}: agent {} never triggered", a.id);
         }
         let trace = read(&tmp.path().join(row).join("trace.csv"));
@@ -163,16 +165,18 @@ fn lockstep_on_unicycles_equals_simulate() {
                 "{row}: agent {}",
                 x.id
             );
-            let (vx, vy) = (x.vehicle.expect("vehicle"), y.vehicle.expect("vehicle"));
-            assert_eq!(vx.guard_steps, vy.guard_steps, "{row}: agent {}", x.id);
+            assert!(x.vehicle.is_some() && y.vehicle.is_some(), "{row}: agent {}", x.id);
+            let (vx, vy) = (|n: &str| x.figure(n), |n: &str| y.figure(n));
+            assert_eq!(vx("guard_steps"), vy("guard_steps"), "{row}: agent {}", x.id);
             assert_eq!(
-                vx.at_rest_from_s, vy.at_rest_from_s,
+                vx("at_rest_from_s"),
+                vy("at_rest_from_s"),
                 "{row}: agent {}",
                 x.id
             );
             assert_eq!(
-                vx.final_heading_rad.to_bits(),
-                vy.final_heading_rad.to_bits()
+                vx("final_heading_rad").map(f64::to_bits),
+                vy("final_heading_rad").map(f64::to_bits)
             );
             let w = y.wire.as_ref().expect("wire figures");
             assert_eq!(

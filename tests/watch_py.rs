@@ -28,9 +28,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use common::config::{Role, Swarm};
-use common::keys::RunKeys;
-use common::wire::{decode_sample, decode_sample_any, SampleMsg};
+use design::config::{Role, Swarm};
+use wire::keys::RunKeys;
+use wire::{decode_sample, decode_sample_any, SampleMsg};
 use support::*;
 use watcher::{hex, parse, Seen, Watcher};
 
@@ -201,7 +201,7 @@ fn watch_py_decodes_every_sample_of_a_case1_run_equal_to_the_report_and_trace() 
             .collect();
         let instants: Vec<u64> = events.iter().map(|s| s.instant).collect();
         assert_eq!(instants, traced, "agent {}: event instants", r.id);
-        let v: Vec<f64> = common::sim::leader_compensation(&swarm, scenario, r.id - 1)
+        let v: Vec<f64> = design::slices::leader_compensation(&swarm, scenario, r.id - 1)
             .expect("v")
             .iter()
             .copied()
@@ -260,12 +260,12 @@ fn watch_py_rejects_what_the_rust_decoder_rejects() {
         ("empty", vec![]),
         ("truncated", good[..good.len() - 1].to_vec()),
         ("trailing", [&good[..], &[0]].concat()),
-        ("version 3", [&[3], &good[1..]].concat()),
-        ("agent 0", [&[4, 0], &good[2..]].concat()),
-        ("varint marker 255", [&[4, 255], &good[2..]].concat()),
+        ("version 4", [&[wire::VERSION - 1], &good[1..]].concat()),
+        ("agent 0", [&[wire::VERSION, 0], &good[2..]].concat()),
+        ("varint marker 255", [&[wire::VERSION, 255], &good[2..]].concat()),
         (
             "agent as a u64",
-            [&[4, 253, good[1]], &[0; 7][..], &good[2..]].concat(),
+            [&[wire::VERSION, 253, good[1]], &[0; 7][..], &good[2..]].concat(),
         ),
     ];
     let mut nan = good.clone();
@@ -287,7 +287,7 @@ fn watch_py_rejects_what_the_rust_decoder_rejects() {
         assert!(err.starts_with("watch.py: "), "{what}: {err}");
     }
     // A wider varint than needed is still the same message, in both.
-    let wide = [&[4, 251, m.agent as u8, 0], &good[2..]].concat();
+    let wide = [&[wire::VERSION, 251, m.agent as u8, 0], &good[2..]].concat();
     assert_eq!(decode_sample_any(&wide).expect("wide agent id"), m);
     let (ok, out, err) = decode_py(&python, &wide);
     assert!(ok, "{err}");
@@ -296,7 +296,7 @@ fn watch_py_rejects_what_the_rust_decoder_rejects() {
 
 #[test]
 fn the_docs_other_examples_are_what_the_encoder_writes() {
-    use common::wire::{encode, Control, Status};
+    use wire::{encode, Control, Status};
     // The document's text with every run of white space one space.
     let doc = read(&repo().join("docs").join("wire.md"))
         .split_whitespace()

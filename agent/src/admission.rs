@@ -3,14 +3,14 @@
 //! A neighbour's sample passes only if the Zenoh session that published it (its
 //! source info) is the one the coordinator bound to that neighbour
 //! (`Control::Members`) and it is newer than the last one held from it
-//! (`common::members::Gate`); a control message passes only if it comes from the
+//! (`wire::members::Gate`); a control message passes only if it comes from the
 //! coordinator's session, learnt from the source info of the slice reply, the answer
 //! this agent already trusts for its whole configuration. Rejections are counted
 //! apart, for the final status. `Members` itself is applied here and never reaches the
 //! protocol.
 
-use common::members::{Gate, SourceId};
-use common::wire::{self, Control};
+use wire::members::{Gate, SourceId};
+use wire::{self, Control};
 
 /// The agent's view of who may speak.
 #[derive(Debug, Clone, Default)]
@@ -107,7 +107,7 @@ impl Admission {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use common::wire::{encode, SampleMsg};
+    use wire::{encode, SampleMsg};
 
     const COORD: SourceId = [9; 16];
 

@@ -2,7 +2,7 @@
 //! very type the in-process reference steps), the targets the coordinator gave it
 //! by epoch, and its trace, streamed to disk as it goes.
 //!
-//! The step semantics are those of `common::sim::Reference`, restricted to one node:
+//! The step semantics are those of `control::reference::Reference`, restricted to one node:
 //! at instant tₖ, [`Core::decide`] is steps (a) and (b) and [`Core::advance`] is step
 //! (c). The lockstep and real-time loops only differ in which neighbour samples they
 //! hand to [`Core::hold`] between the two.
@@ -12,12 +12,12 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use common::config::Role;
-use common::control::Sample;
-use common::node::Node;
-use common::slice::AgentSlice;
-use common::trace::{AgentCsv, TraceMeta};
-use common::wire::FinalStatus;
+use wire::Role;
+use control::Sample;
+use control::Node;
+use wire::AgentSlice;
+use control::trace::{AgentCsv, TraceMeta};
+use wire::FinalStatus;
 use nalgebra::DVector;
 
 use crate::AgentError;
@@ -43,6 +43,8 @@ pub(crate) struct Core {
     n: usize,
     d: usize,
     m: usize,
+    /// Euler step, s (the plant reports its figures in seconds).
+    dt: f64,
     /// Targets by epoch (leaders only).
     targets: BTreeMap<u32, Target>,
     epoch: Option<u32>,
@@ -60,7 +62,10 @@ impl Core {
         out: Option<&Path>,
         trace_every: u64,
     ) -> Result<Core, AgentError> {
-        let node = Node::new(slice);
+        let node = Node::new(slice).map_err(|e| AgentError::Slice {
+            id: slice.id as usize,
+            message: e.to_string(),
+        })?;
         let trace = match out {
             None => None,
             Some(dir) => {
@@ -86,6 +91,7 @@ impl Core {
             n: slice.n as usize,
             d: slice.dim(),
             m: slice.inputs(),
+            dt: slice.dt,
             targets: BTreeMap::new(),
             epoch: None,
             trace,
@@ -226,7 +232,7 @@ impl Core {
         &mut self,
         k: u64,
         own: Option<Sample>,
-        held: Vec<(usize, common::channel::Slot, Sample)>,
+        held: Vec<(usize, control::channel::Slot, Sample)>,
         events: Vec<u64>,
     ) {
         self.node.resume(k, own, held, events);
@@ -296,7 +302,10 @@ impl Core {
             foreign_controls: wire.foreign_controls,
             p_final: self.node.agent().p().iter().copied().collect(),
             adaptive: self.node.agent().adaptive(),
-            vehicle: self.node.agent().vehicle(),
+            plant_extras: self
+                .node
+                .agent()
+                .plant_extras(self.node.steps_done(), self.dt),
             steps_done: self.node.steps_done(),
             tick_overruns: wire.tick_overruns,
             latency_p50_us: wire.latency_p50_us,
@@ -350,5 +359,5 @@ pub(crate) struct WireFigures {
     pub tick_overruns: Option<u64>,
     pub latency_p50_us: Option<f64>,
     pub latency_p99_us: Option<f64>,
-    pub latency_from: Vec<common::wire::SenderLatency>,
+    pub latency_from: Vec<wire::SenderLatency>,
 }

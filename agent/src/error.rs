@@ -1,6 +1,6 @@
 //! Why an agent process stops before the end of its run, and its exit code.
 
-use common::wire::WireError;
+use wire::WireError;
 use net::NetError;
 
 /// What ended an agent early. Each message says what the agent was doing.
@@ -35,7 +35,7 @@ pub enum AgentError {
     #[error("target: {0}")]
     Target(String),
     #[error("{0}")]
-    Diverged(common::control::Diverged),
+    Diverged(control::Diverged),
     #[error("writing the trace {path}: {message}")]
     Trace { path: String, message: String },
 }

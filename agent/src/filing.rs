@@ -13,15 +13,15 @@
 use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 
-use common::control::Sample;
-use common::members::SourceId;
-use common::wire;
+use control::Sample;
+use wire::members::SourceId;
+use wire;
 
 use crate::admission::Admission;
 
 /// A filed sample's slot: the initial broadcast sorts before an event at instant 0
 /// (the channel model's own ordering).
-pub(crate) use common::channel::Slot;
+pub(crate) use control::channel::Slot;
 
 /// The samples received and not yet used, with the drop count and latencies.
 #[derive(Default)]
@@ -114,7 +114,7 @@ impl Filer {
             }
         }
         let slot = (msg.instant, !msg.initial);
-        let sample = msg.to_sample();
+        let sample = control::slice::sample(&msg);
         if let Some(p) = self.pending.get_mut(pos) {
             match p.entry(slot) {
                 Entry::Vacant(v) => {
@@ -243,8 +243,8 @@ mod tests {
             s.push(i * 1000);
         }
         assert_eq!(s.count, 10_000);
-        assert!(s.kept_us.len() <= common::wire::LATENCY_KEEP);
-        assert!(s.kept_us.len() > common::wire::LATENCY_KEEP / 2);
+        assert!(s.kept_us.len() <= wire::LATENCY_KEEP);
+        assert!(s.kept_us.len() > wire::LATENCY_KEEP / 2);
         // Evenly spread: consecutive kept values one stride apart.
         let gaps: Vec<u32> = s.kept_us.windows(2).map(|w| w[1] - w[0]).collect();
         assert!(gaps.iter().all(|&g| g == gaps[0]), "{gaps:?}");

@@ -12,7 +12,7 @@
 use std::sync::{Mutex, MutexGuard};
 use std::time::Instant;
 
-use common::members::SourceId;
+use wire::members::SourceId;
 use tokio::sync::{mpsc, Notify};
 
 use crate::core::Core;

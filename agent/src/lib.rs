@@ -3,10 +3,10 @@
 //! The coordinator starts one such process per agent (`coordinator agent …`, or the
 //! standalone `agent` binary) with the agent's id, the run id and the router's
 //! endpoint. The process opens a Zenoh client session, asks the coordinator for its
-//! own slice of the scenario (`common::slice::AgentSlice`: it never reads the whole
+//! own slice of the scenario (`wire::AgentSlice`: it never reads the whole
 //! file), subscribes to its neighbours' sample keys and to the coordinator's control
 //! keys, declares its liveliness token last (its "ready"), and steps its own
-//! `common::node::Node`, publishing its sample only at its events (plus the initial
+//! `control::Node`, publishing its sample only at its events (plus the initial
 //! broadcast). Leader targets come from the coordinator. It exits on SIGINT/SIGTERM,
 //! when the coordinator's liveliness token vanishes, and (with `--exit-with-parent`)
 //! when its parent process changes.
@@ -30,10 +30,10 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 
-use common::keys::RunKeys;
-use common::members::SourceId;
-use common::slice::AgentSlice;
-use common::wire::{self, Status};
+use wire::keys::RunKeys;
+use wire::members::SourceId;
+use wire::AgentSlice;
+use wire::{self, Status};
 use tokio::sync::mpsc;
 
 pub use args::{tls_flags, AgentArgs, TlsArgs};
@@ -184,7 +184,7 @@ pub async fn fetch_slice(
                     let message = String::from_utf8_lossy(&e.payload().to_bytes()).into_owned();
                     // The coordinator's own refusal (no such agent) is final; anything
                     // else (a timeout) is tried again until the deadline.
-                    if message.starts_with(common::keys::SLICE_REFUSAL) {
+                    if message.starts_with(wire::keys::SLICE_REFUSAL) {
                         return Err(AgentError::Slice {
                             id: args.id,
                             message,

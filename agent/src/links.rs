@@ -7,9 +7,9 @@
 
 use std::sync::Arc;
 
-use common::control::Sample;
-use common::keys::RunKeys;
-use common::wire::{self, SampleMsg, Status};
+use control::Sample;
+use wire::keys::RunKeys;
+use wire::{self, SampleMsg, Status};
 use net::Sender;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;

@@ -4,7 +4,7 @@
 //! coordinator's `Step{k, triggered, target_epoch}`, wait for the instant-k samples of
 //! the neighbours listed as triggered, take the Euler step, switch to the targets of
 //! `target_epoch` (a leader whose target changes broadcasts at k+1, forced) and decide
-//! k+1. The result is bit-for-bit that of `common::sim::Reference`.
+//! k+1. The result is bit-for-bit that of `control::reference::Reference`.
 //!
 //! Why a synchronous state machine: the instants run inside the Zenoh callbacks that
 //! deliver the samples and the `Step` (through [`crate::hub::Hub`]), which publish the
@@ -15,7 +15,7 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use common::wire::{Control, Status};
+use wire::{Control, Status};
 
 use crate::core::Core;
 use crate::filing::{Filer, Slot};

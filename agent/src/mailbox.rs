@@ -9,9 +9,9 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use common::control::Sample;
-use common::members::SourceId;
-use common::wire::Control;
+use control::Sample;
+use wire::members::SourceId;
+use wire::Control;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 
@@ -226,7 +226,7 @@ pub(crate) fn percentiles_us(xs: &mut [u64]) -> (Option<f64>, Option<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use common::wire::{encode, SampleMsg};
+    use wire::{encode, SampleMsg};
 
     fn msg(agent: u32, instant: u64, initial: bool) -> Vec<u8> {
         encode(&SampleMsg {

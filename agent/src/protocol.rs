@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use common::wire::{Control, Mode, Status};
+use wire::{Control, Mode, Status};
 
 use crate::core::{Core, WireFigures};
 use crate::hub::Hub;

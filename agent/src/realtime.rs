@@ -9,7 +9,7 @@
 
 use std::time::Duration;
 
-use common::wire::{Control, Status};
+use wire::{Control, Status};
 use tokio::time::Instant;
 
 use crate::core::Core;

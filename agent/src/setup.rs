@@ -5,8 +5,8 @@
 
 use std::time::Duration;
 
-use common::config::Role;
-use common::wire::{Control, Mode, Status};
+use wire::Role;
+use wire::{Control, Mode, Status};
 
 use crate::core::Core;
 use crate::links::Outbox;
@@ -44,12 +44,12 @@ fn resume(
     core: &mut Core,
     out: &mut Outbox,
     from_instant: u64,
-    own: Option<common::wire::SampleMsg>,
-    neighbours: Vec<common::wire::SampleMsg>,
+    own: Option<wire::SampleMsg>,
+    neighbours: Vec<wire::SampleMsg>,
     events: Vec<u64>,
 ) -> Result<(), AgentError> {
     let (d, m) = (core.dims().0, core.dims().1);
-    let ok = |s: &common::wire::SampleMsg| s.state.len() == d && s.comp.len() == m;
+    let ok = |s: &wire::SampleMsg| s.state.len() == d && s.comp.len() == m;
     if !own.iter().chain(&neighbours).all(ok) {
         return Err(AgentError::Protocol(
             "a resumed sample has the wrong dimensions".into(),
@@ -67,7 +67,7 @@ fn resume(
                     s.agent
                 ))
             })?;
-        held.push((pos, (s.instant, !s.initial), s.to_sample()));
+        held.push((pos, (s.instant, !s.initial), control::slice::sample(s)));
     }
     if core.role() == Role::Leader {
         let epoch = core.epoch_at(from_instant).ok_or_else(|| {
@@ -78,7 +78,7 @@ fn resume(
     out.resume_events(events.len() as u64);
     core.resume(
         from_instant,
-        own.as_ref().map(|s| s.to_sample()),
+        own.as_ref().map(control::slice::sample),
         held,
         events,
     );

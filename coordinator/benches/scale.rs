@@ -22,7 +22,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use support::{json, median, report};
 
-use common::report::Report;
+use report::Report;
 use serde_json::Value;
 
 fn repo() -> PathBuf {

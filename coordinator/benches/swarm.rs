@@ -3,7 +3,7 @@
 //!
 //! 1. lockstep instants per second for Case 1 (10 agent processes);
 //! 2. time from the first spawn to every liveliness token, for 10 agents (Case 1) and
-//!    100 agents (a generic 3-D formation from `common::design::stress`);
+//!    100 agents (a generic 3-D formation from `design::stress`);
 //! 3. publish-to-receive latency of the samples in real-time mode, beside the raw
 //!    zenoh round trip between two clients of the same router, measured during the
 //!    same run.
@@ -17,7 +17,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use support::{json, median, report};
 
-use common::config::Swarm;
+use design::config::Swarm;
 
 const REPEATS: usize = 3;
 
@@ -77,10 +77,10 @@ fn plan_timings(out: &Path) -> Result<Vec<(f64, f64)>, String> {
 fn generic_config(n: usize, duration: f64) -> Result<String, String> {
     use std::fmt::Write;
     let dp = 3;
-    let (pos, edges) = common::design::stress::generic_formation(n, dp, 7);
+    let (pos, edges) = design::stress::generic_formation(n, dp, 7);
     let leaders: Vec<usize> = (0..=dp).collect();
-    let stress = common::design::stress::design_stress_with(
-        common::design::stress::StressMethod::Auto,
+    let stress = design::stress::design_stress_with(
+        design::stress::StressMethod::Auto,
         &pos,
         &edges,
         &leaders,

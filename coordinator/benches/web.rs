@@ -243,7 +243,7 @@ fn live(n: usize, tmp: &Path) {
 fn aggregation(n: usize, tmp: &Path) {
     let config = tmp.join(format!("agg-{n}.toml"));
     support::generate(coordinator(), n, &[], &config).expect("generate");
-    let swarm = Arc::new(common::config::Swarm::load(&config).expect("the generated file"));
+    let swarm = Arc::new(design::config::Swarm::load(&config).expect("the generated file"));
     let plan = plan_named(&swarm, "nominal").expect("a nominal plan");
     let plans = vec![plan.name.clone()];
     let layout = Layout::of(

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use common::config::{Scheme, Swarm};
+use design::config::{Scheme, Swarm};
 use nalgebra::DMatrix;
 
 #[derive(Debug, Clone, clap::Args)]
@@ -70,7 +70,7 @@ fn num_list(xs: &[f64]) -> String {
 /// Ω and its spectra: the matrix and all eigenvalues for n ≤ [`PRINT_MATRIX_MAX`], else a
 /// summary (the few smallest and largest eigenvalues of Ω and Ω_ff, λ_min(Ω_ff) and the
 /// condition number of Ω_ff).
-fn stress_text(stress: &common::design::StressDesign) -> String {
+fn stress_text(stress: &design::StressDesign) -> String {
     let mut s = String::new();
     if stress.n() <= PRINT_MATRIX_MAX && stress.spectrum_complete {
         s.push_str(&matrix("Ω", &stress.omega()));
@@ -82,7 +82,7 @@ fn stress_text(stress: &common::design::StressDesign) -> String {
         );
         return s;
     }
-    let few = common::design::stress::SPECTRUM_FEW;
+    let few = design::stress::SPECTRUM_FEW;
     let _ = writeln!(
         s,
         "Ω: {}×{} with {} edge weights (matrix not printed for n > {PRINT_MATRIX_MAX})",
@@ -199,7 +199,8 @@ fn complex_eigs(m: &DMatrix<f64>) -> String {
 pub fn design_text(swarm: &Swarm) -> String {
     let sys = &swarm.system;
     let mut s = String::new();
-    let (nl, nf) = common::sim::role_counts(swarm);
+    let nl = swarm.leaders().count();
+    let nf = swarm.n - nl;
     let _ = writeln!(
         s,
         "{}: {} agents ({nl} leaders, {nf} followers), d = {}, m = {}, {} scheme",

@@ -1,6 +1,6 @@
 //! `coordinator generate`: writes a scenario file for a large generated formation, so
 //! that a user can try 1,000 agents in one command. The flags map one to one onto
-//! `common::config::generate::GenerateOptions`; this file only parses them, calls the
+//! `design::generate::GenerateOptions`; this file only parses them, calls the
 //! library and writes the text.
 
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
-use common::config::generate::{
+use design::generate::{
     default_leaders, default_placement, generate, GenerateOptions, GraphRule, LeaderPlacement,
     Plant, StressOutput,
 };

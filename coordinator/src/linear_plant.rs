@@ -8,10 +8,10 @@
 //! the `vehicles` figure can put the two side by side.
 
 use anyhow::{Context, Result};
-use common::config::{Plan, Swarm};
-use common::plant::PlantModel;
-use common::report::{LinearComparison, Report};
-use common::trace::AgentTrace;
+use design::config::{Plan, Swarm};
+use control::plant::PlantModel;
+use report::{LinearComparison, Report};
+use control::trace::AgentTrace;
 
 use crate::simulate::simulate_plan;
 
@@ -19,10 +19,10 @@ use crate::simulate::simulate_plan;
 /// its final errors and events in `report.linear_plant` and returns its traces (for
 /// the figures). None, and nothing changed, on the linear plant.
 pub fn compare(swarm: &Swarm, plan: &Plan, report: &mut Report) -> Result<Option<Vec<AgentTrace>>> {
-    if swarm.plant == PlantModel::Linear {
+    if swarm.plant == PlantModel::default() {
         return Ok(None);
     }
-    let linear = swarm.with_plant(PlantModel::Linear);
+    let linear = swarm.with_plant(PlantModel::default());
     let sim = simulate_plan(&linear, plan).context("simulating the linear plant for comparison")?;
     let r = &sim.report;
     report.linear_plant = Some(LinearComparison {

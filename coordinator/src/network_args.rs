@@ -2,7 +2,7 @@
 //! scenario's `[network]` defaults (its `[[network.link]]` overrides still apply).
 
 use anyhow::{Context, Result};
-use common::config::{NetworkOverrides, Swarm};
+use design::config::{NetworkOverrides, Swarm};
 
 /// `--loss`, `--delay`, `--jitter`, `--delay-ms`, `--jitter-ms`, `--net-seed`.
 #[derive(Debug, Clone, Default, clap::Args)]

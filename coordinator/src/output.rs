@@ -6,7 +6,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use common::report::Report;
+use report::Report;
 
 /// The directory of one scenario's results (created).
 pub fn scenario_dir(out: &Path, scenario: &str) -> Result<PathBuf> {

@@ -12,8 +12,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use common::config::Swarm;
-use common::report::Report;
+use design::config::Swarm;
+use report::Report;
 
 use crate::web::layout::{plan_named, Layout, LayoutInfo};
 use crate::web::live::{period_for, publish};

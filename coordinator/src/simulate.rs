@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use common::config::{Plan, Swarm};
-use common::report::{build_report, event_table, max_error, targets_at, Report, Tracker};
-use common::sim::Reference;
-use common::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
+use design::config::{Plan, Swarm};
+use report::{build_report, event_table, max_error, targets_at, Report, Tracker};
+use control::reference::Reference;
+use control::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
 
 use crate::output;
 
@@ -37,7 +37,7 @@ pub struct SimulateArgs {
     pub quiet: bool,
     /// The formation counts as formed when every agent is within this fraction of the
     /// target formation's diameter (report.json's `formed`).
-    #[arg(long, default_value_t = common::report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
+    #[arg(long, default_value_t = report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
     pub tolerance: f64,
     #[command(flatten)]
     pub network: crate::network_args::NetworkArgs,
@@ -59,7 +59,7 @@ pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
         plan,
         &indicatif::ProgressBar::hidden(),
         None,
-        common::report::DEFAULT_TOLERANCE,
+        report::DEFAULT_TOLERANCE,
     )
 }
 
@@ -74,10 +74,10 @@ pub fn simulate_plan_with(
     tolerance: f64,
 ) -> Result<Simulated> {
     let started = Instant::now();
-    let mut sim = Reference::new(swarm, plan).context("setting the leader targets")?;
+    let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
     let steps = plan.steps as u64;
     let metas: Vec<TraceMeta> = (0..swarm.n)
-        .map(|i| TraceMeta::of_swarm(swarm, i))
+        .map(|i| design::trace_meta(swarm, i))
         .collect();
     let mut recorders: Vec<Recorder> = metas.iter().map(|m| Recorder::new(m, steps)).collect();
     let mut csv = match trace {
@@ -93,7 +93,7 @@ pub fn simulate_plan_with(
             )?)
         }
     };
-    let mut record = |sim: &Reference<'_>, k: u64, triggered: &[bool], last: bool| -> Result<()> {
+    let mut record = |sim: &Reference, k: u64, triggered: &[bool], last: bool| -> Result<()> {
         for (i, r) in recorders.iter_mut().enumerate() {
             r.record(k, sim.nodes[i].agent(), triggered[i], last);
         }
@@ -114,7 +114,7 @@ pub fn simulate_plan_with(
                 targets_at(swarm, plan, sim.k),
             ),
         );
-        let triggered = sim.decide().context("running an instant")?.to_vec();
+        let triggered = sim.decide().to_vec();
         record(&sim, k, &triggered, false)?;
         sim.advance()?;
         if sim.k % 64 == 0 {

@@ -1,7 +1,7 @@
 //! `--tolerance` (shared by `simulate` and `run`) and the design's warnings, printed
 //! before a run starts so that a run that cannot form says so up front.
 
-use common::config::Swarm;
+use design::config::Swarm;
 
 /// Parses `--tolerance`: a number in (0, 1].
 pub fn parse(s: &str) -> Result<f64, String> {

@@ -5,6 +5,7 @@
 //! (`--auth-file`), access control (`--acl-file`) and TLS (`--tls-*`, whose keys are
 //! written by `tls.rs`) are set here on both ends.
 
+use crate::settings::{json_string, serde_json_string_list, set};
 use crate::tls::{is_tls, Tls};
 use crate::NetError;
 
@@ -22,20 +23,6 @@ tx:(handover:app),app:(worker_threads:1,max_blocking_threads:1))";
 /// 10 s those leases expired and the runs failed at start-up (measured 2026-12-17,
 /// four runs of four). A shorter lease (4 s was tried) failed the same way.
 pub const LEASE_MS: u64 = 30_000;
-
-pub(crate) fn set(
-    config: &mut zenoh::Config,
-    key: &'static str,
-    value: &str,
-) -> Result<(), NetError> {
-    config
-        .insert_json5(key, value)
-        .map_err(|e| NetError::Config {
-            key,
-            value: value.to_owned(),
-            message: e.to_string(),
-        })
-}
 
 fn common(config: &mut zenoh::Config) -> Result<(), NetError> {
     set(config, "scouting/multicast/enabled", "false")?;
@@ -289,26 +276,6 @@ pub fn read_access_control(path: &std::path::Path) -> Result<String, NetError> {
     Ok(text)
 }
 
-/// `["a", "b"]` with JSON escaping of each string.
-fn serde_json_string_list(items: &[&str]) -> String {
-    let quoted: Vec<String> = items.iter().map(|s| json_string(s)).collect();
-    format!("[{}]", quoted.join(","))
-}
-
-pub(crate) fn json_string(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
 
 #[cfg(test)]
 mod tests {

@@ -6,10 +6,11 @@
 //! publication settings every sample and status uses (reliable `Block`, express, one
 //! priority so an agent's samples and status stay in order), and for who may join: user
 //! and password, access control, TLS (`tls.rs`). The protocol itself lives
-//! in `common::wire` and `common::keys`; this crate only moves bytes.
+//! in `wire` and `wire::keys`; this crate only moves bytes.
 
 mod config;
 mod error;
+mod settings;
 mod session;
 mod tls;
 

@@ -145,7 +145,7 @@ pub fn unix_ns() -> u64 {
 
 /// The source info every put of this project carries: the publisher's id (whose
 /// session Zenoh id tells receivers who published) and a sequence number. Declared
-/// by the publisher itself: zenoh does not check it (see `common::members`).
+/// by the publisher itself: zenoh does not check it (see `wire::members`).
 pub fn source_info(publisher: &zenoh::pubsub::Publisher<'_>, sn: u32) -> SourceInfo {
     SourceInfo::new(publisher.id(), sn)
 }

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use rustls::pki_types::pem::PemObject;
 use rustls::pki_types::{CertificateDer, PrivateKeyDer};
 
-use crate::config::{json_string, set};
+use crate::settings::{json_string, set};
 use crate::NetError;
 
 /// This process's certificate chain and its private key (PEM files).

@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use common::config::Swarm;
+use design::config::Swarm;
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -15,7 +15,7 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use common::report::Report;
+use report::Report;
 use serde_json::Value;
 
 /// The rows of Table 2 (Case 1) and Table 3 (Case 2), as scenario names.

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use common::report::Report;
+use report::Report;
 use serde_json::Value;
 
 pub fn median(xs: &mut [f64]) -> f64 {

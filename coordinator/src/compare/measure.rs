@@ -12,10 +12,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use common::config::{Plan, Role, Swarm};
-use common::report::Report;
-use common::sim::Reference;
-use common::trace::{AgentTrace, TraceMeta};
+use design::config::{Plan, Role, Swarm};
+use report::Report;
+
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
 
@@ -56,7 +55,7 @@ fn targets_at<'a>(swarm: &'a Swarm, plan: &Plan, k: usize) -> &'a [DVector<f64>]
 
 /// Runs `plan` on the in-process reference with `swarm`'s rule and initial states.
 pub fn in_process(swarm: &Swarm, plan: &Plan, seed: u64) -> Result<RunMeasure> {
-    let mut sim = Reference::new(swarm, plan).context("setting the leader targets")?;
+    let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
     let mut integral = 0.0;
     while !sim.done() {
         let k = sim.k;
@@ -65,12 +64,12 @@ pub fn in_process(swarm: &Swarm, plan: &Plan, seed: u64) -> Result<RunMeasure> {
             targets_at(swarm, plan, k),
         );
         integral += e * swarm.dt;
-        sim.decide().context("running an instant")?;
+        sim.decide();
         sim.advance()?;
     }
     let outcomes = sim.outcomes();
     let report =
-        common::report::build_report(swarm, plan, "in-process", &outcomes, None, None, 0.0);
+        report::build_report(swarm, plan, "in-process", &outcomes, None, None, 0.0);
     Ok(measure(swarm, &report, integral, seed))
 }
 
@@ -88,8 +87,8 @@ pub fn from_run(
         let path = dir.join("trace").join(format!("agent-{}.csv", i + 1));
         let file =
             std::fs::File::open(&path).with_context(|| format!("opening {}", path.display()))?;
-        let t = AgentTrace::read_csv(
-            &TraceMeta::of_swarm(swarm, i),
+        let t = report::read_csv(
+            &design::trace_meta(swarm, i),
             1,
             std::io::BufReader::new(file),
         )

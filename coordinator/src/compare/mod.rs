@@ -2,7 +2,7 @@
 //!
 //! For every seed (the file's `initial.seed`, then the next ones) the initial states
 //! are drawn once and every rule runs from them, with the rules' parameters of the
-//! file's `[trigger]` table; in process by default (`common::sim::Reference`), or
+//! file's `[trigger]` table; in process by default (`control::reference::Reference`), or
 //! over agent processes in lockstep (the machinery of `run`, which equals the
 //! reference to the bit). Writes `compare.json` (every run, and the medians and
 //! ranges per rule), `compare.md` (the tables) and the `tradeoff` figure (events
@@ -14,8 +14,7 @@ mod summary;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use common::config::{Role, Swarm};
-use common::control::trigger::RULE_NAMES;
+use design::config::{Role, Swarm};
 use serde::Serialize;
 
 pub use measure::RunMeasure;
@@ -73,7 +72,10 @@ pub fn compare_command(args: &CompareArgs) -> Result<CompareFile> {
     let base = Swarm::load(&args.config)?;
     let rules: Vec<String> = match &args.rules {
         Some(r) => r.iter().map(|s| s.trim().to_owned()).collect(),
-        None => RULE_NAMES.iter().map(|s| (*s).to_owned()).collect(),
+        None => control::trigger::names()
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect(),
     };
     if rules.is_empty() {
         bail!("--rules: no rule given");
@@ -192,7 +194,7 @@ fn lockstep(
         run_id: Some(format!("cmp{}-{rule}-{seed}", std::process::id())),
         trace_every: 1,
         quiet: true,
-        tolerance: common::report::DEFAULT_TOLERANCE,
+        tolerance: report::DEFAULT_TOLERANCE,
         network: crate::network_args::NetworkArgs::default(),
         restart: None,
         max_restarts: None,
@@ -230,7 +232,7 @@ fn lockstep(
 fn write(
     out: &std::path::Path,
     swarm: &Swarm,
-    plans: &[common::config::Plan],
+    plans: &[design::config::Plan],
     file: &CompareFile,
 ) -> Result<()> {
     let json = serde_json::to_string_pretty(file).context("serializing compare.json")?;

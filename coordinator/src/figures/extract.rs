@@ -3,9 +3,10 @@
 //! curves of the paper's Figs. 4/8 and 5/9. Every lookup is checked, so short,
 //! missing or mismatched traces give shorter curves, never a panic.
 
-use common::config::{Plan, Role, Scheme, Swarm};
-use common::report::Report;
-use common::trace::AgentTrace;
+use super::vehicles::HEADING;
+use design::config::{Plan, Role, Scheme, Swarm};
+use report::Report;
+use control::trace::AgentTrace;
 
 use super::model::{AgentKey, Counts, Curve, Events, Meta, Panel, Positions};
 
@@ -233,9 +234,9 @@ fn positions(swarm: &Swarm, plan: &Plan, views: &[Option<View<'_>>]) -> Position
         headings: views
             .iter()
             .map(|v| match v {
-                Some(v) if v.tr.has_vehicle => (0..v.rows())
+                Some(v) if v.tr.extras.contains(&HEADING) => (0..v.rows())
                     .filter(|&r| v.p(r).is_some())
-                    .map(|r| v.tr.vehicle_at(r).map_or(f64::NAN, |h| h[0]))
+                    .map(|r| v.tr.extra_named(r, HEADING).unwrap_or(f64::NAN))
                     .collect(),
                 _ => Vec::new(),
             })

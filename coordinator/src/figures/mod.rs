@@ -36,9 +36,9 @@ mod vehicles;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use common::config::{Plan, Swarm};
-use common::report::Report;
-use common::trace::AgentTrace;
+use design::config::{Plan, Swarm};
+use report::Report;
+use control::trace::AgentTrace;
 
 pub use summary::{write_summary, SummaryEntry};
 pub use tradeoff::{write_tradeoff, TradeoffPoint};
@@ -101,8 +101,8 @@ pub fn write_scenario_figures_with(
         },
     )?);
     let errors_title = match swarm.scheme {
-        common::config::Scheme::State => "formation errors",
-        common::config::Scheme::Output => "formation and observer errors",
+        design::config::Scheme::State => "formation errors",
+        design::config::Scheme::Output => "formation and observer errors",
     };
     paths.extend(render(
         dir,

@@ -6,8 +6,8 @@ use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result};
-use common::config::{Role, Scheme, Swarm};
-use common::report::Report;
+use design::config::{Role, Scheme, Swarm};
+use report::Report;
 
 use super::extract::paper_table;
 
@@ -161,8 +161,8 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
         let guard: u64 = r
             .agents
             .iter()
-            .filter_map(|a| a.vehicle.map(|v| v.guard_steps))
-            .sum();
+            .filter_map(|a| a.figure("guard_steps"))
+            .sum::<f64>() as u64;
         let slots = (r.steps * r.agents.len()).max(1);
         let _ = writeln!(
             s,
@@ -199,8 +199,8 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
 }
 
 /// What the channel model lost and delayed, per receiving agent.
-fn network_table(s: &mut String, r: &common::report::Report) {
-    let Some(line) = common::report::network_line(r) else {
+fn network_table(s: &mut String, r: &report::Report) {
+    let Some(line) = report::network_line(r) else {
         return;
     };
     let _ = writeln!(s, "Channel model: {}.\n", md(&line));

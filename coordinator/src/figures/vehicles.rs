@@ -7,8 +7,8 @@
 //! vehicles reach theirs only where the singularity guard (|v̄ᵢ| < v_min, at rest)
 //! lets them, and this figure shows where the two part.
 
-use common::config::{Plan, Swarm};
-use common::trace::AgentTrace;
+use design::config::{Plan, Swarm};
+use control::trace::AgentTrace;
 
 use super::model::{Curve, Panel};
 
@@ -45,17 +45,21 @@ fn error_curves(swarm: &Swarm, plan: &Plan, traces: &[AgentTrace]) -> Vec<Curve>
         .collect()
 }
 
-/// Column `c` (0 = θ, 1 = v̄) of every unicycle trace.
-fn vehicle_curves(swarm: &Swarm, traces: &[AgentTrace], c: usize) -> Vec<Curve> {
+/// The unicycle plant's trace columns the figure draws (`control::plant::unicycle`).
+pub(super) const HEADING: &str = "theta";
+const SPEED: &str = "speed";
+
+/// The plant's column `name` (a unicycle's `theta` or `speed`) of every trace that has it.
+fn vehicle_curves(swarm: &Swarm, traces: &[AgentTrace], name: &str) -> Vec<Curve> {
     traces
         .iter()
-        .filter(|tr| tr.has_vehicle && (1..=swarm.n).contains(&tr.id))
+        .filter(|tr| tr.extras.contains(&name) && (1..=swarm.n).contains(&tr.id))
         .map(|tr| Curve {
             agent: tr.id - 1,
             points: (0..tr.event.len())
                 .map(|r| {
                     let k = tr.ks.get(r).copied().unwrap_or(r as u64);
-                    let v = tr.vehicle_at(r).and_then(|v| v.get(c).copied());
+                    let v = tr.extra_named(r, name);
                     (k as f64 * tr.dt, v.unwrap_or(f64::NAN))
                 })
                 .collect(),
@@ -89,7 +93,7 @@ pub fn panels(
     traces: &[AgentTrace],
     linear: Option<&[AgentTrace]>,
 ) -> Vec<Panel> {
-    if !traces.iter().any(|t| t.has_vehicle) {
+    if !traces.iter().any(|t| t.extras.contains(&HEADING)) {
         return Vec::new();
     }
     let mut panels = vec![Panel {
@@ -110,7 +114,7 @@ pub fn panels(
         title: "headings θᵢ (unwrapped)".to_owned(),
         y_label: "θᵢ (rad)".to_owned(),
         log: false,
-        curves: vehicle_curves(swarm, traces, 0)
+        curves: vehicle_curves(swarm, traces, HEADING)
             .into_iter()
             .map(unwrapped)
             .collect(),
@@ -119,7 +123,7 @@ pub fn panels(
         title: "signed forward speeds".to_owned(),
         y_label: "speed (m/s)".to_owned(),
         log: false,
-        curves: vehicle_curves(swarm, traces, 1),
+        curves: vehicle_curves(swarm, traces, SPEED),
     });
     panels
 }

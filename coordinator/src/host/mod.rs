@@ -19,8 +19,8 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use common::config::check_host_name;
-use common::keys::HostKeys;
+use design::config::check_host_name;
+use wire::keys::HostKeys;
 
 use crate::run::children;
 

@@ -11,8 +11,8 @@ use std::process::ExitStatus;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
-use common::keys::{HostKeys, RunKeys};
-use common::wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
+use wire::keys::{HostKeys, RunKeys};
+use wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
 use tokio::sync::mpsc;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};

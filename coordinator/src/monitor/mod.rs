@@ -16,7 +16,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use common::keys::{self, RunKeys};
+use wire::keys::{self, RunKeys};
 use zenoh::sample::SampleKind;
 
 use state::MonitorState;
@@ -91,7 +91,7 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
             let bytes = sample.payload().to_bytes();
             let now = Instant::now();
             let mut st = st.lock().unwrap_or_else(|e| e.into_inner());
-            match common::wire::decode_sample_any(&bytes) {
+            match wire::decode_sample_any(&bytes) {
                 Ok(m) if m.agent as usize == id => {
                     st.on_sample(&run, id, m.events, m.instant, m.initial, now)
                 }

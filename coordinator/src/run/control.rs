@@ -4,9 +4,9 @@
 //! control only from it.
 
 use anyhow::{Context, Result};
-use common::config::Swarm;
-use common::keys::RunKeys;
-use common::wire::{self, Control};
+use design::config::Swarm;
+use wire::keys::RunKeys;
+use wire::{self, Control};
 use zenoh::pubsub::Publisher;
 
 pub struct ControlOut {

@@ -8,8 +8,8 @@ use std::process::ExitStatus;
 use std::time::Duration;
 
 use anyhow::{bail, Result};
-use common::config::LOCAL_HOST;
-use common::wire::SpawnOrder;
+use design::config::LOCAL_HOST;
+use wire::SpawnOrder;
 use tokio::sync::mpsc;
 
 use super::children::{Children, SpawnSpec};

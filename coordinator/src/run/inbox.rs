@@ -4,7 +4,7 @@
 //!
 //! Samples are counted here, per agent, apart from control traffic, and never acted
 //! on: the coordinator does not relay or compute state. Only members speak
-//! (`common::members`): a sample counts only if it comes from the session bound to
+//! (`wire::members`): a sample counts only if it comes from the session bound to
 //! its agent id ([`super::slices::Bindings`]) and is newer than the last one counted
 //! from it; foreign and stale samples are counted apart, as are malformed ones, and
 //! a status from another session is ignored and counted.
@@ -15,9 +15,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
-use common::keys::{parse_agent_key, parse_alive_agent, RunKeys};
-use common::members::{Gate, SourceId};
-use common::wire::{self, SampleMsg, Status};
+use wire::keys::{parse_agent_key, parse_alive_agent, RunKeys};
+use wire::members::{Gate, SourceId};
+use wire::{self, SampleMsg, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 use zenoh::pubsub::Subscriber;

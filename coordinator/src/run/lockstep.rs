@@ -4,7 +4,7 @@
 //! reported as hung.
 
 use anyhow::Result;
-use common::wire::{Control, Mode, Status};
+use wire::{Control, Mode, Status};
 use tokio::time::Instant;
 
 use super::failure::RunFailure;

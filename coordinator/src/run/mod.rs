@@ -29,10 +29,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
-use common::config::{Plan, Swarm};
-use common::keys::RunKeys;
-use common::report::Report;
-use common::wire::Mode;
+use design::config::{Plan, Swarm};
+use wire::keys::RunKeys;
+use report::Report;
+use wire::Mode;
 
 pub use failure::{id_list, RunFailure};
 pub use router::open as open_router;
@@ -115,7 +115,7 @@ pub struct RunArgs {
     pub quiet: bool,
     /// The formation counts as formed when every agent is within this fraction of the
     /// target formation's diameter (report.json's `formed`, from the agents' traces).
-    #[arg(long, default_value_t = common::report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
+    #[arg(long, default_value_t = report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
     pub tolerance: f64,
     #[command(flatten)]
     pub network: crate::network_args::NetworkArgs,

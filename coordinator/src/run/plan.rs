@@ -11,10 +11,10 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use common::config::{Plan, Swarm};
-use common::keys::RunKeys;
-use common::report::Report;
-use common::wire::{Control, FinalStatus, Mode, Status};
+use design::config::{Plan, Swarm};
+use wire::keys::RunKeys;
+use report::Report;
+use wire::{Control, FinalStatus, Mode, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
 

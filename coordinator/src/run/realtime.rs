@@ -7,7 +7,7 @@
 use std::time::Duration;
 
 use anyhow::Result;
-use common::wire::{Control, Mode, Status};
+use wire::{Control, Mode, Status};
 use tokio::time::Instant;
 
 use super::failure::RunFailure;

@@ -16,8 +16,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
-use common::keys::HostKeys;
-use common::wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
+use wire::keys::HostKeys;
+use wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
 use tokio::sync::mpsc;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;

@@ -19,7 +19,7 @@
 use std::time::Duration;
 
 use anyhow::Result;
-use common::wire::{Control, Mode};
+use wire::{Control, Mode};
 use tokio::time::Instant;
 
 use super::failure::RunFailure;
@@ -110,7 +110,7 @@ impl PlanRun<'_> {
         self.control
             .broadcast(&Control::Members { sources })
             .await?;
-        if self.swarm.roles[i] == common::config::Role::Leader {
+        if self.swarm.roles[i] == design::config::Role::Leader {
             for msg in super::setup::target_messages(self, i)? {
                 self.control.send_to(id, &msg).await?;
             }
@@ -160,7 +160,7 @@ impl PlanRun<'_> {
             let id = i + 1;
             match self.next(deadline).await? {
                 Some(Heard::Ready) | Some(Heard::Restarted(_)) => {}
-                Some(Heard::Status(_, common::wire::Status::TargetAck { .. })) => {}
+                Some(Heard::Status(_, wire::Status::TargetAck { .. })) => {}
                 Some(Heard::Status(from, s)) => {
                     return Err(RunFailure::Protocol {
                         id: from,

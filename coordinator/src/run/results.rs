@@ -1,5 +1,5 @@
 //! A plan's results, in the same shape as `simulate`'s: `report.json` built with
-//! `common::report::build_report` from the agents' final statuses plus what the
+//! `report::build_report` from the agents' final statuses plus what the
 //! coordinator counted on the wire, `events.csv` from the instants seen on the wire,
 //! and `trace.csv` merged from the agents' own trace files.
 
@@ -7,12 +7,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use common::config::{Plan, Swarm};
-use common::report::{
+use design::config::{Plan, Swarm};
+use report::{
     build_report, targets_at, AgentOutcome, AgentWire, ControlTotals, Formed, Report, Tracker,
 };
-use common::trace::{merge_agent_csvs, AgentTrace, TraceMeta, FIGURE_ROWS};
-use common::wire::Mode;
+use control::trace::{AgentTrace, FIGURE_ROWS};
+use report::merge_agent_csvs;
+use wire::Mode;
 use nalgebra::DVector;
 
 use super::inbox::WireCounts;
@@ -46,7 +47,7 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
             p_final: DVector::from_column_slice(&f.p_final),
             adaptive: f.adaptive,
             links: f.links.clone(),
-            vehicle: f.vehicle,
+            plant_extras: f.plant_extras.clone(),
         });
         wire.push(AgentWire {
             events_counted: run.inbox.wire.events[i].len() as u64,
@@ -102,12 +103,12 @@ pub fn assemble(run: &PlanRun<'_>, pids: &[u32], wall_s: f64) -> Result<Report> 
         let hosts: Vec<String> = (1..=swarm.n)
             .map(|id| run.fleet.host_of(id).to_owned())
             .collect();
-        let from: Vec<&[common::wire::SenderLatency]> = run
+        let from: Vec<&[wire::SenderLatency]> = run
             .finals
             .iter()
             .map(|f| f.as_ref().map_or(&[][..], |f| &f.latency_from[..]))
             .collect();
-        report.latency_by_host_pair = common::report::host_pair_latency(&hosts, &from);
+        report.latency_by_host_pair = report::host_pair_latency(&hosts, &from);
     }
     Ok(report)
 }
@@ -169,7 +170,7 @@ pub fn write(
     if swarm.n <= MERGE_LIMIT {
         let mut parts = Vec::with_capacity(swarm.n);
         for i in 0..swarm.n {
-            parts.push((TraceMeta::of_swarm(swarm, i), open(i)?));
+            parts.push((design::trace_meta(swarm, i), open(i)?));
         }
         let path = dir.join("trace.csv");
         let file =
@@ -180,7 +181,7 @@ pub fn write(
     let keep = figure_keep(plan.steps as u64, trace_every);
     let mut traces = Vec::with_capacity(swarm.n);
     for i in 0..swarm.n {
-        let trace = AgentTrace::read_csv(&TraceMeta::of_swarm(swarm, i), keep, open(i)?)
+        let trace = report::read_csv(&design::trace_meta(swarm, i), keep, open(i)?)
             .with_context(|| format!("reading {}", path_of(i).display()))?;
         traces.push(trace);
     }
@@ -202,7 +203,7 @@ fn formed<R: std::io::Read>(
     if traced {
         let mut worst: BTreeMap<u64, f64> = BTreeMap::new();
         for i in 0..swarm.n {
-            let trace = AgentTrace::read_csv(&TraceMeta::of_swarm(swarm, i), 1, open(i)?)
+            let trace = report::read_csv(&design::trace_meta(swarm, i), 1, open(i)?)
                 .with_context(|| format!("reading agent {}'s trace", i + 1))?;
             for (r, &k) in trace.ks.iter().enumerate() {
                 let target = &targets_at(swarm, plan, (k as usize).min(plan.steps - 1))[i];

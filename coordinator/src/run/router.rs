@@ -124,7 +124,7 @@ mod tests {
     #[test]
     fn run_ids_are_valid_key_chunks() {
         let id = default_run_id();
-        assert!(common::keys::RunKeys::new(&id).is_ok(), "{id}");
+        assert!(wire::keys::RunKeys::new(&id).is_ok(), "{id}");
         assert_eq!(base36(0), "0");
         assert_eq!(base36(36), "10");
     }

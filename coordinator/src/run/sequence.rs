@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use common::report::{event_table, Report};
+use report::{event_table, Report};
 
 use super::plan::{self, Timings};
 use super::router::RunInfo;

@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 use std::time::Duration;
 
 use anyhow::Result;
-use common::wire::{Control, Status};
+use wire::{Control, Status};
 use tokio::time::Instant;
 
 use super::failure::{id_list, RunFailure};
@@ -48,7 +48,7 @@ pub fn target_messages(run: &PlanRun<'_>, i: usize) -> Result<Vec<Control>> {
             .iter()
             .copied()
             .collect();
-        let v = common::sim::leader_compensation(run.swarm, seg.scenario, i)?
+        let v = design::slices::leader_compensation(run.swarm, seg.scenario, i)?
             .iter()
             .copied()
             .collect();

@@ -5,18 +5,17 @@
 //! The slice query is also where an agent id is bound to a Zenoh session
 //! ([`Bindings`]): the session named in the query's source info becomes agent id's
 //! owner for the run, first come first served, and only its samples and status are
-//! accepted (`common::members`); a later query for the same id from another session
+//! accepted (`wire::members`); a later query for the same id from another session
 //! is refused. Replies carry the coordinator's own source info, which the agents then
 //! accept control messages from.
 
 use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Result};
-use common::config::Swarm;
-use common::keys::{parse_slice_key, RunKeys};
-use common::members::SourceId;
-use common::slice::AgentSlice;
-use common::wire;
+use design::config::Swarm;
+use wire::keys::{parse_slice_key, RunKeys};
+use wire::members::SourceId;
+use wire;
 use zenoh::query::Queryable;
 use zenoh::Wait;
 
@@ -83,7 +82,7 @@ impl SliceServer {
     ) -> Result<SliceServer> {
         let encoded: Arc<Vec<Vec<u8>>> = Arc::new(
             (0..swarm.n)
-                .map(|i| wire::encode(&AgentSlice::of(swarm, i)))
+                .map(|i| wire::encode(&design::slice_of(swarm, i)))
                 .collect(),
         );
         let keys_for = keys.clone();
@@ -117,7 +116,7 @@ impl SliceServer {
                     (None, _) => query
                         .reply_err(format!(
                             "{} {key} (agents are 1..={})",
-                            common::keys::SLICE_REFUSAL,
+                            wire::keys::SLICE_REFUSAL,
                             encoded.len()
                         ))
                         .wait(),

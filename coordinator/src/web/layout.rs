@@ -4,7 +4,7 @@
 //! Built from a validated `Swarm` and one `Plan`; plain data, sent to the page once
 //! per plan (the `layout` event), so that frames carry only what moves.
 
-use common::config::{Plan, Role, Scheme, Swarm};
+use design::config::{Plan, Role, Scheme, Swarm};
 use serde::Serialize;
 
 /// The plane the page shows: two 0-based state components.

@@ -12,9 +12,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use common::config::{Plan, Swarm};
-use common::keys;
-use common::wire::Control;
+use design::config::{Plan, Swarm};
+use wire::keys;
+use wire::Control;
 use zenoh::sample::SampleKind;
 
 use super::layout::{Layout, LayoutInfo};
@@ -144,7 +144,7 @@ impl Live {
         };
         let parsed = std::fs::read_to_string(path)
             .ok()
-            .and_then(|t| serde_json::from_str::<common::report::Report>(&t).ok());
+            .and_then(|t| serde_json::from_str::<report::Report>(&t).ok());
         match parsed {
             Some(r) if r.scenario == self.follow.plans[self.current].name => {
                 self.state.set_report(&r);
@@ -188,7 +188,7 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             }
             let now = l.now();
-            match common::wire::decode_sample(&bytes, d, m) {
+            match wire::decode_sample(&bytes, d, m) {
                 Ok(s) if s.agent as usize == id => l
                     .state
                     .on_sample(id, s.instant, s.initial, s.events, &s.state, now),
@@ -232,7 +232,7 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
-            let Ok(c) = common::wire::decode_control(&bytes) else {
+            let Ok(c) = wire::decode_control(&bytes) else {
                 return;
             };
             let mut l = lock(&lv);
@@ -246,7 +246,7 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                     mode,
                     ..
                 } => {
-                    let period = (mode == common::wire::Mode::Realtime).then_some(period_ns);
+                    let period = (mode == wire::Mode::Realtime).then_some(period_ns);
                     l.state.on_start(start_unix_ns, period.unwrap_or(0));
                 }
                 Control::Step { k, .. } => l.state.on_step(k + 1),

@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
-use common::config::Swarm;
+use design::config::Swarm;
 
 use live::{Follow, Listeners, Live};
 use server::Server;

@@ -8,8 +8,8 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-use common::config::{Plan, Swarm};
-use common::report::Errors;
+use design::config::{Plan, Swarm};
+use report::Errors;
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -277,7 +277,7 @@ impl WebState {
     }
 
     /// The report of the plan: its final errors and counts, shown beside the live ones.
-    pub fn set_report(&mut self, report: &common::report::Report) {
+    pub fn set_report(&mut self, report: &report::Report) {
         self.final_errors = Some(ErrorsView {
             leader: report.final_leader_error,
             follower: report.final_follower_error,
@@ -473,7 +473,7 @@ mod tests {
         let f = s.frame(0.2, 0, 100);
         assert_eq!((f.events[0], f.samples[0], f.rate[0]), (2, 1, 2.0));
         assert_eq!((f.x[0], f.instant), (Some(1.1), 11));
-        let r: common::report::Report = serde_json::from_value(serde_json::json!({
+        let r: report::Report = serde_json::from_value(serde_json::json!({
             "scenario": "nominal", "mode": "realtime", "scheme": "state", "dt": 0.01,
             "steps": 1, "duration_s": 0.01, "final_leader_error": 0.5,
             "final_follower_error": 0.25, "final_stress_error": 0.0, "agents": [],

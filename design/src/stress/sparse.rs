@@ -1,0 +1,369 @@
+//! Sparse checks of a stress for large swarms: Ω ⪰ 0, rank(Ω) = n − d − 1 and Ω_ff ≻ 0
+//! without any n×n dense matrix or O(n³) decomposition.
+//!
+//! Why this exists: the dense checks of `stress.rs` (full eigen-decompositions of Ω and
+//! Ω_ff) take seconds at n = 1000. Here, with l leaders and f = n − l followers:
+//!
+//! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`nalgebra_sparse::factorization::
+//!   CscCholesky`, after a reverse Cuthill–McKee ordering to limit fill) succeeds, and
+//!   λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
+//! * then Ω ⪰ 0 ⇔ the Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl (l×l, dense) is
+//!   ⪰ 0, and rank(Ω) = f + rank(S);
+//! * λ_max(Ω), λ_max(Ω_ff) and the few largest eigenvalues come from Lanczos on Ω and
+//!   Ω_ff, the few smallest nontrivial ones of Ω from shift-invert Lanczos on
+//!   (Ω + σI)⁻¹ restricted to range([P 1])^⊥ (σ = 10⁻²·λ_min(Ω_ff)), and the d + 1 trivial
+//!   ones from Qᵀ Ω Q (Q an orthonormal basis of range([P 1])).
+//!
+//! Tolerances are those of the dense check (1e-9 relative to λ_max), so for a valid stress
+//! both report the same rank. Cost at n = 1000, |E| ≈ 3000–4000: about 35–50 ms in release
+//! mode (see the `thousand_agents` test of `stress/local_tests.rs`). Deterministic (fixed start
+//! vectors, no hashing, no threads).
+
+use nalgebra::{DMatrix, DVector};
+use nalgebra_sparse::factorization::CscCholesky;
+use nalgebra_sparse::{CooMatrix, CscMatrix};
+
+use super::design::SPECTRUM_FEW;
+use super::lanczos::lanczos;
+use super::error::StressError;
+use super::problem::{numerical, CHECK_TOL};
+use super::sdp;
+
+/// A symmetric sparse matrix: diagonal plus the upper off-diagonal entries (i < j).
+pub(super) struct SymSparse {
+    pub n: usize,
+    pub diag: Vec<f64>,
+    pub off: Vec<(usize, usize, f64)>,
+}
+
+impl SymSparse {
+    /// Ω of the weights on the edges (i < j) with the given diagonal.
+    pub fn stress(edges: &[(usize, usize)], weights: &[f64], diag: &[f64]) -> Self {
+        let off = edges
+            .iter()
+            .zip(weights)
+            .map(|(&(i, j), &w)| (i, j, -w))
+            .collect();
+        SymSparse {
+            n: diag.len(),
+            diag: diag.to_vec(),
+            off,
+        }
+    }
+
+    /// y = A x.
+    pub fn apply(&self, x: &DVector<f64>) -> DVector<f64> {
+        let mut y = DVector::from_fn(self.n, |i, _| self.diag[i] * x[i]);
+        for &(i, j, v) in &self.off {
+            y[i] += v * x[j];
+            y[j] += v * x[i];
+        }
+        y
+    }
+
+    /// The principal submatrix on `rows` (ascending) and, for the other indices, the map.
+    pub(super) fn principal(&self, rows: &[usize]) -> SymSparse {
+        let mut at = vec![usize::MAX; self.n];
+        for (k, &r) in rows.iter().enumerate() {
+            at[r] = k;
+        }
+        let off = self
+            .off
+            .iter()
+            .filter(|&&(i, j, _)| at[i] != usize::MAX && at[j] != usize::MAX)
+            .map(|&(i, j, v)| (at[i], at[j], v))
+            .collect();
+        SymSparse {
+            n: rows.len(),
+            diag: rows.iter().map(|&r| self.diag[r]).collect(),
+            off,
+        }
+    }
+
+    /// Reverse Cuthill–McKee order (`order[new] = old`) of the pattern, deterministic.
+    fn rcm(&self) -> Vec<usize> {
+        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); self.n];
+        for &(i, j, v) in &self.off {
+            if v != 0.0 {
+                adj[i].push(j);
+                adj[j].push(i);
+            }
+        }
+        let degree: Vec<usize> = adj.iter().map(Vec::len).collect();
+        for list in &mut adj {
+            list.sort_by_key(|&k| (degree[k], k));
+        }
+        let mut by_degree: Vec<usize> = (0..self.n).collect();
+        by_degree.sort_by_key(|&k| (degree[k], k));
+        let mut seen = vec![false; self.n];
+        let mut order = Vec::with_capacity(self.n);
+        for &start in &by_degree {
+            if seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            let mut head = order.len();
+            order.push(start);
+            while head < order.len() {
+                let v = order[head];
+                head += 1;
+                for &u in &adj[v] {
+                    if !seen[u] {
+                        seen[u] = true;
+                        order.push(u);
+                    }
+                }
+            }
+        }
+        order.reverse();
+        order
+    }
+
+    /// Cholesky factor of A + shift·I in RCM order; `None` if not positive definite.
+    pub(super) fn cholesky(&self, shift: f64) -> Option<Factor> {
+        let order = self.rcm();
+        let mut new_of = vec![0; self.n];
+        for (new, &old) in order.iter().enumerate() {
+            new_of[old] = new;
+        }
+        let mut coo = CooMatrix::new(self.n, self.n);
+        for (i, &d) in self.diag.iter().enumerate() {
+            coo.push(new_of[i], new_of[i], d + shift);
+        }
+        for &(i, j, v) in &self.off {
+            coo.push(new_of[i], new_of[j], v);
+            coo.push(new_of[j], new_of[i], v);
+        }
+        let chol = CscCholesky::factor(&CscMatrix::from(&coo)).ok()?;
+        Some(Factor { chol, order })
+    }
+}
+
+/// A sparse Cholesky factor with its ordering.
+pub(super) struct Factor {
+    chol: CscCholesky<f64>,
+    order: Vec<usize>,
+}
+
+impl Factor {
+    /// X = A⁻¹ B for the n×k matrix B.
+    fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let permuted = DMatrix::from_fn(b.nrows(), b.ncols(), |r, c| b[(self.order[r], c)]);
+        let x = self.chol.solve(&permuted);
+        let mut out = DMatrix::zeros(b.nrows(), b.ncols());
+        for (new, &old) in self.order.iter().enumerate() {
+            for c in 0..b.ncols() {
+                out[(old, c)] = x[(new, c)];
+            }
+        }
+        out
+    }
+
+    pub(super) fn solve_vec(&self, b: &DVector<f64>) -> DVector<f64> {
+        let m = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
+        DVector::from_column_slice(self.solve(&m).as_slice())
+    }
+}
+
+/// The first and last `SPECTRUM_FEW` of an ascending list (all of it if short).
+fn ends(values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let few = SPECTRUM_FEW.min(values.len());
+    (
+        values[..few].to_vec(),
+        values[values.len() - few..].to_vec(),
+    )
+}
+
+/// Spectrum summary and rank found by [`evaluate`].
+pub(super) struct SparseCheck {
+    pub eigenvalues: Vec<f64>,
+    pub omega_ff_eigenvalues: Vec<f64>,
+    pub rank: usize,
+}
+
+/// Ω ⪰ 0, rank n − dp − 1 and Ω_ff nonsingular, judged as the dense `evaluate` does (same
+/// error order: not PSD, then Ω_ff singular, then the rank). `range` is an orthonormal basis
+/// (n × (dp + 1)) of range([P 1]); `followers` ascending.
+pub(super) fn evaluate(
+    omega: &SymSparse,
+    followers: &[usize],
+    range: &DMatrix<f64>,
+    expected: usize,
+) -> Result<SparseCheck, StressError> {
+    let n = omega.n;
+    let top = lanczos(n, |x| omega.apply(x), |_| {})?;
+    let lambda_max = top.last().copied().unwrap_or(0.0).max(0.0);
+    let lambda_min_est = top.first().copied().unwrap_or(0.0);
+    let max_abs = lambda_max.max(-lambda_min_est);
+    let tol = CHECK_TOL * max_abs;
+    let not_psd = |min_eig: f64| StressError::NotPsd { min_eig };
+
+    let mut is_follower = vec![false; n];
+    for &f in followers {
+        is_follower[f] = true;
+    }
+    let leaders: Vec<usize> = (0..n).filter(|&i| !is_follower[i]).collect();
+    let ff = omega.principal(followers);
+    let nf = followers.len();
+    let singular = |min_eig: f64| StressError::SingularOmegaFf {
+        min_eig,
+        max_eig: max_abs,
+    };
+    let (factor, ff_values) = if nf == 0 {
+        (None, Vec::new())
+    } else {
+        let Some(factor) = ff.cholesky(0.0) else {
+            if lambda_min_est < -tol {
+                return Err(not_psd(lambda_min_est));
+            }
+            let est = lanczos(nf, |x| ff.apply(x), |_| {})?;
+            return Err(singular(est.first().copied().unwrap_or(0.0)));
+        };
+        let inv = lanczos(nf, |x| factor.solve_vec(x), |_| {})?;
+        let mut smallest: Vec<f64> = inv.iter().rev().map(|&mu| 1.0 / mu).collect();
+        smallest.truncate(SPECTRUM_FEW);
+        let min_ff = smallest.first().copied().unwrap_or(0.0);
+        if sdp::not_above(min_ff, tol) {
+            if lambda_min_est < -tol {
+                return Err(not_psd(lambda_min_est));
+            }
+            return Err(singular(min_ff));
+        }
+        let ff_top = lanczos(nf, |x| ff.apply(x), |_| {})?;
+        let mut values = smallest;
+        if nf > 2 * SPECTRUM_FEW {
+            values.extend(ends(&ff_top).1);
+        } else {
+            values = ff_top;
+        }
+        (Some(factor), values)
+    };
+
+    // Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl.
+    let l = leaders.len();
+    let mut at = vec![usize::MAX; n];
+    for (k, &i) in leaders.iter().enumerate() {
+        at[i] = k;
+    }
+    let mut at_f = vec![usize::MAX; n];
+    for (k, &i) in followers.iter().enumerate() {
+        at_f[i] = k;
+    }
+    let mut s = DMatrix::from_fn(
+        l,
+        l,
+        |a, b| {
+            if a == b {
+                omega.diag[leaders[a]]
+            } else {
+                0.0
+            }
+        },
+    );
+    let mut fl = DMatrix::zeros(nf, l);
+    for &(i, j, v) in &omega.off {
+        match (at[i], at[j]) {
+            (usize::MAX, usize::MAX) => {}
+            (a, usize::MAX) => fl[(at_f[j], a)] += v,
+            (usize::MAX, b) => fl[(at_f[i], b)] += v,
+            (a, b) => {
+                s[(a, b)] += v;
+                s[(b, a)] += v;
+            }
+        }
+    }
+    let x = match &factor {
+        Some(f) => f.solve(&fl),
+        None => DMatrix::zeros(0, l),
+    };
+    s -= fl.transpose() * &x;
+    let (s_values, s_vectors) = sdp::sym_eigen(&s).map_err(numerical)?;
+    if let Some(&min_s) = s_values.first() {
+        if min_s < -tol {
+            // y = eigenvector of S, x = [−Ω_ff⁻¹Ω_fl y; y]: xᵀΩx/‖x‖² = min_s/‖x‖² ≥ λ_min(Ω).
+            let y = s_vectors.column(0);
+            let bound = min_s / (1.0 + (&x * y).norm_squared());
+            return Err(not_psd(bound.min(lambda_min_est)));
+        }
+    }
+    let rank = nf + s_values.iter().filter(|&&v| v > tol).count();
+    if rank != expected {
+        return Err(StressError::WrongRank { rank, expected });
+    }
+
+    let mut eigenvalues = trivial_and_smallest(omega, range, ff_values.first().copied())?;
+    eigenvalues.extend(ends(&top).1);
+    eigenvalues.sort_by(f64::total_cmp);
+    Ok(SparseCheck {
+        eigenvalues,
+        omega_ff_eigenvalues: ff_values,
+        rank,
+    })
+}
+
+/// The d + 1 trivial eigenvalues (of Qᵀ Ω Q) and the [`SPECTRUM_FEW`] smallest nontrivial
+/// ones (shift-invert Lanczos on range([P 1])^⊥) of a valid Ω.
+fn trivial_and_smallest(
+    omega: &SymSparse,
+    range: &DMatrix<f64>,
+    min_ff: Option<f64>,
+) -> Result<Vec<f64>, StressError> {
+    let omega_q = DMatrix::from_columns(
+        &range
+            .column_iter()
+            .map(|c| omega.apply(&c.into_owned()))
+            .collect::<Vec<_>>(),
+    );
+    let mut values = sdp::sym_eigenvalues(&(range.transpose() * omega_q)).map_err(numerical)?;
+    let sigma = 1e-2 * min_ff.unwrap_or(1.0).max(f64::MIN_POSITIVE);
+    let Some(factor) = omega.cholesky(sigma) else {
+        return Ok(values);
+    };
+    let project = |v: &mut DVector<f64>| {
+        let c = range.transpose() * &*v;
+        *v -= range * c;
+    };
+    let inv = lanczos(omega.n, |x| factor.solve_vec(x), project)?;
+    values.extend(
+        inv.iter()
+            .rev()
+            .take(SPECTRUM_FEW)
+            .map(|&mu| 1.0 / mu - sigma),
+    );
+    Ok(values)
+}
+
+/// max(‖Ω P_c‖/(‖Ω‖_F ‖P_c‖_F), ‖Ω 1‖/(‖Ω‖_F √n)) for Ω scaled to max |entry| = 1 and the
+/// centered, normalized positions `pc` (0 for Ω = 0): the relative residual of Ω·[P 1] = 0
+/// that the dense check computes, in O(|E| d).
+pub(super) fn equilibrium_residual(omega: &SymSparse, pc: &DMatrix<f64>) -> f64 {
+    let amax = omega
+        .off
+        .iter()
+        .map(|e| e.2.abs())
+        .chain(omega.diag.iter().map(|v| v.abs()))
+        .fold(0.0_f64, f64::max);
+    if sdp::not_above(amax, 0.0) {
+        return if amax == 0.0 { 0.0 } else { f64::NAN };
+    }
+    let scaled = SymSparse {
+        n: omega.n,
+        diag: omega.diag.iter().map(|v| v / amax).collect(),
+        off: omega
+            .off
+            .iter()
+            .map(|&(i, j, v)| (i, j, v / amax))
+            .collect(),
+    };
+    let fro = (scaled.diag.iter().map(|v| v * v).sum::<f64>()
+        + 2.0 * scaled.off.iter().map(|e| e.2 * e.2).sum::<f64>())
+    .sqrt();
+    let mut res_p2 = 0.0;
+    for col in pc.column_iter() {
+        res_p2 += scaled.apply(&col.into_owned()).norm_squared();
+    }
+    let res_p = res_p2.sqrt() / (fro * pc.norm());
+    let ones = DVector::from_element(omega.n, 1.0);
+    let res_1 = scaled.apply(&ones).norm() / (fro * (omega.n as f64).sqrt());
+    res_p.max(res_1)
+}
