@@ -11,9 +11,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use runtime_support::*;
 use wire::keys::RunKeys;
 use wire::{self, Control, SampleMsg};
-use runtime_support::*;
 
 /// As the observer: counts the samples it receives while it publishes forgeries on
 /// every agent's sample key and the control keys for about a second. Returns
@@ -24,11 +24,7 @@ fn observe_and_forge(
     n: usize,
     creds: &net::Credentials,
 ) -> (u64, u64) {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = net::runtime(1).expect("runtime");
     rt.block_on(async {
         let keys = RunKeys::new(run_id).expect("run id");
         let config = net::client_config_with(endpoint, 5000, Some(creds)).expect("config");

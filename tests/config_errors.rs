@@ -6,8 +6,8 @@ mod config_support;
 
 use std::process::Command;
 
-use design::config::{ConfigError, Swarm};
 use config_support::*;
+use design::config::{ConfigError, Swarm};
 
 #[test]
 fn both_cases_are_valid() {

@@ -6,8 +6,8 @@ mod config_support;
 
 use std::process::Command;
 
-use design::config::{ConfigError, Swarm};
 use config_support::*;
+use design::config::{ConfigError, Swarm};
 
 #[test]
 fn network_section_errors_name_the_field() {

@@ -7,10 +7,10 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use design::config::Swarm;
 use control::trace::AgentTrace;
 use coordinator::figures::{write_scenario_figures, write_summary, SummaryEntry, FIGURES};
 use coordinator::simulate::simulate_plan;
+use design::config::Swarm;
 
 fn config(name: &str) -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))

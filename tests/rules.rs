@@ -11,7 +11,6 @@ mod runtime_support;
 use std::path::Path;
 use std::time::Duration;
 
-
 use runtime_support::*;
 
 fn bits(xs: &[f64]) -> Vec<u64> {

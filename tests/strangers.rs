@@ -18,9 +18,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use design::config::Swarm;
+use runtime_support::*;
 use wire::keys::{parse_agent_key, RunKeys};
 use wire::{self, Control, SampleMsg, Status};
-use runtime_support::*;
 use zenoh::pubsub::Publisher;
 use zenoh::sample::Sample;
 
@@ -90,11 +90,7 @@ async fn put(p: &Publisher<'_>, bytes: Vec<u8>, source: Option<zenoh::sample::So
 /// Captures real samples for a while, then floods every key of run `run_id` at
 /// `endpoint`. Returns what it sent.
 fn flood(endpoint: &str, run_id: &str, swarm: &Swarm) -> Sent {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = net::runtime(1).expect("runtime");
     rt.block_on(async {
         let n = swarm.n;
         let (d, m) = (swarm.system.dim(), swarm.system.inputs());
@@ -351,11 +347,7 @@ fn strangers_change_nothing_in_real_time() {
 /// Whether a client with `credentials` can open a session on the router at
 /// `endpoint` within a second.
 fn can_join(endpoint: &str, credentials: Option<&net::Credentials>) -> bool {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = net::runtime(1).expect("runtime");
     rt.block_on(async {
         let config = net::client_config_with(endpoint, 2000, credentials).expect("client config");
         match tokio::time::timeout(Duration::from_secs(5), net::open(config)).await {

@@ -101,11 +101,7 @@ fn join(
     credentials: Option<&net::Credentials>,
     tls: Option<&net::Tls>,
 ) -> Result<(), String> {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("runtime");
+    let rt = net::runtime(1).expect("runtime");
     rt.block_on(async {
         let config = net::client_config_tls(endpoint, 1500, credentials, tls)
             .map_err(|e| format!("config: {e}"))?;

@@ -116,14 +116,22 @@ fn unicycles_converge_on_all_six_rows() {
         for a in &r.agents {
             assert!(a.vehicle.is_some(), "every agent is a unicycle");
             let v = |name: &str| a.figure(name);
-            let fig = |name: &str| v(name).unwrap_or_else(|| panic!("{row}: agent {}: no {name}", a.id));
+            let fig =
+                |name: &str| v(name).unwrap_or_else(|| panic!("{row}: agent {}: no {name}", a.id));
             assert!(
                 a.final_state.iter().all(|x| x.is_finite()),
                 "{row}: agent {}",
                 a.id
             );
-            assert!(fig("final_speed").abs() < 0.05, "{row}: agent {} {:?}", a.id, a.vehicle);
-            assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&fig("final_heading_rad")));
+            assert!(
+                fig("final_speed").abs() < 0.05,
+                "{row}: agent {} {:?}",
+                a.id,
+                a.vehicle
+            );
+            assert!(
+                (-std::f64::consts::PI..std::f64::consts::PI).contains(&fig("final_heading_rad"))
+            );
             let rest = v("at_rest_from_s").expect("at rest at the end, in the guard");
             assert!(rest < 20.0, "{row}: agent {} {:?}", a.id, a.vehicle);
             let at_rest = r.steps - (rest / r.dt).round() as usize;
@@ -165,9 +173,18 @@ fn lockstep_on_unicycles_equals_simulate() {
                 "{row}: agent {}",
                 x.id
             );
-            assert!(x.vehicle.is_some() && y.vehicle.is_some(), "{row}: agent {}", x.id);
+            assert!(
+                x.vehicle.is_some() && y.vehicle.is_some(),
+                "{row}: agent {}",
+                x.id
+            );
             let (vx, vy) = (|n: &str| x.figure(n), |n: &str| y.figure(n));
-            assert_eq!(vx("guard_steps"), vy("guard_steps"), "{row}: agent {}", x.id);
+            assert_eq!(
+                vx("guard_steps"),
+                vy("guard_steps"),
+                "{row}: agent {}",
+                x.id
+            );
             assert_eq!(
                 vx("at_rest_from_s"),
                 vy("at_rest_from_s"),

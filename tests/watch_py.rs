@@ -29,10 +29,10 @@ use std::process::Command;
 use std::time::Duration;
 
 use design::config::{Role, Swarm};
-use wire::keys::RunKeys;
-use wire::{decode_sample, decode_sample_any, SampleMsg};
 use support::*;
 use watcher::{hex, parse, Seen, Watcher};
+use wire::keys::RunKeys;
+use wire::{decode_sample, decode_sample_any, SampleMsg};
 
 /// The code block after `<!-- marker -->` in docs/wire.md.
 fn doc_block(marker: &str) -> String {
@@ -112,11 +112,7 @@ fn watch_py_decodes_every_sample_of_a_case1_run_equal_to_the_report_and_trace() 
     let tmp = tempfile::tempdir().expect("tempdir");
     let cfg = config("case1-state.toml");
     let cfg_s = cfg.to_string_lossy().into_owned();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("a runtime");
+    let rt = net::runtime(1).expect("a runtime");
     let (router, endpoint) = rt
         .block_on(coordinator::run::open_router("tcp/127.0.0.1:0", 16, None))
         .expect("opening a router");
@@ -262,7 +258,10 @@ fn watch_py_rejects_what_the_rust_decoder_rejects() {
         ("trailing", [&good[..], &[0]].concat()),
         ("version 4", [&[wire::VERSION - 1], &good[1..]].concat()),
         ("agent 0", [&[wire::VERSION, 0], &good[2..]].concat()),
-        ("varint marker 255", [&[wire::VERSION, 255], &good[2..]].concat()),
+        (
+            "varint marker 255",
+            [&[wire::VERSION, 255], &good[2..]].concat(),
+        ),
         (
             "agent as a u64",
             [&[wire::VERSION, 253, good[1]], &[0; 7][..], &good[2..]].concat(),

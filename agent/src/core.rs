@@ -12,13 +12,13 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use wire::Role;
-use control::Sample;
-use control::Node;
-use wire::AgentSlice;
 use control::trace::{AgentCsv, TraceMeta};
-use wire::FinalStatus;
+use control::Node;
+use control::Sample;
 use nalgebra::DVector;
+use wire::AgentSlice;
+use wire::FinalStatus;
+use wire::Role;
 
 use crate::AgentError;
 

@@ -1,7 +1,7 @@
 //! Why an agent process stops before the end of its run, and its exit code.
 
-use wire::WireError;
 use net::NetError;
+use wire::WireError;
 
 /// What ended an agent early. Each message says what the agent was doing.
 #[derive(Debug, thiserror::Error)]

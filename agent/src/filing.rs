@@ -14,8 +14,8 @@ use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 
 use control::Sample;
-use wire::members::SourceId;
 use wire;
+use wire::members::SourceId;
 
 use crate::admission::Admission;
 

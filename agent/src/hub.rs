@@ -1,7 +1,7 @@
 //! Where every Zenoh callback (and the shutdown watcher) delivers its input: either
 //! into the async mailbox's channel (set-up, real-time, the wait for `Stop`), or,
 //! during the lockstep instants, straight into the synchronous state machine of
-//! [`crate::lockstep::Instants`], which then steps and publishes on the callback's
+//! [`crate::instants::Instants`], which then steps and publishes on the callback's
 //! own thread: one thread wake-up per instant instead of three.
 //!
 //! Both ends sit behind one std `Mutex`, taken by every delivery, so switching between
@@ -12,54 +12,15 @@
 use std::sync::{Mutex, MutexGuard};
 use std::time::Instant;
 
-use wire::members::SourceId;
 use tokio::sync::{mpsc, Notify};
 
 use crate::core::Core;
-use crate::links::Outbox;
-use crate::lockstep::{Instants, Settings};
-use crate::mailbox::{Input, Mailbox, Shutdown};
-use crate::protocol::Ended;
+use crate::incoming::Incoming;
+use crate::instants::{Instants, Settings};
+use crate::mailbox::{Input, Mailbox};
+use crate::outbox::Outbox;
+use crate::outcome::Returned;
 use crate::AgentError;
-
-/// One input, borrowed from the callback that received it.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Incoming<'a> {
-    /// Raw bytes on neighbour `pos`'s sample key (position in neighbour order).
-    Sample {
-        pos: usize,
-        bytes: &'a [u8],
-        recv_ns: u64,
-        /// The publishing session, from the sample's source info.
-        source: Option<SourceId>,
-    },
-    /// Raw bytes on a control key, and the publishing session.
-    Control(&'a [u8], Option<SourceId>),
-    /// The coordinator's liveliness token appeared (true) or vanished (false).
-    Coordinator(bool),
-    Shutdown(Shutdown),
-}
-
-impl Incoming<'_> {
-    fn to_input(self) -> Input {
-        match self {
-            Incoming::Sample {
-                pos,
-                bytes,
-                recv_ns,
-                source,
-            } => Input::Sample {
-                pos,
-                bytes: bytes.to_vec(),
-                recv_ns,
-                source,
-            },
-            Incoming::Control(bytes, source) => Input::Control(bytes.to_vec(), source),
-            Incoming::Coordinator(up) => Input::Coordinator(up),
-            Incoming::Shutdown(s) => Input::Shutdown(s),
-        }
-    }
-}
 
 struct State {
     tx: mpsc::UnboundedSender<Input>,
@@ -73,14 +34,6 @@ pub(crate) struct Hub {
     state: Mutex<State>,
     /// Signalled when the lockstep run has an outcome.
     finished: Notify,
-}
-
-/// What the lockstep run gives back: the agent's computation, its publishers, and how
-/// it ended.
-pub(crate) struct Returned {
-    pub core: Core,
-    pub out: Outbox,
-    pub result: Result<Ended, AgentError>,
 }
 
 impl Hub {

@@ -17,9 +17,13 @@ mod core;
 mod error;
 mod filing;
 mod hub;
+mod incoming;
+mod instants;
 mod links;
 mod lockstep;
 mod mailbox;
+mod outbox;
+mod outcome;
 mod protocol;
 mod realtime;
 mod setup;
@@ -30,11 +34,11 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 
+use tokio::sync::mpsc;
 use wire::keys::RunKeys;
 use wire::members::SourceId;
 use wire::AgentSlice;
 use wire::{self, Status};
-use tokio::sync::mpsc;
 
 pub use args::{tls_flags, AgentArgs, TlsArgs};
 pub use error::AgentError;
@@ -47,11 +51,7 @@ pub use watch::shutdown_signal;
 /// message and a non-zero exit code.
 pub fn main_with(args: AgentArgs) -> ExitCode {
     init_tracing();
-    let rt = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-    {
+    let rt = match net::runtime(1) {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("agent {}: error: starting the runtime: {e}", args.id);
@@ -225,7 +225,7 @@ where
     let stop_hub = Arc::clone(&hub);
     let watcher = tokio::spawn(async move {
         let s = shutdown.await;
-        stop_hub.deliver(hub::Incoming::Shutdown(s));
+        stop_hub.deliver(incoming::Incoming::Shutdown(s));
     });
 
     let (d, m) = (slice.dim(), slice.inputs());
@@ -233,7 +233,7 @@ where
     drop(slice);
     let ids = core.neighbour_ids();
     let subs = links::subscribe(session, &keys, args.id, &ids, &hub).await?;
-    let out = links::Outbox::declare(session, &keys, args.id).await?;
+    let out = outbox::Outbox::declare(session, &keys, args.id).await?;
     // Last: the coordinator starts the run once it has seen every token.
     let token = links::declare_ready(session, &keys, args.id).await?;
     let mut mb = mailbox::Mailbox::new(rx, ids, d, m, coordinator);

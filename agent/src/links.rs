@@ -1,21 +1,16 @@
-//! The agent's Zenoh declarations: subscribers to its neighbours' sample keys, to the
-//! coordinator's control keys and liveliness (all delivering to the [`Hub`]);
-//! senders for its samples and status (declared keys, not publishers: see
-//! `net::Sender`);
-//! its own liveliness token, declared last (once the subscribers are known to the
-//! router, the coordinator may start the run).
+//! The agent's Zenoh subscriptions: its neighbours' sample keys, the coordinator's
+//! control keys and liveliness (all delivering to the [`Hub`]), and its own liveliness
+//! token, declared last (once the subscribers are known to the router, the
+//! coordinator may start the run). Its senders are `outbox.rs`.
 
 use std::sync::Arc;
 
-use control::Sample;
 use wire::keys::RunKeys;
-use wire::{self, SampleMsg, Status};
-use net::Sender;
-use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
-use zenoh::Wait;
 
-use crate::hub::{Hub, Incoming};
+use crate::hub::Hub;
+use crate::incoming::Incoming;
 use crate::AgentError;
 
 /// Subscriptions held for the life of the run (dropping them undeclares).
@@ -76,105 +71,6 @@ pub(crate) async fn subscribe(
         .map_err(|e| AgentError::zenoh(format!("watching the liveliness of {key}"), e))?;
     subs.push(sub);
     Ok(Subscriptions { _subs: subs })
-}
-
-/// The agent's publishers, counting what they send. Its puts are synchronous
-/// (`zenoh::Wait`): the lockstep state machine publishes from inside a callback.
-pub(crate) struct Outbox {
-    sample: Sender,
-    /// The same key, not express: a lockstep sample rides in one write with the
-    /// `StepDone` (express, same priority) that always follows it at once.
-    sample_batched: Sender,
-    /// A declared publisher: the router caches its route (no subscriber has this
-    /// exact key, so an undeclared key is routed afresh at every put).
-    status: Publisher<'static>,
-    /// Payload bytes published on the sample key.
-    pub bytes_sent: u64,
-    /// Sample puts so far (the sequence number of their source info).
-    sn: u32,
-    /// The message reused for every sample (no per-instant vectors); `events` counts
-    /// the events published so far (the initial broadcast excluded).
-    msg: SampleMsg,
-}
-
-impl Outbox {
-    pub async fn declare(
-        session: &zenoh::Session,
-        keys: &RunKeys,
-        id: usize,
-    ) -> Result<Outbox, AgentError> {
-        let sample = Sender::declare(session, keys.sample(id), true).await?;
-        Ok(Outbox {
-            sample_batched: sample.with_express(false),
-            sample,
-            status: net::declare_publisher(session, keys.status(id)).await?,
-            bytes_sent: 0,
-            sn: 0,
-            msg: SampleMsg {
-                agent: u32::try_from(id).unwrap_or(u32::MAX),
-                instant: 0,
-                initial: false,
-                events: 0,
-                sent_unix_ns: 0,
-                state: Vec::new(),
-                comp: Vec::new(),
-            },
-        })
-    }
-
-    /// Publishes this agent's sample of instant k (`initial` for the t₀ broadcast);
-    /// A restarted agent carries on its predecessor's event count.
-    pub fn resume_events(&mut self, events: u64) {
-        self.msg.events = events;
-    }
-
-    /// `batched` when an express put follows at once (see `sample_batched`).
-    pub fn sample_now(
-        &mut self,
-        k: u64,
-        initial: bool,
-        s: &Sample,
-        batched: bool,
-    ) -> Result<(), AgentError> {
-        let msg = &mut self.msg;
-        msg.instant = k;
-        msg.initial = initial;
-        msg.events += u64::from(!initial);
-        msg.sent_unix_ns = net::unix_ns();
-        msg.state.clear();
-        msg.state.extend(s.state.iter().copied());
-        msg.comp.clear();
-        msg.comp.extend(s.comp.iter().copied());
-        let bytes = wire::encode(&*msg);
-        self.bytes_sent += bytes.len() as u64;
-        let publisher = if batched {
-            &self.sample_batched
-        } else {
-            &self.sample
-        };
-        self.sn = self.sn.wrapping_add(1);
-        publisher
-            .put_now(bytes, self.sn)
-            .map_err(|e| AgentError::zenoh(format!("publishing the sample of instant {k}"), e))
-    }
-
-    pub fn status_now(&self, s: &Status) -> Result<(), AgentError> {
-        self.status
-            .put(wire::encode(s))
-            .source_info(net::source_info(&self.status, 0))
-            .wait()
-            .map_err(|e| AgentError::zenoh("publishing a status", e))
-    }
-
-    /// [`Outbox::sample_now`] for the async phases.
-    pub async fn sample(&mut self, k: u64, initial: bool, s: &Sample) -> Result<(), AgentError> {
-        self.sample_now(k, initial, s, false)
-    }
-
-    /// [`Outbox::status_now`] for the async phases.
-    pub async fn status(&self, s: &Status) -> Result<(), AgentError> {
-        self.status_now(s)
-    }
 }
 
 /// Declares the liveliness token that tells the coordinator this agent is ready.

@@ -10,10 +10,10 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use control::Sample;
-use wire::members::SourceId;
-use wire::Control;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
+use wire::members::SourceId;
+use wire::Control;
 
 use crate::filing::{Filer, Slot};
 use crate::AgentError;
@@ -210,19 +210,6 @@ impl Mailbox {
     }
 }
 
-/// p50 and p99 of `xs` (ns) in µs; None when empty.
-pub(crate) fn percentiles_us(xs: &mut [u64]) -> (Option<f64>, Option<f64>) {
-    if xs.is_empty() {
-        return (None, None);
-    }
-    xs.sort_unstable();
-    let at = |q: f64| {
-        let i = ((xs.len() - 1) as f64 * q).round() as usize;
-        xs[i.min(xs.len() - 1)] as f64 / 1000.0
-    };
-    (Some(at(0.5)), Some(at(0.99)))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,14 +279,5 @@ mod tests {
             .wait_samples(&[(1, (5, true))], Duration::from_millis(10))
             .await;
         assert!(matches!(missing, Err(AgentError::Deadline { .. })));
-    }
-
-    #[test]
-    fn percentiles() {
-        let mut xs: Vec<u64> = (1..=100).map(|x| x * 1000).collect();
-        let (p50, p99) = percentiles_us(&mut xs);
-        assert_eq!(p50, Some(51.0));
-        assert_eq!(p99, Some(99.0));
-        assert_eq!(percentiles_us(&mut []), (None, None));
     }
 }

@@ -8,18 +8,10 @@ use wire::{Control, Mode, Status};
 
 use crate::core::{Core, WireFigures};
 use crate::hub::Hub;
-use crate::links::Outbox;
-use crate::mailbox::{percentiles_us, Mailbox};
+use crate::mailbox::Mailbox;
+use crate::outbox::Outbox;
+use crate::outcome::Ended;
 use crate::{lockstep, realtime, setup, AgentArgs, AgentError};
-
-/// How the instants ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Ended {
-    /// Every instant ran.
-    Completed,
-    /// The coordinator sent `Stop` first.
-    Stopped,
-}
 
 /// What an agent did, returned by [`crate::run`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -48,7 +40,7 @@ pub(crate) async fn drive(
     let (ended, overruns) = match start {
         None => (Ended::Stopped, None),
         Some(s) if s.mode == Mode::Lockstep => {
-            let settings = lockstep::Settings {
+            let settings = crate::instants::Settings {
                 steps: s.steps,
                 first: s.first,
                 resumed: s.resumed,
@@ -89,7 +81,8 @@ async fn finish(
     core.finish_trace()?;
     let realtime = overruns.is_some();
     let (p50, p99, latency_from) = if realtime {
-        let (p50, p99) = percentiles_us(&mut mb.files.latencies_ns);
+        let (p50, p99) = control::stats::p50_p99_us(&mut mb.files.latencies_ns)
+            .map_or((None, None), |(a, b)| (Some(a), Some(b)));
         (p50, p99, mb.files.latency_from())
     } else {
         (None, None, Vec::new())

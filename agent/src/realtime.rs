@@ -9,13 +9,13 @@
 
 use std::time::Duration;
 
-use wire::{Control, Status};
 use tokio::time::Instant;
+use wire::{Control, Status};
 
 use crate::core::Core;
-use crate::links::Outbox;
 use crate::mailbox::Mailbox;
-use crate::protocol::Ended;
+use crate::outbox::Outbox;
+use crate::outcome::Ended;
 use crate::setup::{take_target, Start};
 use crate::AgentError;
 

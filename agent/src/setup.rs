@@ -9,8 +9,8 @@ use wire::Role;
 use wire::{Control, Mode, Status};
 
 use crate::core::Core;
-use crate::links::Outbox;
 use crate::mailbox::Mailbox;
+use crate::outbox::Outbox;
 use crate::AgentError;
 
 /// How the run goes once started.

@@ -76,7 +76,10 @@ impl Reference {
     /// build theirs, leaders holding the first segment's targets, and every initial
     /// sample delivered.
     pub fn new(slices: &[AgentSlice], schedule: Schedule) -> Result<Reference, BuildError> {
-        let mut nodes = slices.iter().map(Node::new).collect::<Result<Vec<_>, _>>()?;
+        let mut nodes = slices
+            .iter()
+            .map(Node::new)
+            .collect::<Result<Vec<_>, _>>()?;
         let dt = slices.first().map_or(1.0, |s| s.dt);
         if let Some(first) = schedule.segments.first() {
             for (i, target, v) in &first.targets {

@@ -131,11 +131,7 @@ fn zenoh_round_trips(
     count: usize,
     gap: Duration,
 ) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .map_err(|e| e.to_string())?;
+    let rt = net::runtime(1).map_err(|e| e.to_string())?;
     rt.block_on(async {
         let open = || async {
             let c = net::client_config(endpoint, 5000).map_err(|e| e.to_string())?;

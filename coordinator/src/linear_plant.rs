@@ -8,10 +8,10 @@
 //! the `vehicles` figure can put the two side by side.
 
 use anyhow::{Context, Result};
-use design::config::{Plan, Swarm};
 use control::plant::PlantModel;
-use report::{LinearComparison, Report};
 use control::trace::AgentTrace;
+use design::config::{Plan, Swarm};
+use report::{LinearComparison, Report};
 
 use crate::simulate::simulate_plan;
 

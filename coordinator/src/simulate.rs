@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use design::config::{Plan, Swarm};
-use report::{build_report, event_table, max_error, targets_at, Report, Tracker};
 use control::reference::Reference;
 use control::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
+use design::config::{Plan, Swarm};
+use report::{build_report, event_table, max_error, targets_at, Report, Tracker};
 
 use crate::output;
 
@@ -76,9 +76,7 @@ pub fn simulate_plan_with(
     let started = Instant::now();
     let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
     let steps = plan.steps as u64;
-    let metas: Vec<TraceMeta> = (0..swarm.n)
-        .map(|i| design::trace_meta(swarm, i))
-        .collect();
+    let metas: Vec<TraceMeta> = (0..swarm.n).map(|i| design::trace_meta(swarm, i)).collect();
     let mut recorders: Vec<Recorder> = metas.iter().map(|m| Recorder::new(m, steps)).collect();
     let mut csv = match trace {
         None => None,

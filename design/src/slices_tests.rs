@@ -52,7 +52,10 @@ fn bad_slices_are_rejected() {
     s.rule = TriggerRule::Periodic(Periodic { period: 1 }).spec();
     s.rule.params[0].1 = 0.0;
     assert!(s.check().is_ok(), "the shapes are fine");
-    assert!(check(&s).unwrap_err().to_string().starts_with("slice.rule: trigger.period"));
+    assert!(check(&s)
+        .unwrap_err()
+        .to_string()
+        .starts_with("slice.rule: trigger.period"));
     let mut s = good.clone();
     s.rule = Spec::named("sometimes");
     assert!(check(&s).is_err());
@@ -65,7 +68,10 @@ fn bad_slices_are_rejected() {
         name: "unicycle".into(),
         params: vec![("min_speed".into(), 0.1)],
     };
-    assert!(check(&s).unwrap_err().to_string().starts_with("slice.plant: model"));
+    assert!(check(&s)
+        .unwrap_err()
+        .to_string()
+        .starts_with("slice.plant: model"));
 }
 
 #[test]

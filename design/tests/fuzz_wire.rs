@@ -7,9 +7,9 @@
 use std::sync::OnceLock;
 
 use design::config::Swarm;
+use proptest::prelude::*;
 use wire::Adaptive;
 use wire::{self, Control, FinalStatus, Mode, SampleMsg, Status};
-use proptest::prelude::*;
 
 fn cases(n: u32) -> ProptestConfig {
     ProptestConfig {

@@ -276,7 +276,6 @@ pub fn read_access_control(path: &std::path::Path) -> Result<String, NetError> {
     Ok(text)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,8 +10,9 @@
 
 mod config;
 mod error;
-mod settings;
+mod runtime;
 mod session;
+mod settings;
 mod tls;
 
 pub use config::{
@@ -19,6 +20,7 @@ pub use config::{
     router_config, Credentials, RouterOptions, AGENT_ZENOH_RUNTIME, LEASE_MS,
 };
 pub use error::NetError;
+pub use runtime::{block_on, runtime};
 pub use session::{
     bound_endpoint, declare_publisher, declare_publisher_with, open, session_source,
     session_source_info, source_info, source_of, unix_ns, Sender, PRIORITY,

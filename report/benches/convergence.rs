@@ -17,14 +17,12 @@
 
 use std::time::Instant;
 
-use design::generate::{
-    generate, layout::farthest_points, GenerateOptions, LeaderPlacement,
-};
 use design::config::Swarm;
-use report::{build_report, max_error, targets_at, Tracker, DEFAULT_TOLERANCE};
+use design::generate::{generate, layout::farthest_points, GenerateOptions, LeaderPlacement};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use report::{build_report, max_error, targets_at, Tracker, DEFAULT_TOLERANCE};
 
 const DURATION: f64 = 60.0;
 

@@ -122,7 +122,6 @@ fn network_summary(swarm: &Swarm) -> NetworkSummary {
     }
 }
 
-
 /// Shortest gap, in instants, between consecutive broadcasts (t₀ counts as one).
 fn min_inter_event(events: &[u64]) -> Option<u64> {
     let mut prev = 0u64;

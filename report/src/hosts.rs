@@ -43,7 +43,7 @@ pub fn host_pair_latency(host_of: &[String], from: &[&[SenderLatency]]) -> Vec<H
         .filter(|(_, (_, us))| !us.is_empty())
         .map(|((f, t), (samples, mut us))| {
             us.sort_unstable();
-            let at = |q: f64| f64::from(us[((us.len() - 1) as f64 * q).round() as usize]);
+            let at = |q: f64| f64::from(control::stats::quantile(&us, q).unwrap_or(0));
             HostPairLatency {
                 from_host: f.to_owned(),
                 to_host: t.to_owned(),

@@ -18,8 +18,8 @@ pub use control::reference::AgentOutcome;
 pub use formed::{diameter, max_error, targets_at, Formed, Tracker, DEFAULT_TOLERANCE};
 pub use hosts::{host_pair_latency, HostPairLatency};
 pub use shape::{
-    AgentNetwork, AgentReport, AgentWire, ControlTotals, Errors, LinearComparison,
-    NetworkSummary, Report,
+    AgentNetwork, AgentReport, AgentWire, ControlTotals, Errors, LinearComparison, NetworkSummary,
+    Report,
 };
 pub use table::{event_table, formed_line, network_line};
 pub use traces::{merge_agent_csvs, read_csv, TraceReadError};

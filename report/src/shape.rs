@@ -25,7 +25,6 @@ pub struct Errors {
     pub stress: f64,
 }
 
-
 /// Per-agent figures of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentReport {

@@ -13,10 +13,10 @@ use control::trace::{AgentTrace, TraceMeta};
 /// Why a trace could not be read or merged.
 #[derive(Debug, thiserror::Error)]
 pub enum TraceReadError {
-#[error("trace CSV: {0}")]
-Csv(#[from] csv::Error),
-#[error("trace CSV: {0}")]
-Format(String),
+    #[error("trace CSV: {0}")]
+    Csv(#[from] csv::Error),
+    #[error("trace CSV: {0}")]
+    Format(String),
 }
 
 /// Reads an agent CSV (as written by `control::trace::AgentCsv`),

@@ -11,9 +11,9 @@
 //!   events than `adaptive` (its events need fᵢ > 0 and more);
 //! - `adaptive`, the default, gives the counts of README's Table 2 (Case 1).
 
-use design::config::{Role, Swarm};
-use control::trigger::{Params, Periodic, TriggerRule};
 use control::reference::Reference;
+use control::trigger::{Params, Periodic, TriggerRule};
+use design::config::{Role, Swarm};
 
 fn load(name: &str) -> Swarm {
     let path = format!("{}/../configs/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -38,8 +38,7 @@ fn run(
         each(&sim);
     }
     let outcomes = sim.outcomes();
-    let report =
-        report::build_report(&swarm, plan, "in-process", &outcomes, None, None, 0.0);
+    let report = report::build_report(&swarm, plan, "in-process", &outcomes, None, None, 0.0);
     let events = outcomes.into_iter().map(|o| o.events).collect();
     drop(sim);
     (
@@ -190,7 +189,10 @@ fn dynamic_keeps_eta_nonnegative_and_spends_no_more_than_adaptive() {
 #[test]
 fn adaptive_is_the_default_and_gives_table_2_as_before() {
     let swarm = load(CASES[0]);
-    assert_eq!(swarm.trigger_rule, TriggerRule::Adaptive(control::trigger::Adaptive));
+    assert_eq!(
+        swarm.trigger_rule,
+        TriggerRule::Adaptive(control::trigger::Adaptive)
+    );
     let (_, events, _) = run(CASES[0], "adaptive", |_| {});
     let counts: Vec<usize> = events.iter().map(Vec::len).collect();
     assert_eq!(counts, vec![26, 19, 23, 22, 110, 87, 90, 95, 65, 46]);

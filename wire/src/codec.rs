@@ -98,4 +98,3 @@ pub(crate) fn length(field: &'static str, xs: &[f64], expected: usize) -> Result
         })
     }
 }
-

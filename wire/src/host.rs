@@ -120,8 +120,8 @@ pub fn check_file_name(file: &str) -> Result<usize, WireError> {
 
 #[cfg(test)]
 mod tests {
-    use crate::codec::encode;
     use super::*;
+    use crate::codec::encode;
 
     #[test]
     fn host_messages_round_trip_and_are_checked() {

@@ -124,7 +124,6 @@ impl NetSlice {
     }
 }
 
-
 /// What one incoming link did over a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct LinkStats {

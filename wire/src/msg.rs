@@ -267,7 +267,6 @@ pub fn decode_status(bytes: &[u8]) -> Result<Status, WireError> {
     Ok(s)
 }
 
-
 #[cfg(test)]
 #[path = "msg_tests.rs"]
 mod tests;

@@ -205,7 +205,10 @@ impl AgentSlice {
             return Err(invalid("rule", "a rule needs a name and finite parameters"));
         }
         if self.plant.name.is_empty() || self.plant.params.iter().any(|p| !p.1.is_finite()) {
-            return Err(invalid("plant", "a plant needs a name and finite parameters"));
+            return Err(invalid(
+                "plant",
+                "a plant needs a name and finite parameters",
+            ));
         }
         if !(self.d0.is_finite() && self.d0 > 1.0) {
             return Err(invalid("d0", format!("must be > 1, found {}", self.d0)));
@@ -262,4 +265,3 @@ impl AgentSlice {
         }
     }
 }
-

@@ -14,7 +14,6 @@ use crate::law::Sample;
 /// broadcast sorts before an event at instant 0.
 pub type Slot = (u64, bool);
 
-
 #[derive(Debug, Clone)]
 struct Link {
     model: LinkModel,

@@ -25,4 +25,3 @@ pub use finite::{Diverged, Quantity};
 pub use follower::FollowerState;
 pub use leader::LeaderState;
 pub use spec::{AgentSpec, Neighbour, Sample};
-

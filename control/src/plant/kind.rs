@@ -39,8 +39,12 @@ pub trait PlantKind: Sized + Copy + PartialEq + std::fmt::Debug {
 
     /// The plant at the initial state `p0`, and the initial pᵢ it gives (p0 itself,
     /// or p0 up to rounding for a plant with states of its own).
-    fn start(&self, a: &DMatrix<f64>, b: &DMatrix<f64>, p0: DVector<f64>)
-        -> (Self::State, DVector<f64>);
+    fn start(
+        &self,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        p0: DVector<f64>,
+    ) -> (Self::State, DVector<f64>);
 
     /// One step of length `dt` under the input `u`, held over the step; `p` is pᵢ(tₖ)
     /// on entry and pᵢ(tₖ₊₁) on return.

@@ -180,7 +180,11 @@ pub fn all_params() -> Vec<Param> {
 
 impl PlantModel {
     /// The plant a slice names, checked against (A, B); the message names the field.
-    pub fn from_spec(spec: &Spec, a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<PlantModel, String> {
+    pub fn from_spec(
+        spec: &Spec,
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+    ) -> Result<PlantModel, String> {
         PlantModel::build(&spec.name, &Params::from(spec), a, b)
             .map_err(|(field, message)| format!("{field}: {message}"))
     }

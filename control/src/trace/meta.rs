@@ -87,4 +87,3 @@ impl TraceMeta {
         out.push(events.to_string());
     }
 }
-

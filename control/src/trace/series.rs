@@ -154,4 +154,3 @@ impl AgentTrace {
         self.event.push(event);
     }
 }
-

@@ -201,4 +201,3 @@ impl<W: Write> SwarmCsv<W> {
         self.wr.flush()
     }
 }
-

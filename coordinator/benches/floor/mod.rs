@@ -16,10 +16,8 @@ use std::time::Duration;
 
 /// The benchmark's own runtime (the router side of the Zenoh floors).
 fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .expect("a tokio runtime")
+    let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+    net::runtime(cores).expect("a tokio runtime")
 }
 
 /// Runs this process as one of the floors' children if its arguments say so.

@@ -28,11 +28,7 @@ const START: &str = "floor/start";
 const ALIVE: &str = "floor/alive/*";
 
 fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
-        .enable_all()
-        .build()
-        .expect("a tokio runtime")
+    net::runtime(1).expect("a tokio runtime")
 }
 
 fn word(payload: &[u8]) -> u64 {

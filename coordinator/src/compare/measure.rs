@@ -68,8 +68,7 @@ pub fn in_process(swarm: &Swarm, plan: &Plan, seed: u64) -> Result<RunMeasure> {
         sim.advance()?;
     }
     let outcomes = sim.outcomes();
-    let report =
-        report::build_report(swarm, plan, "in-process", &outcomes, None, None, 0.0);
+    let report = report::build_report(swarm, plan, "in-process", &outcomes, None, None, 0.0);
     Ok(measure(swarm, &report, integral, seed))
 }
 

@@ -205,10 +205,7 @@ fn lockstep(
     };
     let mut prepared = crate::run::prepare(&run_args)?;
     prepared.swarm = swarm.clone();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()?;
+    let rt = net::runtime(2)?;
     let reports = rt.block_on(async {
         let (session, endpoint) = crate::run::open_router("tcp/127.0.0.1:0", swarm.n, None).await?;
         let r = crate::run::run_on(

@@ -4,9 +4,9 @@
 //! missing or mismatched traces give shorter curves, never a panic.
 
 use super::vehicles::HEADING;
+use control::trace::AgentTrace;
 use design::config::{Plan, Role, Scheme, Swarm};
 use report::Report;
-use control::trace::AgentTrace;
 
 use super::model::{AgentKey, Counts, Curve, Events, Meta, Panel, Positions};
 

@@ -36,9 +36,9 @@ mod vehicles;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use control::trace::AgentTrace;
 use design::config::{Plan, Swarm};
 use report::Report;
-use control::trace::AgentTrace;
 
 pub use summary::{write_summary, SummaryEntry};
 pub use tradeoff::{write_tradeoff, TradeoffPoint};

@@ -7,8 +7,8 @@
 //! vehicles reach theirs only where the singularity guard (|v̄ᵢ| < v_min, at rest)
 //! lets them, and this figure shows where the two part.
 
-use design::config::{Plan, Swarm};
 use control::trace::AgentTrace;
+use design::config::{Plan, Swarm};
 
 use super::model::{Curve, Panel};
 

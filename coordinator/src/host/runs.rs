@@ -11,9 +11,9 @@ use std::process::ExitStatus;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
+use tokio::sync::mpsc;
 use wire::keys::{HostKeys, RunKeys};
 use wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
-use tokio::sync::mpsc;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::{Query, Queryable};

@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use anyhow::{bail, Result};
 use design::config::LOCAL_HOST;
-use wire::SpawnOrder;
 use tokio::sync::mpsc;
+use wire::SpawnOrder;
 
 use super::children::{Children, SpawnSpec};
 use super::inbox::Raw;

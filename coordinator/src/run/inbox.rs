@@ -15,11 +15,11 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{anyhow, Result};
+use tokio::sync::mpsc;
+use tokio::time::Instant;
 use wire::keys::{parse_agent_key, parse_alive_agent, RunKeys};
 use wire::members::{Gate, SourceId};
 use wire::{self, SampleMsg, Status};
-use tokio::sync::mpsc;
-use tokio::time::Instant;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
 

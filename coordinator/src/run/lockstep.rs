@@ -4,8 +4,8 @@
 //! reported as hung.
 
 use anyhow::Result;
-use wire::{Control, Mode, Status};
 use tokio::time::Instant;
+use wire::{Control, Mode, Status};
 
 use super::failure::RunFailure;
 use super::plan::{Heard, PlanRun};

@@ -30,8 +30,8 @@ use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 use design::config::{Plan, Swarm};
-use wire::keys::RunKeys;
 use report::Report;
+use wire::keys::RunKeys;
 use wire::Mode;
 
 pub use failure::{id_list, RunFailure};

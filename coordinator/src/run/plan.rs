@@ -12,11 +12,11 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use design::config::{Plan, Swarm};
-use wire::keys::RunKeys;
 use report::Report;
-use wire::{Control, FinalStatus, Mode, Status};
 use tokio::sync::mpsc;
 use tokio::time::Instant;
+use wire::keys::RunKeys;
+use wire::{Control, FinalStatus, Mode, Status};
 
 use super::children::{describe, SpawnSpec};
 use super::control::ControlOut;
@@ -228,16 +228,6 @@ pub struct Timings {
     pub latency_us: Option<(f64, f64)>,
 }
 
-/// p50 and p99 of `xs` (ns) in µs.
-fn percentiles_us(xs: &mut [u64]) -> Option<(f64, f64)> {
-    if xs.is_empty() {
-        return None;
-    }
-    xs.sort_unstable();
-    let at = |q: f64| xs[((xs.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
-    Some((at(0.5), at(0.99)))
-}
-
 /// Runs `plan` with the keys of `info.run_id`, writing its results under `info.dir`
 /// and its progress to `out/run.json`.
 pub async fn execute(
@@ -345,7 +335,7 @@ pub async fn execute(
         .await
         .context("collecting the remote agents' traces")?;
     let pids = run.fleet.pids();
-    let latency_us = percentiles_us(&mut run.inbox.wire.latencies_ns);
+    let latency_us = control::stats::p50_p99_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
     let linear = crate::linear_plant::compare(swarm, run.plan, &mut report)?;

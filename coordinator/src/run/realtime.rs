@@ -7,8 +7,8 @@
 use std::time::Duration;
 
 use anyhow::Result;
-use wire::{Control, Mode, Status};
 use tokio::time::Instant;
+use wire::{Control, Mode, Status};
 
 use super::failure::RunFailure;
 use super::plan::{Heard, PlanRun};

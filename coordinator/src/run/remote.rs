@@ -16,9 +16,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use anyhow::{anyhow, bail, Context, Result};
+use tokio::sync::mpsc;
 use wire::keys::HostKeys;
 use wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
-use tokio::sync::mpsc;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
 

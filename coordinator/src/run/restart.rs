@@ -19,8 +19,8 @@
 use std::time::Duration;
 
 use anyhow::Result;
-use wire::{Control, Mode};
 use tokio::time::Instant;
+use wire::{Control, Mode};
 
 use super::failure::RunFailure;
 use super::plan::{Heard, PlanRun};

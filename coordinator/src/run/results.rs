@@ -7,14 +7,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use control::trace::{AgentTrace, FIGURE_ROWS};
 use design::config::{Plan, Swarm};
+use nalgebra::DVector;
+use report::merge_agent_csvs;
 use report::{
     build_report, targets_at, AgentOutcome, AgentWire, ControlTotals, Formed, Report, Tracker,
 };
-use control::trace::{AgentTrace, FIGURE_ROWS};
-use report::merge_agent_csvs;
 use wire::Mode;
-use nalgebra::DVector;
 
 use super::inbox::WireCounts;
 use super::plan::PlanRun;

@@ -7,8 +7,8 @@ use std::collections::BTreeSet;
 use std::time::Duration;
 
 use anyhow::Result;
-use wire::{Control, Status};
 use tokio::time::Instant;
+use wire::{Control, Status};
 
 use super::failure::{id_list, RunFailure};
 use super::plan::{Heard, PlanRun};

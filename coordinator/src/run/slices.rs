@@ -13,9 +13,9 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Result};
 use design::config::Swarm;
+use wire;
 use wire::keys::{parse_slice_key, RunKeys};
 use wire::members::SourceId;
-use wire;
 use zenoh::query::Queryable;
 use zenoh::Wait;
 

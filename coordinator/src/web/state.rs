@@ -9,8 +9,8 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use design::config::{Plan, Swarm};
-use report::Errors;
 use nalgebra::DVector;
+use report::Errors;
 use serde::Serialize;
 
 use super::layout::Layout;

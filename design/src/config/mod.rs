@@ -30,8 +30,6 @@ pub use network::{Network, NetworkOverrides, RawLink, RawNetwork};
 pub use placement::{Placement, RawPlacement, LOCAL_HOST};
 pub use recovery::{RawRecovery, Recovery};
 pub use resolve::resolve;
-pub use swarm::{
-    InitialDraw, InitialState, Maneuver, Plan, Scenario, Segment, Swarm, System,
-};
+pub use swarm::{InitialDraw, InitialState, Maneuver, Plan, Scenario, Segment, Swarm, System};
 pub use wire::vocab::check_host_name;
 pub use wire::{AdaptiveInit, Role, Scheme, TriggerParams};

@@ -98,9 +98,7 @@ pub struct Network {
 fn instants(field: &str, x: Option<i64>) -> Result<Option<u32>> {
     match x {
         None => Ok(None),
-        Some(v) if (0..=wire::link::MAX_DELAY_INSTANTS as i64).contains(&v) => {
-            Ok(Some(v as u32))
-        }
+        Some(v) if (0..=wire::link::MAX_DELAY_INSTANTS as i64).contains(&v) => Ok(Some(v as u32)),
         Some(v) => Err(ConfigError::invalid(
             field,
             format!(

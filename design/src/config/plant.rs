@@ -21,7 +21,11 @@ pub(super) fn resolve_plant(
     };
     let params = super::params::read("plant", &["model"], &raw.params, &plant::all_params())?;
     if let Some(info) = PLANTS.iter().find(|p| p.name == raw.model) {
-        if let Some((key, _)) = params.0.iter().find(|(k, _)| !info.params.iter().any(|p| p.name == k)) {
+        if let Some((key, _)) = params
+            .0
+            .iter()
+            .find(|(k, _)| !info.params.iter().any(|p| p.name == k))
+        {
             let owners: Vec<&str> = PLANTS
                 .iter()
                 .filter(|p| p.params.iter().any(|q| q.name == key))

@@ -4,9 +4,9 @@ use std::collections::HashSet;
 
 use nalgebra::DMatrix;
 
-use super::raw::{RawConfig, RawTriggerParams};
 use super::draw::draw_states;
 use super::parse::{matrix, vector};
+use super::raw::{RawConfig, RawTriggerParams};
 use super::scenarios::{resolve_maneuvers, resolve_scenarios};
 use super::{
     AdaptiveInit, ConfigError, InitialDraw, InitialState, Role, Scheme, Swarm, System,
@@ -186,8 +186,6 @@ fn resolve_system(raw: &RawConfig) -> Result<System> {
     })
 }
 
-
-
 fn positive(field: &str, x: f64) -> Result<f64> {
     if !x.is_finite() {
         return Err(ConfigError::invalid(
@@ -340,7 +338,6 @@ fn resolve_adaptive(raw: &RawConfig) -> Result<AdaptiveInit> {
     })
 }
 
-
 fn resolve_initial(
     raw: &RawConfig,
     n: usize,
@@ -389,4 +386,3 @@ fn resolve_initial(
         .collect();
     Ok((initial, draw))
 }
-

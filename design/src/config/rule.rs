@@ -21,8 +21,8 @@ pub(super) fn resolve_rule(raw: &RawTrigger) -> Result<(TriggerRule, Params), Co
         TriggerRule::build(name, &params).map_err(|e| ConfigError::invalid(e.field, e.message))?;
     }
     let name = raw.rule.as_deref().unwrap_or("adaptive");
-    let rule = TriggerRule::build(name, &params)
-        .map_err(|e| ConfigError::invalid(e.field, e.message))?;
+    let rule =
+        TriggerRule::build(name, &params).map_err(|e| ConfigError::invalid(e.field, e.message))?;
     Ok((rule, params))
 }
 
@@ -84,7 +84,10 @@ mod tests {
     fn set_rule_switches_and_rejects_unknown_names() {
         let mut s = case1_with("period = 4").unwrap();
         s.set_rule("periodic").unwrap();
-        assert_eq!(s.trigger_rule, TriggerRule::Periodic(Periodic { period: 4 }));
+        assert_eq!(
+            s.trigger_rule,
+            TriggerRule::Periodic(Periodic { period: 4 })
+        );
         assert_eq!(s.set_rule("never").unwrap_err().field(), Some("--trigger"));
     }
 }

@@ -7,8 +7,8 @@ use std::collections::HashSet;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::raw::RawConfig;
 use super::parse::{fmt_vec, matrix, vector};
+use super::raw::RawConfig;
 use super::{ConfigError, Maneuver, Role, Scenario};
 use crate::compensation::Compensation;
 

@@ -12,9 +12,9 @@ use super::raw::{RawFormation, RawScale};
 use control::law::Neighbour;
 
 use super::{ConfigError, Maneuver, Role, Scenario};
+use crate::compensation::Compensation;
 use crate::scale::{self, ScaleAnalysis};
 use crate::stress::{self, StressDesign, StressMethod};
-use crate::compensation::Compensation;
 
 type Result<T> = std::result::Result<T, ConfigError>;
 

@@ -68,4 +68,3 @@ pub enum GenerateError {
     #[error("degenerate nominal positions: {reason}")]
     Degenerate { reason: String },
 }
-

@@ -34,8 +34,7 @@ pub use error::GenerateError;
 pub use graph::GraphRule;
 pub use layout::LeaderPlacement;
 pub use options::{
-    default_leaders, default_placement, GenerateOptions, StressOutput, MAX_AGENTS,
-    MAX_DENSE_AGENTS,
+    default_leaders, default_placement, GenerateOptions, StressOutput, MAX_AGENTS, MAX_DENSE_AGENTS,
 };
 pub use plant::Plant;
 pub use summary::{Generated, Summary};

@@ -125,4 +125,3 @@ pub fn default_placement(graph: GraphRule) -> LeaderPlacement {
         _ => LeaderPlacement::Spread,
     }
 }
-

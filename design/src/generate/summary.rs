@@ -51,4 +51,3 @@ pub struct Generated {
     /// 0-based edges, i < j, sorted.
     pub edges: Vec<(usize, usize)>,
 }
-

@@ -84,4 +84,3 @@ pub(super) fn evaluate_dense(
     }
     Ok((eigenvalues, omega_ff_eigenvalues, rank))
 }
-

@@ -80,7 +80,6 @@ pub fn design(
     }
 }
 
-
 /// The same, under its old name (tests and the generator use it).
 pub fn design_stress(
     positions: &DMatrix<f64>,

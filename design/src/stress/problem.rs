@@ -202,7 +202,10 @@ pub(super) fn omega_from_weights(n: usize, edges: &[(usize, usize)], w: &[f64]) 
 /// Equilibrium matrix M (n·dp × |E|): column e = (i, j) holds p_i − p_j in block i and
 /// p_j − p_i in block j, so M w = 0 ⇔ Σ_j w_ij (p_i − p_j) = 0 ∀ i ⇔ Ω(w)·[P 1] = 0
 /// (Ω(w)·1 = 0 holds by construction). Mᵀ is the rigidity matrix.
-pub(super) fn equilibrium_matrix(positions: &DMatrix<f64>, edges: &[(usize, usize)]) -> DMatrix<f64> {
+pub(super) fn equilibrium_matrix(
+    positions: &DMatrix<f64>,
+    edges: &[(usize, usize)],
+) -> DMatrix<f64> {
     let (n, dp) = positions.shape();
     let mut eq = DMatrix::zeros(n * dp, edges.len());
     for (e, &(i, j)) in edges.iter().enumerate() {
@@ -233,4 +236,3 @@ pub(super) fn range_of(positions: &DMatrix<f64>) -> DMatrix<f64> {
     pbar.view_mut((0, 0), (n, dp)).copy_from(&pc);
     sdp::range_basis(&pbar)
 }
-

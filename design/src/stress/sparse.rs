@@ -24,8 +24,8 @@ use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
 use super::design::SPECTRUM_FEW;
-use super::lanczos::lanczos;
 use super::error::StressError;
+use super::lanczos::lanczos;
 use super::problem::{numerical, CHECK_TOL};
 use super::sdp;
 
