@@ -7,7 +7,7 @@
 //! Python printed. docs/wire.md's worked example decodes to what the document says,
 //! in Rust and in Python, and is a sample of this very run.
 //!
-//! No start-up race: the test opens the router itself (`coordinator::run::open_router`,
+//! No start-up race: the test opens the router itself (`coordinator::engine::open_router`,
 //! as the coordinator does) and starts the coordinator with `--connect` only once the
 //! router reports a subscriber matching the run's sample keys (the matching status
 //! of a publisher declared on the router's own session): every sample the run
@@ -114,7 +114,11 @@ fn watch_py_decodes_every_sample_of_a_case1_run_equal_to_the_report_and_trace() 
     let cfg_s = cfg.to_string_lossy().into_owned();
     let rt = net::runtime(1).expect("a runtime");
     let (router, endpoint) = rt
-        .block_on(coordinator::run::open_router("tcp/127.0.0.1:0", 16, None))
+        .block_on(coordinator::engine::open_router(
+            "tcp/127.0.0.1:0",
+            16,
+            None,
+        ))
         .expect("opening a router");
     let run_id = format!("wp{}", std::process::id());
     let keys = RunKeys::new(&run_id).expect("run id");

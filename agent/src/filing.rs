@@ -14,7 +14,6 @@ use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 
 use control::Sample;
-use wire;
 use wire::members::SourceId;
 
 use crate::admission::Admission;

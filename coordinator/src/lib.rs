@@ -6,6 +6,7 @@
 
 pub mod compare;
 pub mod design_cmd;
+pub mod engine;
 pub mod figures;
 pub mod generate_cmd;
 pub mod host;
@@ -13,9 +14,9 @@ pub mod linear_plant;
 pub mod monitor;
 pub mod network_args;
 pub mod output;
+pub mod process;
 pub mod progress;
 pub mod replay_cmd;
-pub mod run;
 pub mod simulate;
 pub mod tolerance;
 pub mod web;

@@ -31,7 +31,7 @@ enum Command {
     Design(coordinator::design_cmd::DesignArgs),
     /// Spawn one agent process per agent and run the swarm over Zenoh.
     #[command(after_help = RUN_TLS)]
-    Run(Box<coordinator::run::RunArgs>),
+    Run(Box<coordinator::engine::RunArgs>),
     /// Run the triggering rules on the same initial states and compare events and errors.
     Compare(coordinator::compare::CompareArgs),
     /// Attach to a running swarm and show each agent's events, rate, last sample, liveness.
@@ -94,7 +94,7 @@ fn run(command: Command) -> anyhow::Result<()> {
                 .worker_threads(2)
                 .enable_all()
                 .build()?;
-            rt.block_on(coordinator::run::run_command(*args))
+            rt.block_on(coordinator::engine::run_command(*args))
         }
         Command::Host(args) => {
             let rt = tokio::runtime::Builder::new_multi_thread()

@@ -250,7 +250,7 @@ pub async fn replay_command(args: ReplayArgs) -> Result<()> {
     );
     let _ = std::io::stdout().flush();
 
-    let ctrl_c = crate::run::shutdown_signal();
+    let ctrl_c = crate::process::shutdown_signal();
     tokio::pin!(ctrl_c);
     let started = Instant::now();
     let mut cache: (u64, Arc<str>) = (0, Arc::from("null"));

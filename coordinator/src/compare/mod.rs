@@ -177,10 +177,10 @@ fn lockstep(
     out: &std::path::Path,
 ) -> Result<Vec<RunMeasure>> {
     let dir = out.join("runs").join(format!("{rule}-seed{seed}"));
-    let run_args = crate::run::RunArgs {
+    let run_args = crate::engine::RunArgs {
         config: args.config.clone(),
         scenario: selector.to_owned(),
-        mode: crate::run::ModeArg::Lockstep,
+        mode: crate::engine::ModeArg::Lockstep,
         trigger: None,
         out: Some(dir.clone()),
         listen: None,
@@ -203,16 +203,17 @@ fn lockstep(
         web: Default::default(),
         tls: Default::default(),
     };
-    let mut prepared = crate::run::prepare(&run_args)?;
+    let mut prepared = crate::engine::prepare(&run_args)?;
     prepared.swarm = swarm.clone();
     let rt = net::runtime(2)?;
     let reports = rt.block_on(async {
-        let (session, endpoint) = crate::run::open_router("tcp/127.0.0.1:0", swarm.n, None).await?;
-        let r = crate::run::run_on(
+        let (session, endpoint) =
+            crate::engine::open_router("tcp/127.0.0.1:0", swarm.n, None).await?;
+        let r = crate::engine::run_on(
             &prepared,
             &session,
             &endpoint,
-            crate::run::shutdown_signal(),
+            crate::process::shutdown_signal(),
         )
         .await;
         let _ = tokio::time::timeout(std::time::Duration::from_secs(1), session.close()).await;

@@ -22,7 +22,7 @@ use anyhow::{Context, Result};
 use design::config::check_host_name;
 use wire::keys::HostKeys;
 
-use crate::run::children;
+use crate::process::children;
 
 /// Arguments of `coordinator host`.
 #[derive(Debug, Clone, clap::Args)]
@@ -83,7 +83,7 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
     check_host_name(&name).map_err(|m| anyhow::anyhow!("--name: {m}"))?;
     let auth_file = children::checked_auth_file(args.auth_file.as_deref())?;
     let tls = args.tls.read()?;
-    crate::run::router_tls_complete(tls.as_ref())?;
+    crate::engine::router_tls_complete(tls.as_ref())?;
     let listen = args.listen.clone().unwrap_or_else(|| {
         let proto = if tls.is_some() { "tls" } else { "tcp" };
         format!("{proto}/127.0.0.1:0")
@@ -130,7 +130,13 @@ pub async fn host_command(args: HostArgs) -> Result<()> {
         auth_file,
         tls,
     };
-    let result = serve(&session, &endpoint, &opts, crate::run::shutdown_signal()).await;
+    let result = serve(
+        &session,
+        &endpoint,
+        &opts,
+        crate::process::shutdown_signal(),
+    )
+    .await;
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result
 }

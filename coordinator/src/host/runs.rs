@@ -20,7 +20,7 @@ use zenoh::query::{Query, Queryable};
 use zenoh::sample::SampleKind;
 
 use super::HostOptions;
-use crate::run::children::{describe, Children, SpawnSpec};
+use crate::process::children::{describe, Children, SpawnSpec};
 
 /// One run's agents on this host.
 struct Hosted {
@@ -210,7 +210,7 @@ impl<'a> Runs<'a> {
             "coordinator host {}: run {}: started agents {}",
             self.opts.name,
             order.run_id,
-            crate::run::id_list(&ids, 20)
+            crate::engine::id_list(&ids, 20)
         );
         self.runs.insert(
             order.run_id,

@@ -92,7 +92,7 @@ impl LiveWeb {
     /// `run --web`: the view of the command's plans, on the coordinator's own session.
     pub async fn for_run(
         flags: &WebFlags,
-        prepared: &crate::run::Prepared,
+        prepared: &crate::engine::Prepared,
         config: &Path,
         session: &zenoh::Session,
     ) -> Result<Option<LiveWeb>> {
@@ -118,7 +118,7 @@ impl LiveWeb {
     /// The command is over (`failure`: why not, if it failed): the page shows it, and
     /// stays for the linger (or until Ctrl-C) with the final state.
     /// `signals` is the command's one listener, so a Ctrl-C already sent counts.
-    pub async fn end(self, failure: Option<String>, signals: &mut crate::run::Signals) {
+    pub async fn end(self, failure: Option<String>, signals: &mut crate::process::Signals) {
         let interrupted = failure
             .as_deref()
             .is_some_and(|f| f.starts_with("interrupted by"));
@@ -214,7 +214,7 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
         .with_context(|| format!("connecting to {endpoint}"))?;
     let web = LiveWeb::start(&args.web, &session, follow).await?;
     println!("monitor: live view at {}", web.url);
-    let mut signals = crate::run::Signals::new();
+    let mut signals = crate::process::Signals::new();
     let pid = info["pid"].as_u64().unwrap_or(0);
     loop {
         tokio::select! {

@@ -11,7 +11,7 @@ use tokio::time::Instant;
 use wire::{Control, Status};
 
 use super::failure::{id_list, RunFailure};
-use super::plan::{Heard, PlanRun};
+use super::state::{Heard, PlanRun};
 
 /// Waits for every agent's liveliness token.
 pub async fn wait_ready(run: &mut PlanRun<'_>) -> Result<(), RunFailure> {

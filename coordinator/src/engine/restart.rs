@@ -16,51 +16,12 @@
 //! In lockstep the swarm waits for the replacement (no `Step` goes out meanwhile); in
 //! real time the others carry on with the samples they hold.
 
-use std::time::Duration;
-
 use anyhow::Result;
 use tokio::time::Instant;
 use wire::{Control, Mode};
 
 use super::failure::RunFailure;
-use super::plan::{Heard, PlanRun};
-
-/// Restart bookkeeping of one plan.
-#[derive(Debug, Clone)]
-pub struct Restarts {
-    /// Restarts allowed per agent (0: fail fast, the default).
-    pub max: u32,
-    /// Restarts so far, per agent (index id − 1).
-    pub count: Vec<u32>,
-    /// When the current replacement's predecessor was found dead (until resumed).
-    pub pending: Vec<Option<Instant>>,
-    /// Per agent, from death noticed to `Resume` sent, for each restart.
-    pub rejoin: Vec<Vec<Duration>>,
-}
-
-impl Restarts {
-    pub fn new(n: usize, max: u32) -> Restarts {
-        Restarts {
-            max,
-            count: vec![0; n],
-            pending: vec![None; n],
-            rejoin: vec![Vec::new(); n],
-        }
-    }
-
-    /// Whether agent `id` may be restarted once more.
-    pub fn allowed(&self, id: usize) -> bool {
-        self.count.get(id - 1).is_some_and(|&c| c < self.max)
-    }
-
-    pub fn is_pending(&self, id: usize) -> bool {
-        self.pending.get(id - 1).is_some_and(Option::is_some)
-    }
-
-    pub fn any_pending(&self) -> bool {
-        self.pending.iter().any(Option::is_some)
-    }
-}
+use super::state::{Heard, PlanRun};
 
 impl PlanRun<'_> {
     /// Starts a replacement for agent `id`, whose process died (`how`): its trace so far

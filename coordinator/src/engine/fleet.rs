@@ -12,9 +12,9 @@ use design::config::LOCAL_HOST;
 use tokio::sync::mpsc;
 use wire::SpawnOrder;
 
-use super::children::{Children, SpawnSpec};
 use super::inbox::Raw;
 use super::remote::RemoteHost;
+use crate::process::children::{Children, SpawnSpec};
 
 /// Where each agent runs (`--hosts`): host names, and each agent's host (an index
 /// into `hosts`, index = id − 1). The name `local` is the coordinator itself.

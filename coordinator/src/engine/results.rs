@@ -17,7 +17,7 @@ use report::{
 use wire::Mode;
 
 use super::inbox::WireCounts;
-use super::plan::PlanRun;
+use super::state::PlanRun;
 use crate::output;
 
 /// The report of a finished plan (every final status is in).

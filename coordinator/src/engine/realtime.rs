@@ -11,7 +11,7 @@ use tokio::time::Instant;
 use wire::{Control, Mode, Status};
 
 use super::failure::RunFailure;
-use super::plan::{Heard, PlanRun};
+use super::state::{Heard, PlanRun};
 
 /// Lead time between `Start` and the first tick, so every agent has it in time.
 fn lead(n: usize) -> Duration {

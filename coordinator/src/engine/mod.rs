@@ -6,9 +6,8 @@
 //! paced instants, bit-identical to `simulate`; real time: every agent on its own
 //! clock), counts every sample it sees on the wire, and writes the same `report.json`
 //! as `simulate` plus the wire figures. Every child is killed and reaped on every exit
-//! path (see [`children`]); config errors fail before any process exists.
+//! path (see [`crate::process::children`]); config errors fail before any process exists.
 
-pub(crate) mod children;
 mod control;
 mod failure;
 mod fleet;
@@ -23,6 +22,7 @@ mod router;
 mod sequence;
 mod setup;
 mod slices;
+mod state;
 
 use std::future::Future;
 use std::path::PathBuf;
@@ -33,6 +33,8 @@ use design::config::{Plan, Swarm};
 use report::Report;
 use wire::keys::RunKeys;
 use wire::Mode;
+
+use crate::process::{children, Signals};
 
 pub use failure::{id_list, RunFailure};
 pub use router::open as open_router;
@@ -155,7 +157,7 @@ pub struct Prepared {
     pub quiet: bool,
     /// The live view's URL (`--web`), for run.json.
     pub web: Option<String>,
-    options: plan::Options,
+    options: state::Options,
     hosts_timeout: Duration,
     /// The router's access control (`--acl-file`), checked.
     access_control: Option<String>,
@@ -259,7 +261,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared> {
         access_control,
         listen,
         web: None,
-        options: plan::Options {
+        options: state::Options {
             program,
             subcommand,
             config,
@@ -403,65 +405,9 @@ pub async fn run_on(
     }
 }
 
-/// SIGINT and SIGTERM, listened to from creation on. tokio loses a signal that
-/// arrives while no listener exists, so a command that waits for Ctrl-C more than once
-/// (the run, then the live view's linger) keeps one `Signals` throughout: a signal
-/// between two waits is kept for the next `recv`.
-pub struct Signals {
-    int: Option<tokio::signal::unix::Signal>,
-    term: Option<tokio::signal::unix::Signal>,
-}
-
-impl Signals {
-    /// Starts listening (must be called inside the runtime).
-    pub fn new() -> Self {
-        use tokio::signal::unix::{signal, SignalKind};
-        Self {
-            int: signal(SignalKind::interrupt()).ok(),
-            term: signal(SignalKind::terminate()).ok(),
-        }
-    }
-
-    /// Resolves at the next SIGINT or SIGTERM (never if the handlers could not be set up).
-    pub async fn recv(&mut self) -> &'static str {
-        let (Some(int), Some(term)) = (self.int.as_mut(), self.term.as_mut()) else {
-            return std::future::pending().await;
-        };
-        tokio::select! {
-            _ = int.recv() => "SIGINT",
-            _ = term.recv() => "SIGTERM",
-        }
-    }
-}
-
-impl Default for Signals {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-/// Resolves at the first SIGINT or SIGTERM from now on (never if the handlers cannot
-/// be set up); for a command that waits for a signal once.
-pub async fn shutdown_signal() -> &'static str {
-    Signals::new().recv().await
-}
-
 #[cfg(test)]
 mod tests {
-    use super::{is_loopback, Signals};
-    use std::time::Duration;
-
-    /// A SIGINT sent while nobody awaits (the gap between the run and the linger) is
-    /// kept for the next wait, not lost.
-    #[tokio::test]
-    async fn a_signal_between_two_waits_is_kept() {
-        let mut signals = Signals::new();
-        // SAFETY: raising a signal this process has a handler for.
-        assert_eq!(unsafe { libc::raise(libc::SIGINT) }, 0);
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        let got = tokio::time::timeout(Duration::from_secs(5), signals.recv()).await;
-        assert_eq!(got, Ok("SIGINT"));
-    }
+    use super::is_loopback;
 
     #[test]
     fn loopback_endpoints() {

@@ -8,7 +8,7 @@ use tokio::time::Instant;
 use wire::{Control, Mode, Status};
 
 use super::failure::RunFailure;
-use super::plan::{Heard, PlanRun};
+use super::state::{Heard, PlanRun};
 
 /// Runs every instant of the plan, then collects the final statuses.
 pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {

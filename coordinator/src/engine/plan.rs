@@ -1,0 +1,174 @@
+//! One plan (a scenario or a maneuver) on a fresh swarm of agent processes: declare
+//! the subscribers and the coordinator's liveliness token, spawn the agents, wait for
+//! every token, hand the leaders their targets, initialize, run (lockstep or real
+//! time), collect every final status, stop the agents and write the results.
+//!
+//! [`PlanRun::next`] is the one place where the swarm's failures are noticed, in every
+//! phase: a child exit, a vanished liveliness token, an agent's `Failed` status.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use design::config::{Plan, Swarm};
+use report::Report;
+use tokio::sync::mpsc;
+use tokio::time::Instant;
+use wire::keys::RunKeys;
+use wire::{Control, Mode};
+
+use super::control::ControlOut;
+use super::fleet::Fleet;
+use super::inbox::Inbox;
+use super::router::{write_run_json, RunInfo};
+use super::slices::{Bindings, SliceServer};
+use super::state::{Options, PlanRun};
+use super::{lockstep, realtime, results, setup};
+use crate::process::children::{describe, SpawnSpec};
+
+/// Timings of one plan.
+#[derive(Debug, Clone, Copy)]
+pub struct Timings {
+    /// From the first spawn to every liveliness token seen.
+    pub ready: Duration,
+    /// From `Start` to every final status.
+    pub run: Duration,
+    pub wall: Duration,
+    /// Publish-to-receive latency of the samples at the coordinator (p50, p99), µs.
+    pub latency_us: Option<(f64, f64)>,
+}
+
+/// Runs `plan` with the keys of `info.run_id`, writing its results under `info.dir`
+/// and its progress to `out/run.json`.
+pub async fn execute(
+    session: &zenoh::Session,
+    opts: &Options,
+    swarm: &Swarm,
+    plan: &Plan,
+    info: &mut RunInfo,
+    out: &Path,
+) -> Result<(Report, Vec<PathBuf>, Timings)> {
+    let started = Instant::now();
+    let dir = info.dir.clone();
+    let dir = dir.as_path();
+    let run_id = info.run_id.clone();
+    let run_id = run_id.as_str();
+    write_run_json(out, info)?;
+    let keys = RunKeys::new(run_id).map_err(anyhow::Error::msg)?;
+    let trace_dir = dir.join("trace");
+    if trace_dir.exists() {
+        std::fs::remove_dir_all(&trace_dir)
+            .with_context(|| format!("removing the old {}", trace_dir.display()))?;
+    }
+    let (tx, rx) = mpsc::unbounded_channel();
+    let (d, m) = (swarm.system.dim(), swarm.system.inputs());
+    // Subscribers and our own token before any agent exists.
+    let bindings = Bindings::new(swarm.n);
+    let inbox = Inbox::open(
+        session,
+        &keys,
+        swarm.n,
+        d,
+        m,
+        Arc::clone(&bindings),
+        tx.clone(),
+        rx,
+    )
+    .await?;
+    let control = ControlOut::declare(session, &keys, swarm).await?;
+    let _slices = SliceServer::declare(session, &keys, swarm, Arc::clone(&bindings)).await?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_coordinator())
+        .await
+        .map_err(|e| anyhow::anyhow!("declaring the coordinator's liveliness token: {e}"))?;
+
+    let spec = SpawnSpec {
+        program: opts.program.clone(),
+        subcommand: opts.subcommand,
+        run_id: run_id.to_owned(),
+        endpoint: opts.endpoint.clone(),
+        dir: dir.to_path_buf(),
+        trace_every: opts.trace_every,
+        hang_timeout_ms: opts.hang.as_millis() as u64,
+        connect_timeout_ms: opts.ready_timeout.as_millis() as u64,
+        auth_file: opts.auth_file.clone(),
+        tls: opts.tls.clone(),
+    };
+    let spawned = Instant::now();
+    let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;
+    info.state = "spawned";
+    info.agent_pids = fleet.pids();
+    info.agent_hosts = (1..=swarm.n)
+        .map(|id| fleet.host_of(id).to_owned())
+        .collect();
+    write_run_json(out, info)?;
+    let mut run = PlanRun {
+        swarm,
+        plan,
+        opts,
+        inbox,
+        control,
+        fleet,
+        bindings,
+        ready: vec![false; swarm.n],
+        finished: vec![false; swarm.n],
+        finals: vec![None; swarm.n],
+        running: false,
+        restarts: super::state::Restarts::new(swarm.n, opts.max_restarts),
+    };
+    setup::wait_ready(&mut run).await?;
+    let ready = spawned.elapsed();
+    setup::send_targets(&mut run).await?;
+    setup::initialize(&mut run).await?;
+    info.state = "running";
+    write_run_json(out, info)?;
+    let run_started = Instant::now();
+    match opts.mode {
+        Mode::Lockstep => lockstep::run(&mut run).await?,
+        Mode::Realtime => realtime::run(&mut run).await?,
+    }
+    let run_time = run_started.elapsed();
+    // Restarted agents have new pids.
+    info.agent_pids = run.fleet.pids();
+    info.state = "finished";
+    write_run_json(out, info)?;
+    run.control.broadcast(&Control::Stop).await?;
+    if !run.fleet.wait_all(Duration::from_secs(2)).await {
+        tracing::warn!("some agents did not exit within 2 s of Stop; killing them");
+    }
+    for (id, pid, status) in run.fleet.failures() {
+        tracing::warn!("agent {id} (pid {pid}) {} after the run", describe(status));
+    }
+    run.fleet
+        .finish(session)
+        .await
+        .context("collecting the remote agents' traces")?;
+    let pids = run.fleet.pids();
+    let latency_us = control::stats::p50_p99_us(&mut run.inbox.wire.latencies_ns);
+    let wall = started.elapsed();
+    let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
+    let linear = crate::linear_plant::compare(swarm, run.plan, &mut report)?;
+    let figures = results::write(
+        dir,
+        swarm,
+        run.plan,
+        &mut report,
+        &run.inbox.wire,
+        opts.trace_every,
+        opts.tolerance,
+        linear.as_deref(),
+    )?;
+    drop(run);
+    Ok((
+        report,
+        figures,
+        Timings {
+            ready,
+            run: run_time,
+            wall,
+            latency_us,
+        },
+    ))
+}
