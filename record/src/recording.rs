@@ -12,9 +12,10 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 use crate::error::RecordError;
 use crate::meta::{Point, RecordMeta, RecordStats, StateRow};
@@ -80,19 +81,31 @@ pub struct Recorder {
 /// Bytes of a message's own data plus a fixed overhead, for the queue's byte bound.
 const OVERHEAD: usize = 64;
 
+/// How long a lossless producer waits before it tries a full queue again, and the
+/// writer an empty one before it blocks.
+const WAIT: Duration = Duration::from_micros(200);
+
 impl Recorder {
     fn lossless(&self, item: Item, bytes: usize) {
         self.shared
             .pending_bytes
             .fetch_add(bytes, Ordering::Relaxed);
-        let item = match self.tx.try_send((item, bytes)) {
+        let mut item = match self.tx.try_send((item, bytes)) {
             Ok(()) => return,
             Err(TrySendError::Full(item)) => item,
             Err(TrySendError::Disconnected(_)) => return,
         };
         self.shared.blocked.fetch_add(1, Ordering::Relaxed);
-        // The writer has stopped only after `Finish` or an error: nothing to do then.
-        let _ = self.tx.send(item);
+        // Wait for room by polling, not in `send`: a blocked sender would be woken for
+        // every slot the writer frees, and the two threads would spend their time
+        // waking each other. The writer stops only after `Finish` or an error.
+        loop {
+            std::thread::sleep(WAIT);
+            item = match self.tx.try_send(item) {
+                Ok(()) | Err(TrySendError::Disconnected(_)) => return,
+                Err(TrySendError::Full(item)) => item,
+            };
+        }
     }
 
     fn droppable(&self, item: Item, bytes: usize) {
@@ -259,7 +272,7 @@ fn run(
     shared: &Shared,
 ) -> Result<RecordStats, RecordError> {
     let mut failed: Option<RecordError> = None;
-    while let Ok((item, bytes)) = rx.recv() {
+    while let Some((item, bytes)) = next(rx) {
         shared.pending_bytes.fetch_sub(bytes, Ordering::Relaxed);
         if matches!(item, Item::Finish) {
             break;
@@ -278,6 +291,19 @@ fn run(
         shared.dropped.load(Ordering::Relaxed),
         shared.blocked.load(Ordering::Relaxed),
     )
+}
+
+/// The next message, or `None` once every handle is gone. On an empty queue the
+/// writer first sleeps a little, then blocks: one wake-up per burst of messages
+/// rather than one per message.
+fn next(rx: &Receiver<(Item, usize)>) -> Option<(Item, usize)> {
+    match rx.try_recv() {
+        Ok(m) => return Some(m),
+        Err(TryRecvError::Disconnected) => return None,
+        Err(TryRecvError::Empty) => {}
+    }
+    std::thread::sleep(WAIT);
+    rx.recv().ok()
 }
 
 fn write(sink: &mut Sink, item: Item) -> Result<(), RecordError> {

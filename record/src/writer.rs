@@ -30,7 +30,8 @@ pub struct Sink {
     leaders: HashSet<u32>,
     sample_schema: u16,
     state_schemas: HashMap<Vec<u8>, u16>,
-    samples: HashMap<(u32, String), u16>,
+    /// Per agent: its sample channels by key expression.
+    samples: HashMap<u32, Vec<(String, u16)>>,
     states: HashMap<u32, u16>,
     positions: u16,
     targets: u16,
@@ -165,8 +166,13 @@ impl Sink {
         log_ns: u64,
         publish_ns: u64,
     ) -> Result<(), RecordError> {
-        let channel = match self.samples.get(&(agent, key.to_owned())) {
-            Some(&c) => c,
+        let known = self
+            .samples
+            .get(&agent)
+            .and_then(|v| v.iter().find(|(k, _)| k == key))
+            .map(|&(_, c)| c);
+        let channel = match known {
+            Some(c) => c,
             None => {
                 let metadata = BTreeMap::from([
                     ("key".to_owned(), key.to_owned()),
@@ -177,7 +183,10 @@ impl Sink {
                 let c = self
                     .channel(self.sample_schema, &topic, schemas::BINCODE, &metadata)
                     .map_err(|e| self.mcap_err(e))?;
-                self.samples.insert((agent, key.to_owned()), c);
+                self.samples
+                    .entry(agent)
+                    .or_default()
+                    .push((key.to_owned(), c));
                 c
             }
         };
@@ -264,7 +273,7 @@ impl Sink {
     pub fn finish(mut self, dropped: u64, blocked: u64) -> Result<RecordStats, RecordError> {
         let summary = self.w.finish().map_err(|e| self.mcap_err(e))?;
         let mut messages = BTreeMap::new();
-        for (topic, n) in self.channels.values() {
+        for (topic, n) in self.channels.values().filter(|(_, n)| *n > 0) {
             *messages.entry(topic.clone()).or_insert(0) += *n;
         }
         let chunks = summary.stats.as_ref().map_or(0, |s| s.chunk_count);
