@@ -2,6 +2,7 @@
 //!
 //! placeholder
 pub mod error;
+pub mod export;
 pub mod meta;
 pub mod read;
 mod recording;

@@ -26,6 +26,9 @@ pub struct ChannelInfo {
     pub schema_data: Vec<u8>,
 }
 
+/// A metadata record: its name and its key-value pairs.
+pub type MetadataRecord = (String, BTreeMap<String, String>);
+
 /// One message, copied out of the file.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OwnedMessage {
@@ -195,7 +198,7 @@ impl McapFile {
 
     /// The metadata records: name and key-value pairs, read through the summary's
     /// metadata index.
-    pub fn metadata(&self) -> Result<Vec<(String, BTreeMap<String, String>)>, RecordError> {
+    pub fn metadata(&self) -> Result<Vec<MetadataRecord>, RecordError> {
         self.summary
             .metadata_indexes
             .iter()
