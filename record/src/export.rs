@@ -174,14 +174,16 @@ pub fn export_traces(
         comp: Vec::new(),
     };
     let mut seg = 0;
+    let mut shown = None;
     for r in 0..rows {
         let k = traces[0].ks[r];
         let log = log_ns(opts, k, swarm.dt);
         while seg + 1 < comps.len() && comps[seg + 1].0 as u64 <= k {
             seg += 1;
         }
-        let starts = r == 0 || (seg > 0 && comps[seg].0 as u64 == k);
-        if starts {
+        // The targets at the first row and at the first row of every new segment.
+        if shown != Some(seg) {
+            shown = Some(seg);
             let scenario = &swarm.scenarios[comps[seg].1];
             let targets: Vec<(u32, Point)> = (0..swarm.n)
                 .map(|i| {
@@ -195,33 +197,30 @@ pub fn export_traces(
         }
         for (i, trace) in traces.iter().enumerate() {
             let id = i as u32 + 1;
-            let initial = r == 0;
             if trace.event[r] {
                 events[i] += 1;
                 sink.event(id, k, k as f64 * swarm.dt, log)?;
             }
-            if dense && (initial || trace.event[r]) {
-                for (first, n) in [(true, 0), (false, events[i])] {
-                    if (first && !initial) || (!first && !trace.event[r]) {
-                        continue;
-                    }
-                    msg.agent = id;
-                    msg.instant = k;
-                    msg.initial = first;
-                    msg.events = n;
-                    msg.sent_unix_ns = log;
-                    msg.state.clear();
-                    msg.state.extend_from_slice(match swarm.scheme {
-                        Scheme::State => trace.p_at(r),
-                        Scheme::Output => trace.z_at(r).unwrap_or(&[]),
-                    });
-                    msg.comp.clear();
-                    match trace.role {
-                        Role::Leader => msg.comp.extend_from_slice(&comps[seg].2[i]),
-                        Role::Follower => msg.comp.extend_from_slice(trace.y_at(r).unwrap_or(&[])),
-                    }
-                    sink.sample(id, &keys.sample(i + 1), &wire::encode(&msg), log, log)?;
+            // The initial sample at instant 0, then this instant's event, if any.
+            let initial = (r == 0).then_some((true, 0));
+            let event = trace.event[r].then_some((false, events[i]));
+            for (first, n) in initial.into_iter().chain(event).filter(|_| dense) {
+                msg.agent = id;
+                msg.instant = k;
+                msg.initial = first;
+                msg.events = n;
+                msg.sent_unix_ns = log;
+                msg.state.clear();
+                msg.state.extend_from_slice(match swarm.scheme {
+                    Scheme::State => trace.p_at(r),
+                    Scheme::Output => trace.z_at(r).unwrap_or(&[]),
+                });
+                msg.comp.clear();
+                match trace.role {
+                    Role::Leader => msg.comp.extend_from_slice(&comps[seg].2[i]),
+                    Role::Follower => msg.comp.extend_from_slice(trace.y_at(r).unwrap_or(&[])),
                 }
+                sink.sample(id, &keys.sample(i + 1), &wire::encode(&msg), log, log)?;
             }
             sink.state(id, log, &state_row(trace, r))?;
         }

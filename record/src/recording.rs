@@ -85,6 +85,9 @@ const OVERHEAD: usize = 64;
 /// writer an empty one before it blocks.
 const WAIT: Duration = Duration::from_micros(200);
 
+/// Tries a lossless producer makes by yielding its time slice before it sleeps.
+const YIELDS: u32 = 64;
+
 impl Recorder {
     fn lossless(&self, item: Item, bytes: usize) {
         self.shared
@@ -96,11 +99,15 @@ impl Recorder {
             Err(TrySendError::Disconnected(_)) => return,
         };
         self.shared.blocked.fetch_add(1, Ordering::Relaxed);
-        // Wait for room by polling, not in `send`: a blocked sender would be woken for
+        // Wait for room by polling (yielding, then sleeping), not in `send`: a blocked sender would be woken for
         // every slot the writer frees, and the two threads would spend their time
         // waking each other. The writer stops only after `Finish` or an error.
-        loop {
-            std::thread::sleep(WAIT);
+        for tries in 0u32.. {
+            if tries < YIELDS {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(WAIT);
+            }
             item = match self.tx.try_send(item) {
                 Ok(()) | Err(TrySendError::Disconnected(_)) => return,
                 Err(TrySendError::Full(item)) => item,

@@ -234,3 +234,36 @@ fn an_unwritable_path_is_refused_with_its_name() {
     let text = err.to_string();
     assert!(text.contains(&path.display().to_string()), "{text}");
 }
+
+#[test]
+fn a_full_queue_drops_plot_messages_and_never_samples() {
+    let dir = std::env::temp_dir().join(format!("record-full-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("full.mcap");
+    let options = record::RecordOptions {
+        queue: 8,
+        plot_bytes: 1024,
+    };
+    let rec = Recording::with_options(&path, meta(), options).unwrap();
+    let producers: Vec<_> = (1..=2u32)
+        .map(|i| {
+            let p = rec.recorder();
+            std::thread::spawn(move || {
+                let points: Vec<(u32, [f64; 3])> = (1..=10).map(|j| (j, [1.0; 3])).collect();
+                for k in 0..5_000u64 {
+                    p.sample(i, &key(i), &payload(i, k, k), k, k);
+                    p.positions(k, &points);
+                }
+            })
+        })
+        .collect();
+    producers.into_iter().for_each(|p| p.join().unwrap());
+    let stats = rec.finish().unwrap();
+    assert_eq!(stats.count(&meta::sample_topic(1)), 5_000);
+    assert_eq!(stats.count(&meta::sample_topic(2)), 5_000);
+    assert!(stats.dropped > 0, "{stats:?}");
+    assert_eq!(stats.count(meta::POSITIONS) + stats.dropped, 10_000);
+    let f = McapFile::open(&path).unwrap();
+    assert_eq!(f.counts().unwrap(), stats.messages);
+    std::fs::remove_dir_all(&dir).ok();
+}
