@@ -86,7 +86,7 @@ const OVERHEAD: usize = 64;
 const WAIT: Duration = Duration::from_micros(200);
 
 /// Tries a lossless producer makes by yielding its time slice before it sleeps.
-const YIELDS: u32 = 64;
+const YIELDS: u32 = 4;
 
 impl Recorder {
     fn lossless(&self, item: Item, bytes: usize) {

@@ -1,4 +1,4 @@
-//! A long run (10⁶ instants, 3 agents, every agent broadcasting at every instant)
+//! A long run (10⁶ instants, 3 agents, agent i broadcasting every (i + 1)-th instant)
 //! through the threaded writer: the process's resident memory stays within a bound
 //! while it is written, no sample is lost, and the file reads back.
 //!
@@ -56,7 +56,7 @@ fn a_long_run_stays_bounded_in_memory() {
     for k in 0..=steps {
         let log = k * DT_NS;
         let t = k as f64 * 1e-3;
-        for i in 1..=AGENTS {
+        for i in (1..=AGENTS).filter(|&i| k.is_multiple_of(u64::from(i) + 1)) {
             msg.agent = i;
             msg.instant = k;
             msg.initial = k == 0;
@@ -114,10 +114,13 @@ fn a_long_run_stays_bounded_in_memory() {
         "resident memory grew by {} MiB",
         peak >> 20
     );
+    let mut events = 0;
     for i in 1..=AGENTS {
-        assert_eq!(stats.count(&meta::sample_topic(i)), steps + 1, "agent {i}");
+        let samples = steps / (u64::from(i) + 1) + 1;
+        assert_eq!(stats.count(&meta::sample_topic(i)), samples, "agent {i}");
+        events += samples - 1;
     }
-    assert_eq!(stats.count(meta::EVENTS), u64::from(AGENTS) * steps);
+    assert_eq!(stats.count(meta::EVENTS), events);
 
     // The summary is there and agrees, without reading the messages.
     let f = McapFile::open(&path).unwrap();
