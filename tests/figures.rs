@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use control::trace::AgentTrace;
 use coordinator::figures::{write_scenario_figures, write_summary, SummaryEntry, FIGURES};
-use coordinator::simulate::simulate_plan;
+use coordinator::in_process::simulate_plan;
 use design::config::Swarm;
 
 fn config(name: &str) -> PathBuf {

@@ -1,22 +1,25 @@
 //! The coordinator: spawns a swarm of agent processes from a scenario file, supplies
 //! the leader targets, paces or starts the run, counts the traffic on the wire and
 //! writes the report. It also runs the in-process reference (`simulate`), prints the
-//! design (`design`), attaches to a running swarm (`monitor`) and writes generated
-//! scenario files (`generate`) and compares the triggering rules (`compare`).
+//! design (`design`), attaches to a running swarm (`monitor`), writes generated
+//! scenario files (`generate`), compares the triggering rules (`compare`), carries
+//! agents onto other machines (`host`) and replays a finished run (`replay`).
+//!
+//! `cmd` holds the subcommands (one file each, thin); the libraries under them:
+//! `engine` (a run over agent processes), `in_process` (the reference run),
+//! `compare`, `monitor`, `web` (the live view), `host` (the daemon), `figures`,
+//! `output` (what a run leaves on disk), `scenario` (a scenario made ready), and
+//! `process` (children and signals).
 
+pub mod cmd;
 pub mod compare;
-pub mod design_cmd;
 pub mod engine;
 pub mod figures;
-pub mod generate_cmd;
 pub mod host;
-pub mod linear_plant;
+pub mod in_process;
 pub mod monitor;
-pub mod network_args;
 pub mod output;
 pub mod process;
 pub mod progress;
-pub mod replay_cmd;
-pub mod simulate;
-pub mod tolerance;
+pub mod scenario;
 pub mod web;

@@ -1,6 +1,6 @@
 //! What a run leaves on disk, the same for `simulate` and `run`:
 //! `DIR/<scenario>/report.json` and `events.csv` (one line per event: agent,
-//! instant, time); `trace.csv` is streamed while the run goes (`common::trace`).
+//! instant, time); `trace.csv` is streamed while the run goes (`control::trace`).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -34,4 +34,9 @@ pub fn write_events(dir: &Path, events: &[Vec<u64>], dt: f64) -> Result<PathBuf>
     }
     fs::write(&path, s).with_context(|| format!("writing {}", path.display()))?;
     Ok(path)
+}
+
+/// `out/<config name>`, where a command writes without `--out`.
+pub fn default_out(name: &str) -> PathBuf {
+    Path::new("out").join(name)
 }

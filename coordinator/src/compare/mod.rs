@@ -1,4 +1,4 @@
-//! `coordinator compare`: the triggering rules against each other on the same runs.
+//! The triggering rules against each other on the same runs.
 //!
 //! For every seed (the file's `initial.seed`, then the next ones) the initial states
 //! are drawn once and every rule runs from them, with the rules' parameters of the
@@ -14,7 +14,7 @@ mod summary;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use design::config::{Role, Swarm};
+use design::config::{NetworkOverrides, Role, Swarm};
 use serde::Serialize;
 
 pub use measure::RunMeasure;
@@ -31,28 +31,23 @@ pub enum CompareMode {
     Lockstep,
 }
 
-/// Arguments of `coordinator compare`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct CompareArgs {
-    /// Scenario file (TOML), e.g. configs/case1-state.toml.
+/// A comparison: which scenario, which rules, how many seeds, where.
+#[derive(Debug, Clone)]
+pub struct CompareOptions {
+    /// The scenario file.
     pub config: PathBuf,
-    /// Which scenario: a name, `all`, a maneuver name, or a comma-separated chain
-    /// (default: the file's first scenario).
-    #[arg(long)]
+    /// A scenario name, `all`, a maneuver name or a comma-separated chain (None: the
+    /// file's first scenario).
     pub scenario: Option<String>,
-    /// Comma-separated rules (default: every rule).
-    #[arg(long, value_delimiter = ',')]
+    /// The channel model replacing the file's `[network]` defaults.
+    pub network: NetworkOverrides,
+    /// The rules (None: every rule of the registry).
     pub rules: Option<Vec<String>>,
-    /// Number of seeds: the file's `initial.seed` and the N−1 after it.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..))]
+    /// The file's `initial.seed` and the `seeds − 1` after it.
     pub seeds: u64,
-    #[arg(long, value_enum, default_value_t = CompareMode::Simulate)]
     pub mode: CompareMode,
     /// Output directory (default: out/<config name>/compare).
-    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Print nothing but errors.
-    #[arg(long)]
     pub quiet: bool,
 }
 
@@ -68,8 +63,9 @@ pub struct CompareFile {
 }
 
 /// Runs the comparison and writes its files; returns what `compare.json` holds.
-pub fn compare_command(args: &CompareArgs) -> Result<CompareFile> {
-    let base = Swarm::load(&args.config)?;
+pub fn compare(args: &CompareOptions) -> Result<CompareFile> {
+    let mut base = Swarm::load(&args.config)?;
+    crate::scenario::apply_network(&mut base, &args.network)?;
     let rules: Vec<String> = match &args.rules {
         Some(r) => r.iter().map(|s| s.trim().to_owned()).collect(),
         None => control::trigger::names()
@@ -105,7 +101,7 @@ pub fn compare_command(args: &CompareArgs) -> Result<CompareFile> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| crate::simulate::default_out(&base.name).join("compare"));
+        .unwrap_or_else(|| crate::output::default_out(&base.name).join("compare"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
 
     let mut runs = Vec::new();
@@ -169,7 +165,7 @@ pub fn compare_command(args: &CompareArgs) -> Result<CompareFile> {
 /// One rule and seed over agent processes in lockstep: the `run` machinery on a
 /// router of its own, results under `out/runs/<rule>-seed<seed>/`.
 fn lockstep(
-    args: &CompareArgs,
+    args: &CompareOptions,
     swarm: &Swarm,
     selector: &str,
     rule: &str,
@@ -177,33 +173,16 @@ fn lockstep(
     out: &std::path::Path,
 ) -> Result<Vec<RunMeasure>> {
     let dir = out.join("runs").join(format!("{rule}-seed{seed}"));
-    let run_args = crate::engine::RunArgs {
+    let options = crate::engine::RunOptions {
         config: args.config.clone(),
         scenario: selector.to_owned(),
-        mode: crate::engine::ModeArg::Lockstep,
-        trigger: None,
         out: Some(dir.clone()),
-        listen: None,
-        connect: None,
-        hosts: None,
-        hosts_timeout_ms: 30_000,
-        agent_bin: None,
-        speedup: 1.0,
-        hang_timeout_ms: 5000,
-        ready_timeout_ms: 60_000,
+        hang_timeout: std::time::Duration::from_secs(5),
         run_id: Some(format!("cmp{}-{rule}-{seed}", std::process::id())),
-        trace_every: 1,
         quiet: true,
-        tolerance: report::DEFAULT_TOLERANCE,
-        network: crate::network_args::NetworkArgs::default(),
-        restart: None,
-        max_restarts: None,
-        auth_file: None,
-        acl_file: None,
-        web: Default::default(),
-        tls: Default::default(),
+        ..Default::default()
     };
-    let mut prepared = crate::engine::prepare(&run_args)?;
+    let mut prepared = crate::engine::prepare(&options)?;
     prepared.swarm = swarm.clone();
     let rt = net::runtime(2)?;
     let reports = rt.block_on(async {

@@ -149,7 +149,7 @@ pub async fn execute(
     let latency_us = control::stats::p50_p99_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
-    let linear = crate::linear_plant::compare(swarm, run.plan, &mut report)?;
+    let linear = crate::in_process::linear_comparison(swarm, run.plan, &mut report)?;
     let figures = results::write(
         dir,
         swarm,

@@ -7,10 +7,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
+use super::axes;
 use super::canvas::{self, de, Figure};
 use super::legend::{self, Entry, Swatch};
 use super::model::{Counts, Meta};
-use super::scale;
 use super::style::{self, LABEL, NOTE, TICK};
 
 pub struct CountsFigure<'a> {
@@ -74,7 +74,7 @@ impl Figure for CountsFigure<'_> {
         let max = (0..n)
             .map(|i| (run(i) as f64).max(f64::from(self.paper(i).unwrap_or(0))))
             .fold(0.0, f64::max);
-        let y_range = scale::from_zero(max, 0.14);
+        let y_range = axes::from_zero(max, 0.14);
         let x_range = -0.5..(n as f64 - 0.5);
         let steps = self.counts.steps;
         let rate_range = if steps > 0 {

@@ -19,13 +19,13 @@
 //! `extract` turns a run into plain data (`model`); one module per figure draws it
 //! through `canvas` onto both backends; `summary` writes the page.
 
+mod axes;
 mod canvas;
 mod counts;
 mod events;
 mod extract;
 mod legend;
 mod model;
-mod scale;
 mod style;
 mod summary;
 mod timeseries;
@@ -58,8 +58,7 @@ pub const FIGURES: [&str; 5] = [
     "event-counts",
 ];
 
-/// The figure written beside [`FIGURES`] for runs on the unicycle plant.
-pub const VEHICLE_FIGURE: &str = "vehicles";
+pub use vehicles::VEHICLE_FIGURE;
 
 /// Writes every figure of one scenario into `dir` (PNG and SVG of each) and returns their paths.
 pub fn write_scenario_figures(

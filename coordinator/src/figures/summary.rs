@@ -181,7 +181,7 @@ fn section(s: &mut String, out: &Path, e: &SummaryEntry) {
     if !links.is_empty() {
         let _ = writeln!(s, "Figures: {}\n", links.join(" · "));
     }
-    for stem in ["trajectories", "errors", super::VEHICLE_FIGURE] {
+    for stem in ["trajectories", "errors", super::vehicles::VEHICLE_FIGURE] {
         if let Some(png) = e
             .figures
             .iter()

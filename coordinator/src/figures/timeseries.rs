@@ -9,10 +9,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
+use super::axes;
 use super::canvas::{self, de, Figure};
 use super::legend::{self, Entry, Swatch};
 use super::model::{Meta, Panel};
-use super::scale;
 use super::style::{self, LABEL, PANEL_TITLE, TICK};
 
 /// Width of the legend column on the right of the panels.
@@ -126,7 +126,7 @@ pub fn time_range(meta: &Meta, data: impl IntoIterator<Item = f64>) -> Range<f64
     if meta.duration.is_finite() && meta.duration > 0.0 {
         0.0..meta.duration
     } else {
-        scale::linear(scale::bounds(data), 0.0, (0.0, 1.0))
+        axes::linear(axes::bounds(data), 0.0, (0.0, 1.0))
     }
 }
 
@@ -138,9 +138,9 @@ fn y_range(panel: &Panel) -> Range<f64> {
         .iter()
         .flat_map(|c| c.points.iter().map(|p| p.1));
     if panel.log {
-        scale::decades(values, 14)
+        axes::decades(values, 14)
     } else {
-        scale::linear(scale::bounds(values), 0.06, (0.0, 1.0))
+        axes::linear(axes::bounds(values), 0.06, (0.0, 1.0))
     }
 }
 
@@ -246,7 +246,7 @@ fn draw_panel<DB: DrawingBackend>(
             .iter()
             .map(|&(t, v)| {
                 let y = if log {
-                    scale::log10(v).unwrap_or(f64::NAN)
+                    axes::log10(v).unwrap_or(f64::NAN)
                 } else {
                     v
                 };
@@ -255,12 +255,12 @@ fn draw_panel<DB: DrawingBackend>(
                     if y.is_nan() {
                         y
                     } else {
-                        scale::clamp(y, &y_range)
+                        axes::clamp(y, &y_range)
                     },
                 )
             })
             .collect();
-        for run in scale::runs(&scale::thin(&pts, MAX_POINTS)) {
+        for run in axes::runs(&axes::thin(&pts, MAX_POINTS)) {
             drawn += run.len();
             if run.len() == 1 {
                 chart
@@ -269,7 +269,7 @@ fn draw_panel<DB: DrawingBackend>(
                 continue;
             }
             let px: Vec<(i32, i32)> = run.iter().map(|p| chart.backend_coord(p)).collect();
-            for piece in scale::unkinked(&run, &px) {
+            for piece in axes::unkinked(&run, &px) {
                 chart
                     .draw_series(LineSeries::new(piece, colour.stroke_width(style::LINE)))
                     .map_err(de)?;

@@ -9,9 +9,9 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::axes;
 use super::canvas::{self, de, Figure};
 use super::legend::{self, Entry, Swatch};
-use super::scale;
 use super::style::{self, Shape, LABEL, TICK};
 
 /// One run of the comparison.
@@ -101,13 +101,13 @@ impl Figure for TradeoffFigure<'_> {
         if shown.is_empty() {
             return canvas::note(&area, "no data");
         }
-        let (lo, hi) = scale::bounds(shown.iter().map(|p| p.events)).unwrap_or((1.0, 10.0));
+        let (lo, hi) = axes::bounds(shown.iter().map(|p| p.events)).unwrap_or((1.0, 10.0));
         // Whole decades, so that the log axis always has labelled ticks (plotters
         // puts none inside a range shorter than a decade).
         let x =
             10f64.powf((lo / 1.5).max(0.5).log10().floor())..10f64.powf((hi * 1.5).log10().ceil());
-        let y = scale::linear(
-            scale::bounds(shown.iter().map(|p| p.error_integral)),
+        let y = axes::linear(
+            axes::bounds(shown.iter().map(|p| p.error_integral)),
             0.08,
             (0.0, 1.0),
         );

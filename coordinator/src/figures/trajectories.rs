@@ -12,10 +12,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, VPos};
 
+use super::axes;
 use super::canvas::{self, de, Figure};
 use super::legend::{self, Entry, Swatch};
 use super::model::{Meta, Positions};
-use super::scale;
 use super::style::{self, Shape, LABEL, PANEL_TITLE, TICK};
 
 /// Most points drawn per trajectory.
@@ -262,10 +262,10 @@ impl TrajectoriesFigure<'_> {
                 .chain(pos.nominal.iter())
                 .chain(pos.target.iter())
         };
-        let xb = scale::bounds(all().map(|p| get(p, a)));
-        let yb = scale::bounds(all().map(|p| get(p, b)));
-        let xr = scale::linear(xb, 0.06, (-1.0, 1.0));
-        let yr = scale::linear(yb, 0.06, (-1.0, 1.0));
+        let xb = axes::bounds(all().map(|p| get(p, a)));
+        let yb = axes::bounds(all().map(|p| get(p, b)));
+        let xr = axes::linear(xb, 0.06, (-1.0, 1.0));
+        let yr = axes::linear(yb, 0.06, (-1.0, 1.0));
 
         let (margin_l, margin_r, margin_t, margin_b) = (6u32, 16u32, 4u32, 6u32);
         let x_area = TICK + LABEL + 24;
@@ -273,7 +273,7 @@ impl TrajectoriesFigure<'_> {
         let (cw, ch) = area.dim_in_pixel();
         let pw = cw.saturating_sub(margin_l + margin_r + y_area);
         let ph = ch.saturating_sub(margin_t + margin_b + x_area);
-        let (xr, yr) = scale::equal_aspect(xr, yr, pw, ph);
+        let (xr, yr) = axes::equal_aspect(xr, yr, pw, ph);
 
         let mut chart = ChartBuilder::on(&area)
             .margin_left(margin_l)
@@ -332,9 +332,9 @@ impl TrajectoriesFigure<'_> {
                 .iter()
                 .map(|p| pt(p).unwrap_or((f64::NAN, f64::NAN)))
                 .collect();
-            for run in scale::runs(&scale::thin(&pts, MAX_POINTS)) {
+            for run in axes::runs(&axes::thin(&pts, MAX_POINTS)) {
                 let px: Vec<(i32, i32)> = run.iter().map(|p| chart.backend_coord(p)).collect();
-                for piece in scale::unkinked(&run, &px) {
+                for piece in axes::unkinked(&run, &px) {
                     chart
                         .draw_series(LineSeries::new(piece, colour.stroke_width(style::LINE)))
                         .map_err(de)?;

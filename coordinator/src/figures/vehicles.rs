@@ -12,6 +12,9 @@ use design::config::{Plan, Swarm};
 
 use super::model::{Curve, Panel};
 
+/// The figure written beside the paper's five for runs on the unicycle plant.
+pub const VEHICLE_FIGURE: &str = "vehicles";
+
 /// Per agent (by trace), its formation error at every recorded row against the
 /// target of the segment in force.
 fn error_curves(swarm: &Swarm, plan: &Plan, traces: &[AgentTrace]) -> Vec<Curve> {

@@ -12,7 +12,10 @@
 //! kills and reaps every agent it started. With the `--tls-*` files its router listens
 //! on `tls/`, joins `--connect` over TLS, and its agents connect with the same files.
 
+mod options;
 mod runs;
+
+pub use options::HostOptions;
 
 use std::future::Future;
 use std::path::PathBuf;
@@ -24,58 +27,38 @@ use wire::keys::HostKeys;
 
 use crate::process::children;
 
-/// Arguments of `coordinator host`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct HostArgs {
+/// What a host daemon is to be (`coordinator host`'s flags, unchecked).
+#[derive(Debug, Clone)]
+pub struct HostConfig {
     /// The router to join: the coordinator's endpoint (`coordinator run --listen`) or
     /// a `zenohd`'s, e.g. tcp/192.168.1.10:7447 (tls/… with the --tls-* files).
     /// Retried until it is up.
-    #[arg(long, value_name = "ENDPOINT")]
     pub connect: String,
     /// Where this host's own router listens; its agents connect here [default:
     /// tcp/127.0.0.1:0, or tls/127.0.0.1:0 with the --tls-* files].
-    #[arg(long, value_name = "ENDPOINT")]
     pub listen: Option<String>,
     /// The name `run --hosts` uses for this host (default: the machine's hostname).
-    #[arg(long)]
     pub name: Option<String>,
     /// Where the agents write their traces and logs, one directory per run
     /// (default: out/host-<name>).
-    #[arg(long)]
     pub dir: Option<PathBuf>,
     /// Zenoh user/password file (`user:password` lines): this host's router accepts
     /// only those, and logs in to the --connect router with the first, as do its agents.
-    #[arg(long)]
     pub auth_file: Option<PathBuf>,
     /// Zenoh access control on this host's router (a JSON5 file with zenoh's
     /// `access_control` object), as `run --acl-file`.
-    #[arg(long, requires = "auth_file")]
     pub acl_file: Option<PathBuf>,
     /// Run the agents from this standalone `agent` binary instead of this executable.
-    #[arg(long)]
     pub agent_bin: Option<PathBuf>,
     // TLS: all three files. This host's router listens on tls/, presents
     // --tls-cert to its agents and requires theirs (signed by --tls-ca: mutual TLS),
     // and joins --connect (a tls/ endpoint) presenting the same certificate; its
     // agents get the same files.
-    #[command(flatten)]
     pub tls: agent::TlsArgs,
 }
 
-/// A validated `host` command.
-#[derive(Debug, Clone)]
-pub struct HostOptions {
-    pub name: String,
-    pub dir: PathBuf,
-    pub program: PathBuf,
-    pub subcommand: bool,
-    pub auth_file: Option<PathBuf>,
-    /// The TLS files (checked) its agents connect with.
-    pub tls: Option<net::Tls>,
-}
-
-/// `coordinator host`: open the router, serve until SIGINT/SIGTERM.
-pub async fn host_command(args: HostArgs) -> Result<()> {
+/// Opens the host's router joined to `args.connect` and serves until SIGINT/SIGTERM.
+pub async fn start(args: HostConfig) -> Result<()> {
     let name = match &args.name {
         Some(n) => n.clone(),
         None => default_name(),

@@ -19,7 +19,7 @@ use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::{Query, Queryable};
 use zenoh::sample::SampleKind;
 
-use super::HostOptions;
+use super::options::HostOptions;
 use crate::process::children::{describe, Children, SpawnSpec};
 
 /// One run's agents on this host.

@@ -6,74 +6,45 @@
 //! token, so it never disturbs the run. It exits when the coordinators it saw are
 //! gone (printing the final table), or on Ctrl-C.
 
+mod attach;
 pub mod discover;
 mod state;
 mod view;
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use wire::keys::{self, RunKeys};
 use zenoh::sample::SampleKind;
 
+pub use attach::Attach;
 use state::MonitorState;
 
-#[derive(Debug, Clone, clap::Args)]
-pub struct MonitorArgs {
-    /// The run id to watch (default: any run on the endpoint; the most active is shown).
-    #[arg(long)]
-    pub run: Option<String>,
-    /// The coordinator's endpoint, e.g. tcp/127.0.0.1:40123 (default: read from the
-    /// newest live `run.json` under --out).
-    #[arg(long)]
-    pub connect: Option<String>,
-    /// Where to look for `run.json` when --connect is not given.
-    #[arg(long, default_value = "out")]
-    pub out: PathBuf,
-    /// Refresh period of the table, in milliseconds.
-    #[arg(long, default_value_t = 500)]
+/// How the terminal table is shown.
+#[derive(Debug, Clone, Copy)]
+pub struct Table {
+    /// Refresh period, ms.
     pub interval_ms: u64,
-    /// Print the final counts as one JSON line instead of the final table.
-    #[arg(long)]
+    /// The final counts as one JSON line instead of the final table.
     pub json: bool,
-    /// Log in to a router run with `--auth-file` (the first `user:password` line).
-    #[arg(long)]
-    pub auth_file: Option<PathBuf>,
     /// Give up if no coordinator is seen within this many seconds.
-    #[arg(long, default_value_t = 10.0)]
     pub attach_timeout_s: f64,
-    #[command(flatten)]
-    pub web: crate::web::WebFlags,
-    // TLS to the router (a tls/ endpoint): --tls-ca checks the router; a router with
-    // mutual TLS (every `run` and `host` over TLS) also wants --tls-cert and
-    // --tls-key, signed by its CA. Last: the flags carry their own help heading.
-    #[command(flatten)]
-    pub tls: agent::TlsArgs,
 }
 
-pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
-    if args.web.web.is_some() {
-        return crate::web::monitor_web(&args).await;
-    }
-    let (endpoint, run) = match (&args.connect, &args.run) {
+/// `coordinator monitor`: attaches as `attach` says and shows the table until the
+/// coordinators it saw are gone, or Ctrl-C.
+pub async fn watch(attach: &Attach, table: Table) -> Result<()> {
+    let (endpoint, run) = match (&attach.connect, &attach.run) {
         (Some(e), r) => (e.clone(), r.clone()),
         (None, r) => {
-            let (e, id) = discover(&args.out)?;
+            let (e, id) = discover(&attach.out)?;
             (e, r.clone().or(Some(id)))
         }
     };
-    let credentials = match &args.auth_file {
-        Some(path) => Some(net::read_credentials(path)?),
-        None => None,
-    };
-    let tls = args.tls.read()?;
-    let config = net::client_config_tls(&endpoint, 2000, credentials.as_ref(), tls.as_ref())?;
-    let session = net::open(config)
-        .await
-        .with_context(|| format!("connecting to {endpoint}"))?;
+    let session = attach.open(&endpoint).await?;
     let pattern = match &run {
         Some(id) => RunKeys::new(id).map_err(anyhow::Error::msg)?.all_samples(),
         None => keys::any_run_samples(),
@@ -129,7 +100,7 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
 
     let tty = std::io::stdout().is_terminal();
     let started = Instant::now();
-    let mut tick = tokio::time::interval(Duration::from_millis(args.interval_ms.max(50)));
+    let mut tick = tokio::time::interval(Duration::from_millis(table.interval_ms.max(50)));
     let ctrl_c = tokio::signal::ctrl_c();
     tokio::pin!(ctrl_c);
     loop {
@@ -142,11 +113,11 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
             break;
         }
         if !st.runs.values().any(|r| r.coordinator_seen)
-            && started.elapsed().as_secs_f64() > args.attach_timeout_s
+            && started.elapsed().as_secs_f64() > table.attach_timeout_s
         {
             bail!(
                 "no coordinator seen on {endpoint} within {} s{}",
-                args.attach_timeout_s,
+                table.attach_timeout_s,
                 run.as_deref()
                     .map(|r| format!(" for run {r}"))
                     .unwrap_or_default()
@@ -162,7 +133,7 @@ pub async fn monitor_command(args: MonitorArgs) -> Result<()> {
     tokio::time::sleep(Duration::from_millis(200)).await;
     let st = state.lock().unwrap_or_else(|e| e.into_inner()).clone();
     match st.current() {
-        Some((id, view)) if args.json => println!("{}", view::final_json(id, view)),
+        Some((id, view)) if table.json => println!("{}", view::final_json(id, view)),
         Some((id, view)) => print!("{}", view::table(id, view, Instant::now())),
         None => println!("no agents seen"),
     }

@@ -2,13 +2,14 @@
 //! chosen at run time) that shows the swarm moving in the plane, its trails, the
 //! nominal and target formations, the edges flashing as samples cross them, and per
 //! agent its events, rate, the paper's count and liveness. `replay` serves the same
-//! page from a finished run's `trace.csv` (`crate::replay_cmd`).
+//! page from a finished run's `trace.csv` (`replay`).
 //!
 //! `server.rs` is the HTTP side (axum, server-sent events), `live.rs` the Zenoh side
 //! (it only subscribes), `state.rs` and `layout.rs` the plain data in between.
 
 pub mod layout;
 pub mod live;
+pub mod replay;
 pub mod server;
 pub mod state;
 
@@ -165,15 +166,15 @@ impl LiveWeb {
 /// `monitor --web`: attaches to the swarm of the newest live `run.json` under `out`
 /// (or of `--run`), loads its scenario from run.json's `config`, and serves the view
 /// until its last plan ends (then the linger) or Ctrl-C.
-pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
-    let (path, info) = find_run_json(&args.out, args.run.as_deref())?;
+pub async fn monitor_web(attach: &crate::monitor::Attach, flags: &WebFlags) -> Result<()> {
+    let (path, info) = find_run_json(&attach.out, attach.run.as_deref())?;
     let field = |k: &str| -> Result<String> {
         info[k]
             .as_str()
             .map(str::to_owned)
             .with_context(|| format!("{}: no {k:?}", path.display()))
     };
-    let endpoint = match &args.connect {
+    let endpoint = match &attach.connect {
         Some(e) => e.clone(),
         None => field("endpoint")?,
     };
@@ -203,16 +204,8 @@ pub async fn monitor_web(args: &crate::monitor::MonitorArgs) -> Result<()> {
         config: config.display().to_string(),
         out: path.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
-    let credentials = match &args.auth_file {
-        Some(p) => Some(net::read_credentials(p)?),
-        None => None,
-    };
-    let tls = args.tls.read()?;
-    let zconfig = net::client_config_tls(&endpoint, 2000, credentials.as_ref(), tls.as_ref())?;
-    let session = net::open(zconfig)
-        .await
-        .with_context(|| format!("connecting to {endpoint}"))?;
-    let web = LiveWeb::start(&args.web, &session, follow).await?;
+    let session = attach.open(&endpoint).await?;
+    let web = LiveWeb::start(flags, &session, follow).await?;
     println!("monitor: live view at {}", web.url);
     let mut signals = crate::process::Signals::new();
     let pid = info["pid"].as_u64().unwrap_or(0);

@@ -65,7 +65,7 @@ trigger and adaptive parameters of the paper's cases, three scenarios (nominal, 
 scale-up) and a maneuver `tour` chaining them. The file is deterministic in the flags. \
 Prints the path and a one-line summary (agents, edges, degrees)."
 )]
-pub struct GenerateArgs {
+pub struct Args {
     /// Number of agents n (at most 20000).
     #[arg(long)]
     pub agents: usize,
@@ -112,7 +112,7 @@ pub struct GenerateArgs {
 }
 
 /// The library options of the flags.
-pub fn options(args: &GenerateArgs) -> Result<GenerateOptions> {
+pub fn options(args: &Args) -> Result<GenerateOptions> {
     let defaults = GenerateOptions::new(args.agents, args.dim);
     let graph = match (args.graph, args.k) {
         (None, None) => defaults.graph,
@@ -157,8 +157,8 @@ pub fn options(args: &GenerateArgs) -> Result<GenerateOptions> {
     })
 }
 
-pub fn generate_command(args: &GenerateArgs) -> Result<()> {
-    let options = options(args)?;
+pub fn run(args: Args) -> Result<()> {
+    let options = options(&args)?;
     let path = args
         .output
         .clone()

@@ -9,13 +9,14 @@ use anyhow::Result;
 use design::config::{Scheme, Swarm};
 use nalgebra::DMatrix;
 
+/// Arguments of `coordinator design`.
 #[derive(Debug, Clone, clap::Args)]
-pub struct DesignArgs {
+pub struct Args {
     /// Scenario file (TOML).
     pub config: PathBuf,
 }
 
-pub fn design_command(args: &DesignArgs) -> Result<()> {
+pub fn run(args: Args) -> Result<()> {
     let swarm = Swarm::load(&args.config)?;
     print!("{}", design_text(&swarm));
     Ok(())

@@ -15,31 +15,27 @@ use anyhow::{bail, Context, Result};
 use design::config::Swarm;
 use report::Report;
 
-use crate::web::layout::{plan_named, Layout, LayoutInfo};
-use crate::web::live::{period_for, publish};
-use crate::web::server::{parse_addr, Server};
-use crate::web::state::WebState;
+use super::layout::{plan_named, Layout, LayoutInfo};
+use super::live::{period_for, publish};
+use super::server::{parse_addr, Server};
+use super::state::WebState;
 
-#[derive(Debug, Clone, clap::Args)]
-pub struct ReplayArgs {
+/// What to replay, and how (`coordinator replay`'s flags).
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
     /// A scenario's result directory (with trace.csv and report.json), e.g.
     /// out/case1-state/nominal.
     pub run_dir: PathBuf,
     /// The scenario file (default: `config` of the run.json beside RUN_DIR).
-    #[arg(long)]
     pub config: Option<PathBuf>,
     /// Playback speed: X× the run's own time (dt per instant).
-    #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// Start again from the beginning after the end (2 s on the final state between).
-    #[arg(long = "loop")]
     pub repeat: bool,
     /// Address of the page (port 0: chosen at run time).
-    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1:0")]
     pub web: String,
     /// Without --loop: exit this many seconds after the end (default: hold the final
     /// state until Ctrl-C).
-    #[arg(long, value_name = "SECS")]
     pub linger: Option<f64>,
 }
 
@@ -112,7 +108,7 @@ pub fn parse_row(line: &str, cols: &Columns) -> Result<(u64, Vec<Vec<f64>>, Vec<
 }
 
 /// The scenario file: `--config`, else run.json's `config` beside the directory.
-fn config_of(args: &ReplayArgs) -> Result<PathBuf> {
+fn config_of(args: &ReplayOptions) -> Result<PathBuf> {
     if let Some(c) = &args.config {
         return Ok(c.clone());
     }
@@ -201,7 +197,8 @@ impl Playback {
     }
 }
 
-pub async fn replay_command(args: ReplayArgs) -> Result<()> {
+/// Serves the page of `args.run_dir` until the playback ends (and its linger) or Ctrl-C.
+pub async fn replay(args: ReplayOptions) -> Result<()> {
     if !(args.speed.is_finite() && args.speed > 0.0) {
         bail!("--speed must be a positive number, not {}", args.speed);
     }

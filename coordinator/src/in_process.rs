@@ -1,47 +1,28 @@
-//! `coordinator simulate`: the in-process reference run of every agent on the
-//! control core, one scenario (or maneuver) after another.
+//! The in-process reference run of one plan: every agent's node stepped on the
+//! control core in one process ([`control::reference::Reference`]), traces recorded,
+//! the report built; and, for a swarm on a non-linear plant, the same plan on the
+//! linear plant (1) beside it.
+//!
+//! Why this exists: `simulate` is this run; `run` and `compare` need the linear
+//! plant's comparison after their own runs, and the tests and figures need a plan's
+//! reference traces. One module that none of the commands owns serves all of them.
+//!
+//! The linear comparison: the paper replaces its Case 2 unicycles (56) by the double
+//! integrators they are feedback-linearized to. A run on the vehicles themselves is
+//! worth reading only beside the run the linearization promised: same design, same
+//! initial states, same targets, the linear plant. That run is in process (a few
+//! milliseconds for Case 2), in every mode, so `report.json`, the printed table and
+//! the `vehicles` figure can put the two side by side.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use control::plant::PlantModel;
 use control::reference::Reference;
 use control::trace::{AgentTrace, Recorder, SwarmCsv, TraceMeta};
 use design::config::{Plan, Swarm};
-use report::{build_report, event_table, max_error, targets_at, Report, Tracker};
-
-use crate::output;
-
-/// Arguments of `coordinator simulate`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SimulateArgs {
-    /// Scenario file (TOML), e.g. configs/case1-state.toml.
-    pub config: PathBuf,
-    /// Which scenario: a name, `all`, a maneuver name, or a comma-separated chain.
-    #[arg(long, default_value = "all")]
-    pub scenario: String,
-    /// Triggering rule (adaptive, static, dynamic, periodic, periodic-event,
-    /// continuous), with the parameters of the file's [trigger] table; default: the
-    /// file's `trigger.rule`.
-    #[arg(long, value_name = "RULE")]
-    pub trigger: Option<String>,
-    /// Output directory (default: out/<config name>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write every K-th instant to trace.csv (the final state always); figures are
-    /// drawn from at most about 4000 rows per agent whatever the length.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
-    pub trace_every: u64,
-    /// Print nothing but errors.
-    #[arg(long)]
-    pub quiet: bool,
-    /// The formation counts as formed when every agent is within this fraction of the
-    /// target formation's diameter (report.json's `formed`).
-    #[arg(long, default_value_t = report::DEFAULT_TOLERANCE, value_parser = crate::tolerance::parse)]
-    pub tolerance: f64,
-    #[command(flatten)]
-    pub network: crate::network_args::NetworkArgs,
-}
+use report::{build_report, max_error, targets_at, LinearComparison, Report, Tracker};
 
 /// The result of simulating one plan. `traces` is the decimated in-memory copy
 /// (at most about `FIGURE_ROWS` rows per agent) the figures are drawn from; the full
@@ -143,63 +124,25 @@ pub fn simulate_plan_with(
     })
 }
 
-/// Simulates every selected plan and writes its results under `out`.
-pub fn simulate_command(args: &SimulateArgs) -> Result<Vec<Report>> {
-    let mut swarm = Swarm::load(&args.config)?;
-    args.network.apply(&mut swarm)?;
-    if let Some(rule) = &args.trigger {
-        swarm.set_rule(rule)?;
+/// For a swarm on a non-linear plant: simulates `plan` on the linear plant, records
+/// its final errors and events in `report.linear_plant` and returns its traces (for
+/// the figures). None, and nothing changed, on the linear plant.
+pub fn linear_comparison(
+    swarm: &Swarm,
+    plan: &Plan,
+    report: &mut Report,
+) -> Result<Option<Vec<AgentTrace>>> {
+    if swarm.plant == PlantModel::default() {
+        return Ok(None);
     }
-    let plans = swarm.plans(&args.scenario)?;
-    if !args.quiet {
-        crate::tolerance::print_warnings(&swarm);
-    }
-    let out = args.out.clone().unwrap_or_else(|| default_out(&swarm.name));
-    let mut reports = Vec::new();
-    let mut entries = Vec::new();
-    for plan in &plans {
-        let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
-        let dir = output::scenario_dir(&out, &plan.name)?;
-        let trace = dir.join("trace.csv");
-        let mut sim = simulate_plan_with(
-            &swarm,
-            plan,
-            &bar,
-            Some((&trace, args.trace_every)),
-            args.tolerance,
-        )?;
-        let linear = crate::linear_plant::compare(&swarm, plan, &mut sim.report)?;
-        output::write_report(&dir, &sim.report)?;
-        output::write_events(&dir, &sim.events, swarm.dt)?;
-        let figures = crate::figures::write_scenario_figures_with(
-            &dir,
-            &swarm,
-            plan,
-            &sim.report,
-            &sim.traces,
-            linear.as_deref(),
-        )?;
-        entries.push(crate::figures::SummaryEntry {
-            report: sim.report.clone(),
-            figures,
-        });
-        if !args.quiet {
-            println!("{}", event_table(&sim.report));
-        }
-        reports.push(sim.report);
-    }
-    let summary = crate::figures::write_summary(&out, &swarm, &entries)?;
-    if !args.quiet {
-        println!(
-            "results in {} (summary: {})",
-            out.display(),
-            summary.display()
-        );
-    }
-    Ok(reports)
-}
-
-/// `out/<config name>`.
-pub fn default_out(name: &str) -> PathBuf {
-    Path::new("out").join(name)
+    let linear = swarm.with_plant(PlantModel::default());
+    let sim = simulate_plan(&linear, plan).context("simulating the linear plant for comparison")?;
+    let r = &sim.report;
+    report.linear_plant = Some(LinearComparison {
+        final_leader_error: r.final_leader_error,
+        final_follower_error: r.final_follower_error,
+        final_stress_error: r.final_stress_error,
+        events: r.total_events(),
+    });
+    Ok(Some(sim.traces))
 }
