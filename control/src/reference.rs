@@ -69,6 +69,10 @@ pub struct Reference {
     /// The next instant to run.
     pub k: usize,
     triggered: Vec<bool>,
+    /// Every agent's initial broadcast (index i: agent i + 1).
+    initial: Vec<Sample>,
+    /// The broadcasts of the last [`Reference::decide`]: (agent index, sample).
+    sent: Vec<(usize, Sample)>,
 }
 
 impl Reference {
@@ -107,12 +111,15 @@ impl Reference {
             fanout,
             k: 0,
             triggered: vec![false; n],
+            initial: Vec::with_capacity(n),
+            sent: Vec::new(),
         };
         for i in 0..n {
             let s = sim.nodes[i].initial_sample();
             for &(j, pos) in &sim.fanout[i] {
                 sim.nodes[j].hold_initial(pos, s.clone());
             }
+            sim.initial.push(s);
         }
         Ok(sim)
     }
@@ -152,7 +159,8 @@ impl Reference {
             }
         }
         // (a) with the samples broadcast before tₖ, (b) the broadcasts.
-        let mut sent = Vec::new();
+        let mut sent = std::mem::take(&mut self.sent);
+        sent.clear();
         for i in 0..self.nodes.len() {
             let s = self.nodes[i].decide(k as u64, forced.contains(&i));
             self.triggered[i] = s.is_some();
@@ -163,6 +171,7 @@ impl Reference {
         for (i, s) in &sent {
             self.deliver(*i, k as u64, s);
         }
+        self.sent = sent;
         &self.triggered
     }
 
@@ -179,6 +188,18 @@ impl Reference {
         }
         self.k += 1;
         first
+    }
+
+    /// Every agent's initial broadcast at t₀ (index i: agent i + 1), as its process
+    /// publishes it.
+    pub fn initial_broadcasts(&self) -> &[Sample] {
+        &self.initial
+    }
+
+    /// The broadcasts of the last [`Reference::decide`] (agent index, sample), in
+    /// index order: what the agents' processes publish at that instant.
+    pub fn broadcasts(&self) -> &[(usize, Sample)] {
+        &self.sent
     }
 
     /// Instants of agent i's events so far.

@@ -17,6 +17,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use crate::recording::in_process::InProcess;
 use anyhow::{Context, Result};
 use control::plant::PlantModel;
 use control::reference::Reference;
@@ -41,18 +42,21 @@ pub fn simulate_plan(swarm: &Swarm, plan: &Plan) -> Result<Simulated> {
         &indicatif::ProgressBar::hidden(),
         None,
         report::DEFAULT_TOLERANCE,
+        None,
     )
 }
 
 /// [`simulate_plan`], advancing `progress` by one per instant; with `trace`, every
 /// `trace.1`-th instant is streamed to the CSV file `trace.0` as it is computed;
-/// `tolerance` (relative to the formation's diameter) judges whether it formed.
+/// `tolerance` (relative to the formation's diameter) judges whether it formed;
+/// `recording` (`simulate --record`) gets every broadcast and every trace row.
 pub fn simulate_plan_with(
     swarm: &Swarm,
     plan: &Plan,
     progress: &indicatif::ProgressBar,
     trace: Option<(&Path, u64)>,
     tolerance: f64,
+    mut recording: Option<&mut InProcess<'_>>,
 ) -> Result<Simulated> {
     let started = Instant::now();
     let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
@@ -83,6 +87,9 @@ pub fn simulate_plan_with(
         Ok(())
     };
     let mut formed = Tracker::new(swarm, plan, tolerance);
+    if let Some(r) = recording.as_deref_mut() {
+        r.initial(&sim)?;
+    }
     while !sim.done() {
         // Row k: the state at tₖ and whether the agent broadcast at tₖ.
         let k = sim.k as u64;
@@ -95,6 +102,10 @@ pub fn simulate_plan_with(
         );
         let triggered = sim.decide().to_vec();
         record(&sim, k, &triggered, false)?;
+        if let Some(r) = recording.as_deref_mut() {
+            r.broadcasts(&sim, k)?;
+            r.row(&sim, k, false)?;
+        }
         sim.advance()?;
         if sim.k % 64 == 0 {
             progress.set_position(sim.k as u64);
@@ -102,6 +113,9 @@ pub fn simulate_plan_with(
     }
     progress.finish_and_clear();
     record(&sim, steps, &vec![false; swarm.n], true)?;
+    if let Some(r) = recording.as_deref_mut() {
+        r.row(&sim, steps, true)?;
+    }
     if let Some(csv) = csv {
         csv.finish().context("writing the trace")?;
     }

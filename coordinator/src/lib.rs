@@ -21,5 +21,6 @@ pub mod monitor;
 pub mod output;
 pub mod process;
 pub mod progress;
+pub mod recording;
 pub mod scenario;
 pub mod web;

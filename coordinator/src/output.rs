@@ -36,6 +36,42 @@ pub fn write_events(dir: &Path, events: &[Vec<u64>], dt: f64) -> Result<PathBuf>
     Ok(path)
 }
 
+/// The `run.json` beside a scenario's result directory (what `run` leaves in its
+/// `--out`), parsed.
+pub fn run_json_beside(run_dir: &Path) -> Result<serde_json::Value> {
+    let run_json = run_dir
+        .parent()
+        .map(|p| p.join("run.json"))
+        .unwrap_or_else(|| PathBuf::from("run.json"));
+    let text = fs::read_to_string(&run_json).with_context(|| {
+        format!(
+            "reading {} (pass --config FILE for a run without one, e.g. from simulate)",
+            run_json.display()
+        )
+    })?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", run_json.display()))
+}
+
+/// A finished run's scenario file: `config`, else run.json's `config` beside
+/// `run_dir` (`replay`, `export`).
+pub fn config_of_run(run_dir: &Path, config: Option<&Path>) -> Result<PathBuf> {
+    if let Some(c) = config {
+        return Ok(c.to_path_buf());
+    }
+    let v = run_json_beside(run_dir)?;
+    v["config"]
+        .as_str()
+        .map(PathBuf::from)
+        .with_context(|| format!("the run.json beside {} names no config", run_dir.display()))
+}
+
+/// A scenario's `report.json`, read back.
+pub fn read_report(dir: &Path) -> Result<Report> {
+    let path = dir.join("report.json");
+    let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
 /// `out/<config name>`, where a command writes without `--out`.
 pub fn default_out(name: &str) -> PathBuf {
     Path::new("out").join(name)

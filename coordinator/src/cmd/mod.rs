@@ -10,6 +10,7 @@
 
 pub mod compare;
 pub mod design;
+pub mod export;
 pub mod flags;
 pub mod generate;
 pub mod host;
@@ -61,4 +62,5 @@ commands! {
     Generate(generate) "Write a scenario file for a large generated formation (e.g. 1000 agents)",
     Host(host) "Run a host daemon: a router on this machine joined to the coordinator's, which starts the agents `run --hosts` places here",
     Replay(replay) "Serve the live view of a finished run from its trace.csv and report.json",
+    Export(export) "Write a finished run as an MCAP recording (Foxglove, PlotJuggler) from its traces",
 }

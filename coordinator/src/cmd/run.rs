@@ -105,6 +105,8 @@ pub struct Args {
     // client of that router) --tls-ca alone may do.
     #[command(flatten)]
     pub tls: agent::TlsArgs,
+    #[arg(long, value_name = "FILE.mcap", help = crate::recording::RECORD_HELP)]
+    pub record: Option<PathBuf>,
 }
 
 /// `--restart`.
@@ -157,6 +159,7 @@ impl Args {
             restart_on_failure: self.restart.map(|r| r == RestartArg::OnFailure),
             max_restarts: self.max_restarts,
             tls: self.tls.clone(),
+            record: self.record.clone(),
         }
     }
 }

@@ -30,6 +30,8 @@ pub struct Args {
     /// target formation's diameter (report.json's `formed`).
     #[arg(long, default_value_t = report::DEFAULT_TOLERANCE, value_parser = super::flags::tolerance)]
     pub tolerance: f64,
+    #[arg(long, value_name = "FILE.mcap", help = crate::recording::RECORD_HELP)]
+    pub record: Option<PathBuf>,
 }
 
 /// Simulates every selected plan and writes its results under `--out`.
@@ -37,6 +39,9 @@ pub fn run(args: Args) -> Result<()> {
     let (swarm, plans) = args.scenario.load(args.trigger.as_deref())?;
     if !args.quiet {
         crate::scenario::print_warnings(&swarm);
+    }
+    if let Some(path) = &args.record {
+        crate::recording::check_writable(path, &plans)?;
     }
     let out = args
         .out
@@ -47,13 +52,24 @@ pub fn run(args: Args) -> Result<()> {
         let bar = crate::progress::bar(plan.steps as u64, &plan.name, args.quiet);
         let dir = output::scenario_dir(&out, &plan.name)?;
         let trace = dir.join("trace.csv");
+        let mut recording = args
+            .record
+            .as_deref()
+            .map(|base| {
+                crate::recording::in_process::for_plan(base, &swarm, plan, &plans, args.trace_every)
+            })
+            .transpose()?;
         let mut sim = crate::in_process::simulate_plan_with(
             &swarm,
             plan,
             &bar,
             Some((&trace, args.trace_every)),
             args.tolerance,
+            recording.as_mut(),
         )?;
+        if let Some(recording) = recording {
+            crate::recording::in_process::report(recording.finish(), args.quiet)?;
+        }
         let linear = crate::in_process::linear_comparison(&swarm, plan, &mut sim.report)?;
         output::write_report(&dir, &sim.report)?;
         output::write_events(&dir, &sim.events, swarm.dt)?;

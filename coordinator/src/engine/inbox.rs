@@ -24,6 +24,7 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
 
 use super::slices::Bindings;
+use crate::recording::live::Tap;
 
 /// Raw inputs, as pushed by the zenoh callbacks and the child poller.
 #[derive(Debug)]
@@ -165,6 +166,8 @@ pub struct Inbox {
     /// The last valid sample of each agent (index id − 1): what a restarted agent
     /// resumes from, and its neighbours' latest.
     pub last: Vec<Option<SampleMsg>>,
+    /// `--record`: every sample counted, as received.
+    pub tap: Option<Tap>,
 }
 
 impl Inbox {
@@ -252,6 +255,7 @@ impl Inbox {
             },
             heard,
             last: vec![None; n],
+            tap: None,
         })
     }
 
@@ -322,6 +326,9 @@ impl Inbox {
                 .latencies_ns
                 .push(recv_ns.saturating_sub(msg.sent_unix_ns));
             self.wire.events[i].push(msg.instant);
+        }
+        if let Some(tap) = &self.tap {
+            tap.sample(id, bytes, &msg, recv_ns);
         }
         self.last[i] = Some(msg);
     }

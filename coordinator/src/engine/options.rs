@@ -58,6 +58,9 @@ pub struct RunOptions {
     /// Restarts per agent (default: the scenario's `recovery.max_restarts`).
     pub max_restarts: Option<u32>,
     pub tls: agent::TlsArgs,
+    /// `--record FILE.mcap`: every plan's recording (one file per plan, see
+    /// `crate::recording::plan_path`).
+    pub record: Option<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -86,6 +89,7 @@ impl Default for RunOptions {
             restart_on_failure: None,
             max_restarts: None,
             tls: agent::TlsArgs::default(),
+            record: None,
         }
     }
 }

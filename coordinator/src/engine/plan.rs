@@ -65,7 +65,18 @@ pub async fn execute(
     let (d, m) = (swarm.system.dim(), swarm.system.inputs());
     // Subscribers and our own token before any agent exists.
     let bindings = Bindings::new(swarm.n);
-    let inbox = Inbox::open(
+    // The recording before any agent exists (its file was checked in `prepare`).
+    let recording = match &opts.record {
+        Some(base) => {
+            let path = crate::recording::plan_path(base, &plan.name, info.plans.len());
+            let meta = crate::recording::meta(swarm, plan, info.mode, run_id, &opts.config);
+            Some(crate::recording::live::Live::create(
+                &path, swarm, meta, run_id, opts.mode,
+            )?)
+        }
+        None => None,
+    };
+    let mut inbox = Inbox::open(
         session,
         &keys,
         swarm.n,
@@ -76,6 +87,7 @@ pub async fn execute(
         rx,
     )
     .await?;
+    inbox.tap = recording.as_ref().map(|r| r.tap());
     let control = ControlOut::declare(session, &keys, swarm).await?;
     let _slices = SliceServer::declare(session, &keys, swarm, Arc::clone(&bindings)).await?;
     let _token = session
@@ -125,6 +137,7 @@ pub async fn execute(
     info.state = "running";
     write_run_json(out, info)?;
     let run_started = Instant::now();
+    let run_started_ns = net::unix_ns();
     match opts.mode {
         Mode::Lockstep => lockstep::run(&mut run).await?,
         Mode::Realtime => realtime::run(&mut run).await?,
@@ -160,7 +173,33 @@ pub async fn execute(
         opts.tolerance,
         linear.as_deref(),
     )?;
+    let traced = !report
+        .agents
+        .iter()
+        .any(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0));
     drop(run);
+    if let Some(recording) = recording {
+        let path = recording.path().to_path_buf();
+        let stats = recording
+            .finish(
+                dir,
+                swarm,
+                plan,
+                opts.trace_every,
+                traced,
+                run_started_ns,
+                opts.speedup,
+            )
+            .with_context(|| format!("writing the recording {}", path.display()))?;
+        if !opts.quiet {
+            println!(
+                "recording {} ({} messages, {:.1} MB)",
+                path.display(),
+                stats.total(),
+                stats.bytes as f64 / 1e6
+            );
+        }
+    }
     Ok((
         report,
         figures,

@@ -93,6 +93,9 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
              used with remote --hosts"
         );
     }
+    if let Some(path) = &args.record {
+        crate::recording::check_writable(path, &plans)?;
+    }
     let base_run_id = args.run_id.clone().unwrap_or_else(router::default_run_id);
     RunKeys::new(&base_run_id).map_err(anyhow::Error::msg)?;
     let mode = args.mode;
@@ -151,6 +154,7 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
             tls,
             hosts,
             tolerance: args.tolerance,
+            record: args.record.clone(),
         },
         hosts_timeout: args.hosts_timeout,
     })

@@ -47,6 +47,8 @@ pub struct Options {
     pub hosts: Option<HostPlan>,
     /// `--tolerance`: the fraction of the formation's diameter it must come within.
     pub tolerance: f64,
+    /// `--record`: the recordings' file (one per plan).
+    pub record: Option<PathBuf>,
 }
 
 /// What the run logic hears from the swarm, failures aside.

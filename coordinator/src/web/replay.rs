@@ -13,7 +13,6 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use design::config::Swarm;
-use report::Report;
 
 use super::layout::{plan_named, Layout, LayoutInfo};
 use super::live::{period_for, publish};
@@ -107,37 +106,6 @@ pub fn parse_row(line: &str, cols: &Columns) -> Result<(u64, Vec<Vec<f64>>, Vec<
     Ok((k as u64, p, events))
 }
 
-/// The scenario file: `--config`, else run.json's `config` beside the directory.
-fn config_of(args: &ReplayOptions) -> Result<PathBuf> {
-    if let Some(c) = &args.config {
-        return Ok(c.clone());
-    }
-    let run_json = args
-        .run_dir
-        .parent()
-        .map(|p| p.join("run.json"))
-        .unwrap_or_else(|| PathBuf::from("run.json"));
-    let text = std::fs::read_to_string(&run_json).with_context(|| {
-        format!(
-            "reading {} (pass --config FILE for a run without one, e.g. from simulate)",
-            run_json.display()
-        )
-    })?;
-    let v: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", run_json.display()))?;
-    v["config"]
-        .as_str()
-        .map(PathBuf::from)
-        .with_context(|| format!("{}: no config", run_json.display()))
-}
-
-fn read_report(dir: &Path) -> Result<Report> {
-    let path = dir.join("report.json");
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
-}
-
 /// The trace being played: the open file and each agent's events so far.
 struct Playback {
     lines: std::io::Lines<BufReader<std::fs::File>>,
@@ -207,8 +175,8 @@ pub async fn replay(args: ReplayOptions) -> Result<()> {
             bail!("--linger must be a number of seconds ≥ 0, not {l}");
         }
     }
-    let report = read_report(&args.run_dir)?;
-    let config = config_of(&args)?;
+    let report = crate::output::read_report(&args.run_dir)?;
+    let config = crate::output::config_of_run(&args.run_dir, args.config.as_deref())?;
     let swarm = Swarm::load(&config).with_context(|| format!("loading {}", config.display()))?;
     let plan = plan_named(&swarm, &report.scenario)
         .with_context(|| format!("{} has no plan {:?}", config.display(), report.scenario))?;
