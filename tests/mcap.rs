@@ -9,6 +9,7 @@
 //!   the metadata (scenario, mode, rule, run id);
 //! - `export` of that run's directory: the same channels and counts, the same samples
 //!   (send times aside);
+//! - a real-time run: the same counts, log times on the wall clock;
 //! - `simulate --scenario all --record`: one file per plan, counts per report;
 //! - an unwritable path: a clear error naming it, and no agent process spawned.
 //!
@@ -145,8 +146,12 @@ fn check_recording(
         assert!(decoded[0].initial && decoded[0].instant == 0);
         assert!(decoded[1..].iter().all(|s| !s.initial));
         assert_eq!(decoded.last().unwrap().events, events);
-        if mode != "realtime" {
-            for (msg, s) in msgs.iter().zip(&decoded) {
+        for (msg, s) in msgs.iter().zip(&decoded) {
+            assert_eq!(msg.publish_time, s.sent_unix_ns, "publish time: when sent");
+            if mode == "realtime" {
+                // The wall clock when the coordinator received it.
+                assert!(msg.log_time >= s.sent_unix_ns.saturating_sub(1_000_000_000));
+            } else {
                 assert_eq!(msg.log_time, (s.instant as f64 * dt_ns).round() as u64);
             }
         }
@@ -167,7 +172,9 @@ fn check_recording(
         .first_last(record::meta::POSITIONS)
         .expect("reading positions")
         .expect("positions");
-    assert_eq!(first.log_time, 0);
+    if mode != "realtime" {
+        assert_eq!(first.log_time, 0);
+    }
     for (i, (p0, p1)) in trace_ends(swarm, dir).into_iter().enumerate() {
         assert!(
             close(position_of(&first, i + 1), p0),
@@ -256,6 +263,50 @@ fn lockstep_simulate_and_export_recordings_agree() {
     );
     let exported = check_recording(&open(&exp_rec), &swarm, &r, &dir, "lockstep");
     same_samples(&live, &exported, "run vs export");
+}
+
+#[test]
+fn realtime_recording_is_on_the_wall_clock() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let cfg = config("case1-state.toml");
+    let cfg_s = cfg.to_string_lossy().into_owned();
+    let swarm = Swarm::load(&cfg).expect("Case 1");
+    let run = tmp.path().join("run");
+    let rec = tmp.path().join("rt.mcap");
+    let rec_s = rec.to_string_lossy().into_owned();
+    let before = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64;
+    run_ok(
+        &[
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "4",
+            "--quiet",
+            "--record",
+            &rec_s,
+        ],
+        &run,
+        Duration::from_secs(90),
+    );
+    let r = report(&run, "nominal");
+    let file = open(&rec);
+    check_recording(&file, &swarm, &r, &run.join("nominal"), "realtime");
+    let (first, last) = file
+        .first_last(record::meta::POSITIONS)
+        .unwrap()
+        .expect("positions");
+    assert!(first.log_time >= before, "wall clock, not k·dt");
+    // 10 s of run time at 4×: about 2.5 s between the first and the last row.
+    let span = (last.log_time - first.log_time) as f64 / 1e9;
+    assert!((span - 2.5).abs() < 1e-6, "{span} s");
 }
 
 #[test]
