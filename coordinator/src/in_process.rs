@@ -87,7 +87,7 @@ pub fn simulate_plan_with(
         Ok(())
     };
     let mut formed = Tracker::new(swarm, plan, tolerance);
-    if let Some(r) = recording.as_deref_mut() {
+    if let Some(r) = &mut recording {
         r.initial(&sim)?;
     }
     while !sim.done() {
@@ -102,7 +102,7 @@ pub fn simulate_plan_with(
         );
         let triggered = sim.decide().to_vec();
         record(&sim, k, &triggered, false)?;
-        if let Some(r) = recording.as_deref_mut() {
+        if let Some(r) = &mut recording {
             r.broadcasts(&sim, k)?;
             r.row(&sim, k, false)?;
         }
@@ -113,7 +113,7 @@ pub fn simulate_plan_with(
     }
     progress.finish_and_clear();
     record(&sim, steps, &vec![false; swarm.n], true)?;
-    if let Some(r) = recording.as_deref_mut() {
+    if let Some(r) = &mut recording {
         r.row(&sim, steps, true)?;
     }
     if let Some(csv) = csv {

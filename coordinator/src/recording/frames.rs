@@ -172,7 +172,7 @@ impl<'a> Frames<'a> {
         for (i, row) in rows.iter().enumerate() {
             out.state(i as u32 + 1, log_ns, row)?;
         }
-        if self.rows % self.frame_every == 0 || last {
+        if self.rows.is_multiple_of(self.frame_every) || last {
             self.points.clear();
             self.points.extend(
                 rows.iter()

@@ -124,7 +124,7 @@ impl<'a> InProcess<'a> {
     /// The state rows and the scene at instant `k`, if it is a trace row (every
     /// `every`-th instant and the `last`).
     pub fn row(&mut self, sim: &Reference, k: u64, last: bool) -> Result<()> {
-        if k % self.every != 0 && !last {
+        if !k.is_multiple_of(self.every) && !last {
             return Ok(());
         }
         self.rows.clear();

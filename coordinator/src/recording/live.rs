@@ -62,9 +62,11 @@ impl Tap {
     }
 }
 
-/// A plan's live recording.
+/// A plan's live recording. Dropped without [`Live::finish`] (the run failed), it
+/// still closes the file with the samples and events heard so far.
 pub struct Live {
-    recording: Recording,
+    recording: Option<Recording>,
+    path: PathBuf,
     tap: Tap,
     mode: Mode,
 }
@@ -87,7 +89,8 @@ impl Live {
             wall: mode == Mode::Realtime,
         };
         Ok(Live {
-            recording,
+            path: recording.path().to_path_buf(),
+            recording: Some(recording),
             tap,
             mode,
         })
@@ -98,7 +101,7 @@ impl Live {
     }
 
     pub fn path(&self) -> &Path {
-        self.recording.path()
+        &self.path
     }
 
     /// After the run: the targets, edges, positions and state rows from the traces
@@ -107,7 +110,7 @@ impl Live {
     /// the file closed. Real time lays row k at `start_ns` + k·dt/`speedup`.
     #[allow(clippy::too_many_arguments)]
     pub fn finish(
-        self,
+        mut self,
         dir: &Path,
         swarm: &Swarm,
         plan: &Plan,
@@ -116,9 +119,12 @@ impl Live {
         start_ns: u64,
         speedup: f64,
     ) -> Result<RecordStats> {
-        let path = self.path().to_path_buf();
+        let path = self.path.clone();
+        let Some(recording) = self.recording.take() else {
+            bail!("{}: finished twice", path.display());
+        };
         if traced {
-            let rec = self.recording.recorder();
+            let rec = recording.recorder();
             let (epoch, scale) = match self.mode {
                 Mode::Lockstep => (0, 1.0),
                 Mode::Realtime => (start_ns, 1.0 / speedup),
@@ -147,7 +153,7 @@ impl Live {
                 path.display()
             );
         }
-        let stats = self.recording.finish()?;
+        let stats = recording.finish()?;
         if stats.dropped > 0 {
             tracing::warn!(
                 "{}: {} position or state messages dropped (the disk fell behind)",
@@ -156,6 +162,22 @@ impl Live {
             );
         }
         Ok(stats)
+    }
+}
+
+impl Drop for Live {
+    fn drop(&mut self) {
+        if let Some(recording) = self.recording.take() {
+            match recording.finish() {
+                Ok(stats) => tracing::warn!(
+                    "{}: the run did not finish; the recording holds the {} samples and \
+                     events heard until then",
+                    self.path.display(),
+                    stats.total()
+                ),
+                Err(e) => tracing::warn!("{e}"),
+            }
+        }
     }
 }
 
