@@ -40,8 +40,8 @@ pub fn export_dir(
         );
     }
     let run_id = run_id_of(run_dir, &report.scenario).unwrap_or_else(|| "export".to_owned());
-    super::check_writable(out, std::slice::from_ref(&plan))?;
-    let mut meta = super::meta(&swarm, &plan, &report.mode, &run_id, &config);
+    super::files::check_writable(out, std::slice::from_ref(&plan))?;
+    let mut meta = super::files::meta(&swarm, &plan, &report.mode, &run_id, &config);
     meta.metadata
         .insert("exported_from".to_owned(), run_dir.display().to_string());
     meta.metadata.insert(

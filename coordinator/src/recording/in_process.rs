@@ -20,8 +20,8 @@ use record::{RecordMeta, RecordStats, Sink, StateRow};
 use wire::keys::RunKeys;
 use wire::SampleMsg;
 
+use super::files::instant_ns;
 use super::frames::Frames;
-use super::instant_ns;
 
 /// The run id in a `simulate` recording's key expressions.
 pub const RUN_ID: &str = "simulate";
@@ -170,9 +170,9 @@ pub fn for_plan<'a>(
     plans: &[Plan],
     every: u64,
 ) -> Result<InProcess<'a>> {
-    let path = super::plan_path(base, &plan.name, plans.len());
+    let path = super::files::plan_path(base, &plan.name, plans.len());
     let config = Path::new(&swarm.name);
-    let meta = super::meta(swarm, plan, "in-process", RUN_ID, config);
+    let meta = super::files::meta(swarm, plan, "in-process", RUN_ID, config);
     InProcess::create(&path, swarm, plan, meta, every)
         .with_context(|| format!("creating the recording {}", path.display()))
 }

@@ -24,9 +24,9 @@ use record::{RecordMeta, RecordStats, Recorder, Recording, StateRow};
 use wire::keys::RunKeys;
 use wire::{Mode, SampleMsg};
 
+use super::files::instant_ns;
 use super::frames::{Frames, Paced};
 use super::in_process::clear;
-use super::instant_ns;
 
 /// The sample side of a live recording, for the inbox: cheap to clone, never blocks
 /// for long (samples and events are queued losslessly; the queue is full only if
