@@ -300,6 +300,8 @@ fn watch_py_rejects_what_the_rust_decoder_rejects() {
 #[test]
 fn the_docs_other_examples_are_what_the_encoder_writes() {
     use wire::{encode, Control, Status};
+    // Every example starts with the wire version.
+    let v = format!("{:02X}", wire::VERSION);
     // The document's text with every run of white space one space.
     let doc = read(&repo().join("docs").join("wire.md"))
         .split_whitespace()
@@ -312,17 +314,17 @@ fn the_docs_other_examples_are_what_the_encoder_writes() {
                 triggered: vec![5, 7],
                 target_epoch: 0,
             }),
-            "04 03 FB 2C 01 02 05 07 00".to_owned(),
+            format!("{v} 03 FB 2C 01 02 05 07 00"),
         ),
         (
             encode(&Status::StepDone {
                 k: 5,
                 triggered: true,
             }),
-            "04 02 05 01".to_owned(),
+            format!("{v} 02 05 01"),
         ),
     ];
-    // The varints of the encoding section, as a heartbeat's k (after `04 03`).
+    // The varints of the encoding section, as a heartbeat's k (after `05 03`).
     for (k, varint) in [
         (250, "FA"),
         (251, "FB FB 00"),
@@ -331,7 +333,7 @@ fn the_docs_other_examples_are_what_the_encoder_writes() {
     ] {
         assert!(doc.contains(&format!("{k} is `{varint}`")), "{k}");
         let bytes = encode(&Status::Heartbeat { k });
-        assert_eq!(bytes, hex(&format!("04 03 {varint}")), "{k}");
+        assert_eq!(bytes, hex(&format!("{v} 03 {varint}")), "{k}");
     }
     for (bytes, text) in examples {
         assert_eq!(bytes, hex(&text), "{text}");

@@ -58,6 +58,9 @@ fn the_page_in_chromium_moves_and_ends_on_the_report_counts() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let out = tmp.path().join("run");
     let cfg = config("case1-state.toml").to_string_lossy().into_owned();
+    // The browser first: on a machine without it, installing it takes longer than
+    // the run and its linger.
+    let browser = Browser::start();
     // 10 s of Case 1 at 2× wall time: about 5 s of running.
     let mut coord = Coordinator::start(
         &[
@@ -77,7 +80,6 @@ fn the_page_in_chromium_moves_and_ends_on_the_report_counts() {
     );
     let url = web_url(&mut coord, Duration::from_secs(30));
     assert!(url.starts_with("http://127.0.0.1:"), "{url}");
-    let browser = Browser::start();
     browser.goto(&url);
 
     // While it runs, positions change from one read to the next, frames arrive.

@@ -2,7 +2,7 @@
 //!
 //! Shared by the async mailbox (set-up, real-time) and the lockstep state machine
 //! that runs inside the Zenoh callbacks, so that both apply the very same checks:
-//! first the gate of [`crate::admission`] (only the neighbour's own session, and only
+//! first the gate of [`crate::members`] (only the neighbour's own session, and only
 //! newer samples; rejections counted apart), then `wire::decode_sample` (length,
 //! version, finiteness, trailing bytes), the sender id matching the key, no initial
 //! sample past instant 0, no duplicate. Nothing orders a
@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use control::Sample;
 use wire::members::SourceId;
 
-use crate::admission::Admission;
+use crate::members::MemberGate;
 
 /// A filed sample's slot: the initial broadcast sorts before an event at instant 0
 /// (the channel model's own ordering).
@@ -41,7 +41,7 @@ pub(crate) struct Filer {
     /// `wire::LATENCY_KEEP`.
     pub by_sender: Vec<Spread>,
     /// Who may speak; what was rejected.
-    pub admission: Admission,
+    pub members: MemberGate,
 }
 
 impl Filer {
@@ -49,7 +49,7 @@ impl Filer {
     pub fn new(ids: Vec<usize>, d: usize, m: usize, coordinator: SourceId) -> Filer {
         let k = ids.len();
         Filer {
-            admission: Admission::new(coordinator, ids.clone()),
+            members: MemberGate::new(coordinator, ids.clone()),
             ids,
             d,
             m,
@@ -71,7 +71,7 @@ impl Filer {
         let Some(&expected) = self.ids.get(pos) else {
             return;
         };
-        if !self.admission.sample_source(pos, source) {
+        if !self.members.sample_source(pos, source) {
             return;
         }
         let msg = match wire::decode_sample(bytes, self.d, self.m) {
@@ -100,7 +100,7 @@ impl Filer {
             );
             return;
         }
-        if !self.admission.sample_fresh(pos, &msg) {
+        if !self.members.sample_fresh(pos, &msg) {
             return;
         }
         // The run's samples only: the initial ones are the `Init` handshake, all

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use tokio::sync::{mpsc, Notify};
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::incoming::Incoming;
 use crate::instants::{Instants, Settings};
 use crate::mailbox::{Input, Mailbox};

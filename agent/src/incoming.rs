@@ -1,6 +1,6 @@
 //! One input as a Zenoh callback (or the shutdown watcher) hands it over, borrowed.
 //!
-//! Why this exists: the subscriptions (`links.rs`) produce it, the hub routes it and
+//! Why this exists: the subscriptions (`subscriptions.rs`) produce it, the hub routes it and
 //! the lockstep state machine (`instants.rs`) consumes it; none of them owns it.
 
 use wire::members::SourceId;

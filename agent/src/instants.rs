@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use wire::{Control, Status};
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::filing::{Filer, Slot};
 use crate::incoming::Incoming;
 use crate::outbox::Outbox;
@@ -155,7 +155,7 @@ impl Instants {
                 self.try_advance();
             }
             Incoming::Control(bytes, source) => {
-                if let Some(c) = self.files.admission.control(source, bytes) {
+                if let Some(c) = self.files.members.control(source, bytes) {
                     self.on_control(c);
                 }
             }

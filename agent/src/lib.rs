@@ -11,22 +11,22 @@
 //! when the coordinator's liveliness token vanishes, and (with `--exit-with-parent`)
 //! when its parent process changes.
 
-mod admission;
 mod args;
-mod core;
+mod compute;
 mod error;
 mod filing;
 mod hub;
 mod incoming;
 mod instants;
-mod links;
 mod lockstep;
 mod mailbox;
+mod members;
 mod outbox;
 mod outcome;
 mod protocol;
 mod realtime;
 mod setup;
+mod subscriptions;
 mod watch;
 
 use std::future::Future;
@@ -229,13 +229,13 @@ where
     });
 
     let (d, m) = (slice.dim(), slice.inputs());
-    let core = core::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
+    let core = compute::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
     drop(slice);
     let ids = core.neighbour_ids();
-    let subs = links::subscribe(session, &keys, args.id, &ids, &hub).await?;
+    let subs = subscriptions::subscribe(session, &keys, args.id, &ids, &hub).await?;
     let out = outbox::Outbox::declare(session, &keys, args.id).await?;
     // Last: the coordinator starts the run once it has seen every token.
-    let token = links::declare_ready(session, &keys, args.id).await?;
+    let token = subscriptions::declare_ready(session, &keys, args.id).await?;
     let mut mb = mailbox::Mailbox::new(rx, ids, d, m, coordinator);
 
     let (result, out) = protocol::drive(core, out, &hub, &mut mb, args).await;

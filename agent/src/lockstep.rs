@@ -1,7 +1,7 @@
 //! The lockstep run's driver: hands the agent to the state machine (`instants.rs`),
 //! which the Zenoh callbacks step through the hub, and waits for its outcome.
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::hub::Hub;
 use crate::instants::Settings;
 use crate::mailbox::Mailbox;

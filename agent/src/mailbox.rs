@@ -69,7 +69,7 @@ enum Got {
 }
 
 impl Mailbox {
-    /// `coordinator`: the coordinator's session (see [`crate::admission`]).
+    /// `coordinator`: the coordinator's session (see [`crate::members`]).
     pub fn new(
         rx: mpsc::UnboundedReceiver<Input>,
         ids: Vec<usize>,
@@ -96,12 +96,10 @@ impl Mailbox {
                 self.files.file(pos, &bytes, recv_ns, source);
                 Ok(Got::Nothing)
             }
-            Input::Control(bytes, source) => {
-                Ok(match self.files.admission.control(source, &bytes) {
-                    Some(c) => Got::Control(c),
-                    None => Got::Nothing,
-                })
-            }
+            Input::Control(bytes, source) => Ok(match self.files.members.control(source, &bytes) {
+                Some(c) => Got::Control(c),
+                None => Got::Nothing,
+            }),
             Input::Coordinator(true) => Ok(Got::Nothing),
             Input::Coordinator(false) => Err(AgentError::CoordinatorGone { phase: self.phase }),
             Input::Shutdown(s) => Err(s.into()),
@@ -262,9 +260,9 @@ mod tests {
         send(1, bad, 7);
         assert!(!mb.drain().unwrap());
         assert_eq!(mb.files.dropped, 3);
-        let rejected = mb.files.admission.gate.rejected;
+        let rejected = mb.files.members.gate.rejected;
         assert_eq!((rejected.foreign, rejected.stale), (2, 1));
-        assert_eq!(mb.files.admission.foreign_controls, 1);
+        assert_eq!(mb.files.members.foreign_controls, 1);
         let ok = mb
             .wait_samples(
                 &[(0, (0, false)), (1, (0, false)), (0, (3, true))],

@@ -2,7 +2,7 @@
 //! `net::Sender`, express for the instant's own broadcast, batched otherwise) and its
 //! status, counting what they send.
 //!
-//! Why apart from `links.rs`: the state machines that publish (`instants.rs`, the
+//! Why apart from `subscriptions.rs`: the state machines that publish (`instants.rs`, the
 //! real-time loop, the set-up) need the senders, and the subscriptions deliver into
 //! the hub that drives those machines; a leaf keeps the imports one way.
 

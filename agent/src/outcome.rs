@@ -3,7 +3,7 @@
 //! Why this exists: the protocol, the hub, the lockstep and real-time loops all speak
 //! of the outcome; this leaf belongs to none of them.
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::outbox::Outbox;
 use crate::AgentError;
 

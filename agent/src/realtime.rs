@@ -12,7 +12,7 @@ use std::time::Duration;
 use tokio::time::Instant;
 use wire::{Control, Status};
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::mailbox::Mailbox;
 use crate::outbox::Outbox;
 use crate::outcome::Ended;

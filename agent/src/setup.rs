@@ -8,7 +8,7 @@ use std::time::Duration;
 use wire::Role;
 use wire::{Control, Mode, Status};
 
-use crate::core::Core;
+use crate::compute::Core;
 use crate::mailbox::Mailbox;
 use crate::outbox::Outbox;
 use crate::AgentError;

@@ -10,11 +10,10 @@ use archcheck::graph;
 use archcheck::tree::Crate;
 use archcheck::workspace;
 
-/// The crates of the sans-IO control core: none may link tokio or zenoh. Today the
-/// core is `common`; issue 18 splits it into crates by job (the messages, the
-/// control core, the design numerics). Keep this list to those crates' package
-/// names: a name that is not a workspace member is skipped, but at least one must be.
-const SANS_IO_CRATES: &[&str] = &["common", "control", "design"];
+/// The sans-IO crates: the messages, the control core, the design numerics and the
+/// report; none may link tokio or zenoh. A name that is not a workspace member is
+/// skipped, but at least one must be.
+const SANS_IO_CRATES: &[&str] = &["wire", "control", "design", "report"];
 
 /// What the sans-IO crates must not link: tokio and zenoh, and their families
 /// (`tokio-util`, `zenoh-config`, …).

@@ -13,7 +13,12 @@
 //! each agent's memory (peak RSS from getrusage, private and proportional
 //! memory sampled mid-run from /proc). Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
+//!
+//! With `AFFINE_BASELINE=/path/to/an/older/coordinator`, each size also runs the
+//! same file on that binary and on this build, alternately (`baseline/`), and prints
+//! this build ÷ the baseline.
 
+mod baseline;
 mod floor;
 mod support;
 
@@ -29,8 +34,16 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+fn this_build() -> &'static Path {
+    Path::new(env!("CARGO_BIN_EXE_coordinator"))
+}
+
 fn coordinator() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_coordinator"));
+    coordinator_at(this_build())
+}
+
+fn coordinator_at(bin: &Path) -> Command {
+    let mut c = Command::new(bin);
     c.current_dir(repo()).stdin(Stdio::null());
     c
 }
@@ -73,8 +86,18 @@ fn run_swarm(
     out: &Path,
     extra: &[&str],
 ) -> Result<(Report, Value, (f64, f64)), String> {
+    run_swarm_with(this_build(), config, out, extra)
+}
+
+/// [`run_swarm`] with the coordinator binary `bin`.
+fn run_swarm_with(
+    bin: &Path,
+    config: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> Result<(Report, Value, (f64, f64)), String> {
     let _ = std::fs::remove_dir_all(out);
-    let mut child = coordinator()
+    let mut child = coordinator_at(bin)
         .arg("run")
         .arg(config)
         .args(["--scenario", "nominal", "--quiet", "--trace-every", "10"])
@@ -205,20 +228,18 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         bare.p99_us,
         bare.cpu_us,
     );
-    let swarm = run_swarm(
-        &config,
-        &tmp.join(format!("rt-{n}")),
-        // A generous hang timeout: an overloaded machine shows up as overruns and
-        // latency in the figures instead of ending the run.
-        &[
-            "--mode",
-            "realtime",
-            "--speedup",
-            &speedup.to_string(),
-            "--hang-timeout-ms",
-            "5000",
-        ],
-    );
+    // A generous hang timeout: an overloaded machine shows up as overruns and
+    // latency in the figures instead of ending the run.
+    let speedup_arg = speedup.to_string();
+    let rt_args = [
+        "--mode",
+        "realtime",
+        "--speedup",
+        &speedup_arg,
+        "--hang-timeout-ms",
+        "5000",
+    ];
+    let swarm = run_swarm(&config, &tmp.join(format!("rt-{n}")), &rt_args);
     let (r, rt, (private, pss)) = match swarm {
         Ok(done) => done,
         Err(e) => {
@@ -263,7 +284,36 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         median(&mut p99) / bare.p99_us,
         per / bare.cpu_us
     );
+    if let Some(base) = baseline::binary() {
+        baseline::compare(n, this_build(), &base, 3, |bin, tag, f| {
+            let (r, rt, _) =
+                run_swarm_with(bin, &config, &tmp.join(format!("b-lock-{n}-{tag}")), &[])?;
+            let run_s = rt["run_s"].as_f64().unwrap_or(f64::NAN);
+            f.instants_per_s.push(r.steps as f64 / run_s);
+            f.lock_cpu_us.push(agent_cpu_us(&r));
+            let (r, _, _) =
+                run_swarm_with(bin, &config, &tmp.join(format!("b-rt-{n}-{tag}")), &rt_args)?;
+            f.rt_cpu_us.push(agent_cpu_us(&r));
+            let wires = r.agents.iter().filter_map(|a| a.wire.as_ref());
+            let mut p50: Vec<f64> = wires.clone().filter_map(|w| w.latency_p50_us).collect();
+            let mut p99: Vec<f64> = wires.filter_map(|w| w.latency_p99_us).collect();
+            f.p50_us.push(median(&mut p50));
+            f.p99_us.push(median(&mut p99));
+            Ok(())
+        })?;
+    }
     Ok(())
+}
+
+/// Agent CPU (start-up apart) per agent and instant, µs.
+fn agent_cpu_us(r: &Report) -> f64 {
+    let cpu: f64 = r
+        .agents
+        .iter()
+        .filter_map(|a| a.wire.as_ref())
+        .map(|w| w.cpu_s - w.cpu_setup_s)
+        .sum();
+    cpu / (r.agents.len() * r.steps) as f64 * 1e6
 }
 
 fn main() {

@@ -25,12 +25,10 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The q-quantile of `xs` by the project's one rule (`control::stats`); NaN when empty.
 fn quantile(xs: &mut [f64], q: f64) -> f64 {
-    if xs.is_empty() {
-        return f64::NAN;
-    }
     xs.sort_by(f64::total_cmp);
-    xs[(((xs.len() - 1) as f64) * q).round() as usize]
+    control::stats::quantile(xs, q).unwrap_or(f64::NAN)
 }
 
 /// `coordinator run <args> --out <out> --quiet`, to completion.
@@ -72,12 +70,12 @@ fn plan_timings(out: &Path) -> Result<Vec<(f64, f64)>, String> {
     Ok(v)
 }
 
-/// A TOML config of `n` agents on `generic_formation(n, 3, seed)` with Case 1's
+/// A TOML config of `n` agents on `stacked_formation(n, 3, seed)` with Case 1's
 /// system, its stress computed once here (not by each of the n agent processes).
 fn generic_config(n: usize, duration: f64) -> Result<String, String> {
     use std::fmt::Write;
     let dp = 3;
-    let (pos, edges) = design::stress::generic_formation(n, dp, 7);
+    let (pos, edges) = design::stress::stacked_formation(n, dp, 7);
     let leaders: Vec<usize> = (0..=dp).collect();
     let stress = design::stress::design_stress_with(
         design::stress::StressMethod::Auto,

@@ -27,27 +27,27 @@
 mod check;
 mod cliques;
 mod conditioned;
-mod design;
 mod error;
 mod evaluate;
-mod generic;
 mod global;
 mod lanczos;
 mod local;
 mod problem;
+mod result;
 mod sdp;
 mod sparse;
+mod stacked;
 
 use nalgebra::DMatrix;
 
 pub use check::{check_stress, check_stress_weights};
 pub use conditioned::design_stress_conditioned;
-pub use design::{Conditioning, StressDesign, DENSE_MAX_AGENTS, SDP_MAX_AGENTS, SPECTRUM_FEW};
 pub use error::{EdgeFault, LeaderFault, StressError};
-pub use generic::generic_formation;
 pub use global::design_stress;
 pub use local::design_stress_local;
 pub use problem::check_leaders_span;
+pub use result::{Conditioning, StressDesign, DENSE_MAX_AGENTS, SDP_MAX_AGENTS, SPECTRUM_FEW};
+pub use stacked::stacked_formation;
 
 /// What the registry knows of one method, for help texts and error messages.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -40,6 +40,10 @@ macro_rules! plants {
     ($($variant:ident => $module:ident :: $ty:ident),+ $(,)?) => {
         $(pub mod $module;)+
 
+        /// The registered plants' files (for the test that finds unregistered ones).
+        #[cfg(test)]
+        const MODULES: &[&str] = &[$(stringify!($module)),+];
+
         /// A validated plant model: one variant per plant of the registry.
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub enum PlantModel {
@@ -209,4 +213,31 @@ pub fn columns_of(name: &str) -> &'static [&'static str] {
         .iter()
         .find(|p| p.name == name)
         .map_or(&[], |p| p.trace_columns)
+}
+
+#[cfg(test)]
+mod registry_tests {
+    /// Every plant file of `plant/` is in the `plants!` registry, each under a name
+    /// of its own.
+    #[test]
+    fn every_plant_file_is_registered() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/plant");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+                continue;
+            };
+            if path.extension().is_some_and(|e| e == "rs") && !["mod", "kind"].contains(&stem) {
+                assert!(
+                    super::MODULES.contains(&stem),
+                    "control/src/plant/{stem}.rs is not in the plants! registry of \
+                     plant/mod.rs: add one line `Variant => {stem}::Type,`"
+                );
+            }
+        }
+        let names: Vec<_> = super::PLANTS.iter().map(|p| p.name).collect();
+        for (i, n) in names.iter().enumerate() {
+            assert!(!names[..i].contains(n), "two plants are called {n:?}");
+        }
+    }
 }

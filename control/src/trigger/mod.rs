@@ -36,6 +36,10 @@ macro_rules! rules {
         $(mod $module;)+
         $(pub use $module::$ty;)+
 
+        /// The registered rules' files (for the test that finds unregistered ones).
+        #[cfg(test)]
+        const MODULES: &[&str] = &[$(stringify!($module)),+];
+
         /// A triggering rule with its own parameters: one variant per rule of the
         /// registry.
         #[derive(Debug, Clone, Copy, PartialEq)]

@@ -119,3 +119,29 @@ fn rules_are_built_by_name_and_checked() {
     assert_eq!(names, ["beta", "theta", "eta0", "period"]);
     assert!(help().starts_with("adaptive ("));
 }
+
+/// Every rule file of `trigger/` is in the `rules!` registry (a file left out would
+/// not even be compiled), and every registered rule has a name of its own.
+#[test]
+fn every_rule_file_is_registered() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/trigger");
+    let infrastructure = ["mod", "rule", "tests"];
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+            continue;
+        };
+        if path.extension().is_some_and(|e| e == "rs") && !infrastructure.contains(&stem) {
+            assert!(
+                super::MODULES.contains(&stem),
+                "control/src/trigger/{stem}.rs is not in the rules! registry of \
+                 trigger/mod.rs: add one line `Variant => {stem}::Type,`"
+            );
+        }
+    }
+    let names = super::names();
+    for (i, n) in names.iter().enumerate() {
+        assert!(!names[..i].contains(n), "two rules are called {n:?}");
+    }
+    assert_eq!(names.len(), super::MODULES.len());
+}

@@ -47,6 +47,11 @@ macro_rules! commands {
             }
         }
 
+        /// The registered subcommands' files (for the test that finds unregistered
+        /// ones).
+        #[cfg(test)]
+        const MODULES: &[&str] = &[$(stringify!($module)),+];
+
         /// Every subcommand's name and help, in the registry's order.
         pub const COMMANDS: &[(&str, &str)] = &[$((stringify!($module), $help)),+];
     };
@@ -61,4 +66,39 @@ commands! {
     Generate(generate) "Write a scenario file for a large generated formation (e.g. 1000 agents)",
     Host(host) "Run a host daemon: a router on this machine joined to the coordinator's, which starts the agents `run --hosts` places here",
     Replay(replay) "Serve the live view of a finished run from its trace.csv and report.json",
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Subcommand;
+
+    /// Every file of `cmd/` but the shared flags is a registered subcommand, and
+    /// every registered one is on the command line under its module's name.
+    #[test]
+    fn every_command_file_is_registered() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/cmd");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+                continue;
+            };
+            if path.extension().is_some_and(|e| e == "rs") && !["mod", "flags"].contains(&stem) {
+                assert!(
+                    super::MODULES.contains(&stem),
+                    "coordinator/src/cmd/{stem}.rs is not in the commands! registry of \
+                     cmd/mod.rs: add one line `Name({stem}) \"help\",`"
+                );
+            }
+        }
+        let cli = super::Command::augment_subcommands(clap::Command::new("coordinator"));
+        for (name, help) in super::COMMANDS {
+            let sub = cli
+                .find_subcommand(name)
+                .unwrap_or_else(|| panic!("{name} is not a subcommand"));
+            assert_eq!(
+                sub.get_about().map(|a| a.to_string()).as_deref(),
+                Some(*help)
+            );
+        }
+    }
 }

@@ -28,7 +28,7 @@ pub enum GraphRule {
     /// Each agent joined to its k nearest agents, symmetrized (i ~ j if either is among
     /// the other's k nearest), then the components joined by their closest pairs.
     Knn { k: usize },
-    /// The stacked triangulation of `design::stress::generic_formation`: its own
+    /// The stacked triangulation of `design::stress::stacked_formation`: its own
     /// positions, leaders at the corners of an enclosing simplex, a PSD stress by
     /// construction.
     Stacked,

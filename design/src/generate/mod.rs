@@ -13,11 +13,11 @@
 //! it is deterministic in [`GenerateOptions::seed`]. Error messages name the
 //! `coordinator generate` flag that corresponds to the bad option.
 
+pub mod dynamics;
 mod error;
 pub mod graph;
 pub mod layout;
 mod options;
-pub mod plant;
 mod summary;
 mod write;
 
@@ -28,15 +28,15 @@ use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::stress::{check_leaders_span, design_stress, generic_formation};
+use crate::stress::{check_leaders_span, design_stress, stacked_formation};
 
+pub use dynamics::Plant;
 pub use error::GenerateError;
 pub use graph::GraphRule;
 pub use layout::LeaderPlacement;
 pub use options::{
     default_leaders, default_placement, GenerateOptions, StressOutput, MAX_AGENTS, MAX_DENSE_AGENTS,
 };
-pub use plant::Plant;
 pub use summary::{Generated, Summary};
 
 fn check_options(o: &GenerateOptions) -> Result<(), GenerateError> {
@@ -115,7 +115,7 @@ fn check_options(o: &GenerateOptions) -> Result<(), GenerateError> {
 type Formation = (DMatrix<f64>, Vec<(usize, usize)>);
 
 fn stacked(o: &GenerateOptions) -> Result<Formation, GenerateError> {
-    let (positions, edges) = generic_formation(o.agents, o.dim, o.seed);
+    let (positions, edges) = stacked_formation(o.agents, o.dim, o.seed);
     let positions = positions.map(|x| (x * o.extent * 1e6).round() / 1e6 + 0.0);
     let ids: Vec<usize> = (0..o.leaders).collect();
     check_leaders_span(&positions, &ids).map_err(|reason| GenerateError::LeadersNotSpanning {

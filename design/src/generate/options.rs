@@ -4,9 +4,9 @@
 //! Why apart from `mod.rs`: the writer and the checks read the options, and
 //! `generate` calls them; this leaf keeps the imports one way.
 
+use super::dynamics::Plant;
 use super::graph::GraphRule;
 use super::layout::LeaderPlacement;
-use super::plant::Plant;
 
 /// Largest formation the generator accepts (the k-nearest and stacked rules are O(n²)).
 pub const MAX_AGENTS: usize = 20_000;

@@ -9,8 +9,8 @@ use std::fmt::Write;
 
 use nalgebra::{DMatrix, DVector};
 
+use super::dynamics::Plant;
 use super::options::GenerateOptions;
-use super::plant::Plant;
 use super::summary::Summary;
 
 /// `simulation.dt` of every generated file, seconds.

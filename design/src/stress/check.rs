@@ -3,12 +3,12 @@
 
 use nalgebra::DMatrix;
 
-use super::design::StressDesign;
 use super::error::StressError;
 use super::evaluate::evaluate_weights;
 use super::problem::{
     centered, check_finite, configuration_spans, diagonal_of, normalized, validate, CHECK_TOL,
 };
+use super::result::StressDesign;
 use super::sparse;
 
 /// Check a given (explicit) Ω against the conditions of the paper: square n×n, finite,

@@ -27,7 +27,6 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::cliques::{adjacency, clique_terms, Term};
-use super::design::{Conditioning, StressDesign};
 use super::error::StressError;
 use super::evaluate::evaluate_weights;
 use super::lanczos::lanczos_pairs;
@@ -35,6 +34,7 @@ use super::local::neighbourhood_term;
 use super::problem::{
     centered, diagonal_of, leaders_span, normalized, validate, Problem as Inputs,
 };
+use super::result::{Conditioning, StressDesign};
 use super::sparse::SymSparse;
 
 /// The method's name in `formation.stress_method`.

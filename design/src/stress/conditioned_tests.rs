@@ -5,10 +5,10 @@ use nalgebra::DMatrix;
 use super::super::{design_stress_local, StressMethod};
 use super::*;
 
-/// The stacked triangulation of `generic_formation` (every agent a (d + 2)-clique with
+/// The stacked triangulation of `stacked_formation` (every agent a (d + 2)-clique with
 /// the simplex it was put in) with its corner simplex and every tenth agent as leaders.
 fn stacked(n: usize, seed: u64) -> (DMatrix<f64>, Vec<(usize, usize)>, Vec<usize>) {
-    let (p, edges) = super::super::generic_formation(n, 2, seed);
+    let (p, edges) = super::super::stacked_formation(n, 2, seed);
     let leaders = (0..n).filter(|&i| i < 3 || i % 10 == 5).collect();
     (p, edges, leaders)
 }

@@ -4,9 +4,9 @@
 
 use nalgebra::DMatrix;
 
-use super::design::{StressDesign, DENSE_MAX_AGENTS};
 use super::error::StressError;
 use super::problem::{numerical, omega_from_weights, range_of, Problem, CHECK_TOL};
+use super::result::{StressDesign, DENSE_MAX_AGENTS};
 use super::{sdp, sparse};
 
 /// The eigen-structure checks shared by the design and the check: Ω ⪰ 0, rank n − d − 1 and

@@ -5,13 +5,13 @@
 
 use nalgebra::DMatrix;
 
-use super::design::StressDesign;
 use super::error::StressError;
 use super::evaluate::evaluate_weights;
 use super::problem::{
     centered, diagonal_of, equilibrium_matrix, leaders_span, normalized, numerical, validate,
     NULL_SPACE_TOL,
 };
+use super::result::StressDesign;
 use super::sdp;
 
 /// The method's name in `formation.stress_method`.

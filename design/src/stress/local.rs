@@ -22,20 +22,20 @@
 //! scaled to ‖w‖₂ = 1. Deterministic: agents in index order, no hashing, no threads.
 //!
 //! Measured (release mode, 2-core machine shared with another build, `cargo test --release
-//! -p common thousand_agents -- --nocapture`): n = 1000 with `generic_formation(1000, 2, 7)`
-//! (2994 edges) designs in ≈ 0.33 s and with `generic_formation(1000, 3, 7)` (3990 edges) in
+//! -p common thousand_agents -- --nocapture`): n = 1000 with `stacked_formation(1000, 2, 7)`
+//! (2994 edges) designs in ≈ 0.33 s and with `stacked_formation(1000, 3, 7)` (3990 edges) in
 //! ≈ 0.39 s, both including the sparse checks (≈ 35–50 ms of it).
 
 use nalgebra::DMatrix;
 
 use super::cliques::adjacency;
-use super::design::StressDesign;
 use super::error::StressError;
 use super::evaluate::evaluate_weights;
 use super::problem::{
     centered, diagonal_of, equilibrium_matrix, leaders_span, normalized, numerical,
     omega_from_weights, validate, CHECK_TOL, NULL_SPACE_TOL,
 };
+use super::result::StressDesign;
 use super::sdp;
 
 /// The method's name in `formation.stress_method`.

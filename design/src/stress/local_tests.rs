@@ -4,7 +4,7 @@
 //! prints its time (no timing assertion).
 
 use super::super::{
-    check_stress, check_stress_weights, design_stress, generic_formation, DENSE_MAX_AGENTS,
+    check_stress, check_stress_weights, design_stress, stacked_formation, DENSE_MAX_AGENTS,
     SPECTRUM_FEW,
 };
 use super::*;
@@ -58,10 +58,10 @@ fn grid(k: usize) -> (DMatrix<f64>, Vec<(usize, usize)>, Vec<usize>) {
 }
 
 #[test]
-fn local_design_is_valid_on_generic_formations() {
+fn local_design_is_valid_on_stacked_formations() {
     for dp in [2, 3] {
         for n in [12, 40] {
-            let (p, edges) = generic_formation(n, dp, 11);
+            let (p, edges) = stacked_formation(n, dp, 11);
             let leaders: Vec<usize> = (0..=dp).collect();
             let d = design_stress_local(&p, &edges, &leaders)
                 .unwrap_or_else(|e| panic!("n = {n}, dp = {dp}: {e}"));
@@ -98,7 +98,7 @@ fn graphs_the_local_method_rejects() {
         "{err}"
     );
     // A follower with a single neighbour hanging off a valid formation.
-    let (mut p, mut edges) = generic_formation(12, 2, 3);
+    let (mut p, mut edges) = stacked_formation(12, 2, 3);
     p = p.insert_row(12, 0.0);
     p[(12, 0)] = 0.3;
     p[(12, 1)] = -0.7;
@@ -114,7 +114,7 @@ fn graphs_the_local_method_rejects() {
 #[test]
 fn sparse_checks_agree_with_dense() {
     let n = DENSE_MAX_AGENTS + 20;
-    let (p, edges) = generic_formation(n, 2, 5);
+    let (p, edges) = stacked_formation(n, 2, 5);
     let leaders = [0, 1, 2];
     let d = design_stress(&p, &edges, &leaders).unwrap(); // SDP: dense spectra
     assert!(d.spectrum_complete);
@@ -178,7 +178,7 @@ fn sparse_checks_agree_with_dense() {
 #[test]
 fn thousand_agents() {
     for dp in [2, 3] {
-        let (p, edges) = generic_formation(1000, dp, 7);
+        let (p, edges) = stacked_formation(1000, dp, 7);
         let leaders: Vec<usize> = (0..=dp).collect();
         let start = Instant::now();
         let d =

@@ -23,10 +23,10 @@ use nalgebra::{DMatrix, DVector};
 use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
 
-use super::design::SPECTRUM_FEW;
 use super::error::StressError;
 use super::lanczos::lanczos;
 use super::problem::{numerical, CHECK_TOL};
+use super::result::SPECTRUM_FEW;
 use super::sdp;
 
 /// A symmetric sparse matrix: diagonal plus the upper off-diagonal entries (i < j).

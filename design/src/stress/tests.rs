@@ -283,7 +283,7 @@ fn all_leaders_simplex() {
 // ---------------------------------------------------------------- generic formations
 
 fn check_generic(n: usize, dp: usize, seed: u64) -> std::time::Duration {
-    let (p, edges) = generic_formation(n, dp, seed);
+    let (p, edges) = stacked_formation(n, dp, seed);
     assert_eq!(p.shape(), (n, dp));
     assert_eq!(edges.len(), dp * (dp + 1) / 2 + (n - dp - 1) * (dp + 1));
     let leaders: Vec<usize> = (0..=dp).collect();
@@ -302,18 +302,18 @@ fn check_generic(n: usize, dp: usize, seed: u64) -> std::time::Duration {
 }
 
 #[test]
-fn generic_formations_admit_stress() {
+fn stacked_formations_admit_stress() {
     for dp in [2, 3] {
         for n in [10, 30] {
             check_generic(n, dp, 7);
         }
     }
-    let (a, ea) = generic_formation(30, 2, 1);
-    let (b, eb) = generic_formation(30, 2, 1);
+    let (a, ea) = stacked_formation(30, 2, 1);
+    let (b, eb) = stacked_formation(30, 2, 1);
     assert_eq!((a.clone(), ea.clone()), (b, eb));
-    assert_ne!(a, generic_formation(30, 2, 2).0);
-    assert_eq!(generic_formation(2, 2, 0).1, vec![(0, 1)]);
-    assert_eq!(generic_formation(4, 0, 0).0.shape(), (4, 0));
+    assert_ne!(a, stacked_formation(30, 2, 2).0);
+    assert_eq!(stacked_formation(2, 2, 0).1, vec![(0, 1)]);
+    assert_eq!(stacked_formation(4, 0, 0).0.shape(), (4, 0));
 }
 
 #[test]

@@ -1,10 +1,11 @@
-//! Generic test and benchmark formations (`generic_formation`): a stacked triangulation with
-//! a known valid stress, in its own file to keep `stress.rs` short; re-exported from
-//! `design::stress`.
+//! Stacked triangulations (`stacked_formation`): generic positions in general
+//! position, joined so that every agent lies in a (d+2)-clique, which gives them a
+//! known valid stress. `coordinator generate --graph stacked` builds its graph this
+//! way, and the tests and benchmarks use them as formations of any size.
 
 use nalgebra::DMatrix;
 
-/// Tiny deterministic 64-bit LCG (Knuth's MMIX constants) for [`generic_formation`].
+/// Tiny deterministic 64-bit LCG (Knuth's MMIX constants) for [`stacked_formation`].
 struct Lcg(u64);
 
 impl Lcg {
@@ -51,7 +52,7 @@ fn barycentric(positions: &DMatrix<f64>, simplex: &[usize], p: &[f64]) -> Option
 /// b_vᵀ[P 1] = 0 and b_v b_vᵀ is supported on v's clique, so Ω = Σ_v b_v b_vᵀ is such a
 /// stress (Ω_ff = B_fᵀ B_f with B_f unit triangular). Edges are returned as (i, j), i < j.
 /// For n ≤ dp + 1 only (part of) the simplex clique is returned; for dp = 0 nothing.
-pub fn generic_formation(n: usize, dp: usize, seed: u64) -> (DMatrix<f64>, Vec<(usize, usize)>) {
+pub fn stacked_formation(n: usize, dp: usize, seed: u64) -> (DMatrix<f64>, Vec<(usize, usize)>) {
     let mut positions = DMatrix::zeros(n, dp);
     let mut edges = Vec::new();
     if dp == 0 {

@@ -1,4 +1,4 @@
-//! One agent's own computation, without network I/O: the [`Node`] of `common` (the
+//! One agent's own computation, without network I/O: the [`Node`] of `control` (the
 //! very type the in-process reference steps), the targets the coordinator gave it
 //! by epoch, and its trace, streamed to disk as it goes.
 //!

@@ -14,7 +14,7 @@ use wire::{self, Control};
 
 /// The agent's view of who may speak.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Admission {
+pub(crate) struct MemberGate {
     coordinator: SourceId,
     /// 1-based ids of the neighbours, in neighbour order (the gate's indices).
     ids: Vec<usize>,
@@ -34,10 +34,10 @@ fn note(count: u64, what: std::fmt::Arguments<'_>) {
     }
 }
 
-impl Admission {
-    pub fn new(coordinator: SourceId, ids: Vec<usize>) -> Admission {
+impl MemberGate {
+    pub fn new(coordinator: SourceId, ids: Vec<usize>) -> MemberGate {
         let gate = Gate::new(ids.len());
-        Admission {
+        MemberGate {
             coordinator,
             ids,
             gate,
@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn control_only_from_the_coordinator_and_members_applied() {
-        let mut a = Admission::new(COORD, vec![4, 7]);
+        let mut a = MemberGate::new(COORD, vec![4, 7]);
         let stop = encode(&Control::Stop);
         assert_eq!(a.control(None, &stop), None);
         assert_eq!(a.control(Some([1; 16]), &stop), None);
