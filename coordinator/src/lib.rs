@@ -7,7 +7,8 @@
 //!
 //! `cmd` holds the subcommands (one file each, thin); the libraries under them:
 //! `engine` (a run over agent processes), `in_process` (the reference run),
-//! `compare`, `monitor`, `web` (the live view), `host` (the daemon), `figures`,
+//! `compare`, `monitor`, `web` (the live view), `foxglove` (the live view in the
+//! Foxglove app), `host` (the daemon), `figures`,
 //! `output` (what a run leaves on disk), `scenario` (a scenario made ready), and
 //! `process` (children and signals).
 
@@ -15,6 +16,7 @@ pub mod cmd;
 pub mod compare;
 pub mod engine;
 pub mod figures;
+pub mod foxglove;
 pub mod host;
 pub mod in_process;
 pub mod monitor;

@@ -1,11 +1,13 @@
 //! `coordinator monitor`: attaches to a running swarm and shows every agent's
 //! events, rate, last sample and liveness in the terminal (`monitor::watch`), or
-//! serves the live view of it (`--web`, `web::monitor_web`).
+//! serves the live view of it (`--web`) or the Foxglove channels (`--foxglove`),
+//! either or both (`monitor::views`).
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 
+use crate::foxglove::FoxgloveFlags;
 use crate::monitor::{Attach, Table};
 use crate::web::WebFlags;
 
@@ -37,6 +39,8 @@ pub struct Args {
     pub attach_timeout_s: f64,
     #[command(flatten)]
     pub web: WebFlags,
+    #[command(flatten)]
+    pub foxglove: FoxgloveFlags,
     // TLS to the router (a tls/ endpoint): --tls-ca checks the router; a router with
     // mutual TLS (every `run` and `host` over TLS) also wants --tls-cert and
     // --tls-key, signed by its CA. Last: the flags carry their own help heading.
@@ -58,8 +62,8 @@ pub fn run(args: Args) -> Result<()> {
         attach_timeout_s: args.attach_timeout_s,
     };
     net::runtime(1)?.block_on(async {
-        if args.web.web.is_some() {
-            crate::web::monitor_web(&attach, &args.web).await
+        if args.web.web.is_some() || args.foxglove.foxglove.is_some() {
+            crate::monitor::views::serve(&attach, &args.web, &args.foxglove).await
         } else {
             crate::monitor::watch(&attach, table).await
         }

@@ -1,5 +1,5 @@
 //! `coordinator run`: one OS process per agent over Zenoh. This file holds the flags
-//! and the command's own steps (the router, the live view, the signals); the run
+//! and the command's own steps (the router, the live views, the signals); the run
 //! itself is the engine's (`engine::prepare`, `engine::run_on`).
 
 use std::path::PathBuf;
@@ -10,6 +10,7 @@ use wire::Mode;
 
 use super::flags::ScenarioFlags;
 use crate::engine::{self, RunOptions};
+use crate::foxglove::{FoxgloveFlags, LiveFoxglove};
 use crate::process::Signals;
 use crate::web::LiveWeb;
 
@@ -99,6 +100,8 @@ pub struct Args {
     pub max_restarts: Option<u32>,
     #[command(flatten)]
     pub web: crate::web::WebFlags,
+    #[command(flatten)]
+    pub foxglove: FoxgloveFlags,
     // TLS. The coordinator's own router needs all three files: it listens on tls/,
     // presents --tls-cert, and accepts only clients with a certificate signed by
     // --tls-ca (mutual TLS); its agents get the same files. With --connect (a
@@ -168,18 +171,25 @@ pub fn run(args: Args) -> Result<()> {
         let mut prepared = engine::prepare(&options)?;
         let (session, endpoint) = engine::open_session(&prepared).await?;
         let config = prepared.config().to_path_buf();
+        // Both servers bind here, before any agent exists: an address in use fails
+        // the command with nothing spawned.
+        let fox = LiveFoxglove::for_run(&args.foxglove, &prepared, &config, &session).await?;
         let web = LiveWeb::for_run(&args.web, &prepared, &config, &session).await?;
         prepared.web = web.as_ref().map(|w| w.url.clone());
+        prepared.foxglove = fox.as_ref().map(|f| f.url.clone());
         // One listener for the run and the linger after it: a Ctrl-C between the two
         // is not lost.
         let mut signals = Signals::new();
         let result = engine::run_on(&prepared, &session, &endpoint, signals.recv()).await;
+        let failure = result.as_ref().err().map(|e| format!("{e:#}"));
+        if let Some(fox) = &fox {
+            fox.finish(failure.clone());
+        }
         if let Some(web) = web {
-            web.end(
-                result.as_ref().err().map(|e| format!("{e:#}")),
-                &mut signals,
-            )
-            .await;
+            web.end(failure, &mut signals).await;
+        }
+        if let Some(fox) = fox {
+            fox.end().await;
         }
         let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
         result.map(|_| ())

@@ -27,6 +27,8 @@ pub struct Prepared {
     pub quiet: bool,
     /// The live view's URL (`--web`), for run.json.
     pub web: Option<String>,
+    /// The Foxglove server's URL (`--foxglove`), for run.json.
+    pub foxglove: Option<String>,
     pub(super) options: state::Options,
     pub(super) hosts_timeout: Duration,
     /// The router's access control (`--acl-file`), checked.
@@ -135,6 +137,7 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
         listen,
         connect: args.connect.clone(),
         web: None,
+        foxglove: None,
         options: state::Options {
             program,
             subcommand,

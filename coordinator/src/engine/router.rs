@@ -106,6 +106,9 @@ pub struct RunInfo {
     /// The live view's URL (`--web`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub web: Option<String>,
+    /// The Foxglove WebSocket server's URL (`--foxglove`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub foxglove: Option<String>,
 }
 
 /// Writes `out/run.json` (write then rename: a reader never sees half a file).

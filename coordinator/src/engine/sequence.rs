@@ -47,6 +47,7 @@ pub async fn run_plans(
             agent_pids: Vec::new(),
             agent_hosts: Vec::new(),
             web: prepared.web.clone(),
+            foxglove: prepared.foxglove.clone(),
         };
         let (report, figures, t) =
             plan::execute(session, &opts, &prepared.swarm, p, &mut info, out)

@@ -10,6 +10,7 @@ mod attach;
 pub mod discover;
 mod state;
 mod view;
+pub mod views;
 
 use std::io::IsTerminal;
 use std::path::Path;

@@ -5,7 +5,8 @@
 //! It only subscribes: it publishes nothing and declares no token, like `monitor`.
 //! A `run` command's plans have the run ids `<base>` (a single plan) or
 //! `<base>-<k>` (`run/sequence.rs`); the view follows them in order and starts
-//! afresh at each new plan.
+//! afresh at each new plan. A [`Live`] can also log every event it hears
+//! ([`EventLog`], for `--foxglove`'s events channel), bounded between two reads.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -22,6 +23,7 @@ use super::server::{Published, Server};
 use super::state::WebState;
 
 /// The plans of one `run` command, as the view follows them.
+#[derive(Clone)]
 pub struct Follow {
     pub swarm: Arc<Swarm>,
     pub plans: Vec<Plan>,
@@ -33,6 +35,18 @@ pub struct Follow {
 }
 
 impl Follow {
+    /// The plans of a prepared `run` command (scenario file `config`).
+    pub fn of_run(prepared: &crate::engine::Prepared, config: &std::path::Path) -> Follow {
+        Follow {
+            swarm: Arc::new(prepared.swarm.clone()),
+            plans: prepared.plans.clone(),
+            base_run_id: prepared.base_run_id.clone(),
+            mode: prepared.mode_name().to_owned(),
+            config: config.display().to_string(),
+            out: prepared.out.clone(),
+        }
+    }
+
     fn names(&self) -> Vec<String> {
         self.plans.iter().map(|p| p.name.clone()).collect()
     }
@@ -76,9 +90,61 @@ impl Follow {
     }
 }
 
+/// One event heard: agent `agent` (1-based) published a sample at `instant`,
+/// carrying its running count `events`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EventSeen {
+    pub agent: usize,
+    pub instant: u64,
+    pub events: u64,
+}
+
+/// The events heard since the last [`EventLog::take`], at most [`EventLog::CAP`]
+/// (beyond that they are counted in `missed`, not kept).
+#[derive(Debug, Default)]
+pub struct EventLog {
+    seen: Vec<EventSeen>,
+    /// Per agent, the highest count logged (a repeated or stale sample is no event).
+    last: Vec<u64>,
+    pub missed: u64,
+}
+
+impl EventLog {
+    pub const CAP: usize = 65_536;
+
+    fn push(&mut self, agent: usize, instant: u64, events: u64) {
+        if agent == 0 {
+            return;
+        }
+        if self.last.len() < agent {
+            self.last.resize(agent, 0);
+        }
+        if events <= self.last[agent - 1] {
+            return;
+        }
+        self.last[agent - 1] = events;
+        if self.seen.len() < Self::CAP {
+            self.seen.push(EventSeen {
+                agent,
+                instant,
+                events,
+            });
+        } else {
+            self.missed += 1;
+        }
+    }
+
+    /// The events logged since the last call, oldest first.
+    pub fn take(&mut self) -> Vec<EventSeen> {
+        std::mem::take(&mut self.seen)
+    }
+}
+
 /// The view's state and where it is in the run's plans.
 pub struct Live {
     pub state: WebState,
+    /// Every event heard, when someone reads them (`Live::log_events`).
+    pub events: Option<EventLog>,
     follow: Follow,
     current: usize,
     started: Instant,
@@ -99,7 +165,14 @@ impl Live {
             current: 0,
             started: Instant::now(),
             pending_report: None,
+            events: None,
         }
+    }
+
+    /// Keeps an [`EventLog`] of the events heard from now on.
+    pub fn log_events(mut self) -> Live {
+        self.events = Some(EventLog::default());
+        self
     }
 
     pub fn now(&self) -> f64 {
@@ -116,6 +189,9 @@ impl Live {
                 let plan = self.follow.plans[i].clone();
                 let layout = self.follow.layout(i);
                 self.state.switch_plan(plan, layout);
+                if let Some(log) = &mut self.events {
+                    log.last.clear();
+                }
                 true
             }
             _ => false,
@@ -189,9 +265,14 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
             }
             let now = l.now();
             match wire::decode_sample(&bytes, d, m) {
-                Ok(s) if s.agent as usize == id => l
-                    .state
-                    .on_sample(id, s.instant, s.initial, s.events, &s.state, now),
+                Ok(s) if s.agent as usize == id => {
+                    l.state
+                        .on_sample(id, s.instant, s.initial, s.events, &s.state, now);
+                    let known = id <= l.state.n();
+                    if let (false, true, Some(log)) = (s.initial, known, &mut l.events) {
+                        log.push(id, s.instant, s.events);
+                    }
+                }
                 _ => l.state.on_rejected(),
             }
         })
@@ -357,6 +438,23 @@ mod tests {
         assert!(!live.accept("77-ab-2"));
         assert!(!live.accept("other"));
         assert!(!live.all_done());
+    }
+
+    #[test]
+    fn the_event_log_keeps_each_event_once_and_is_bounded() {
+        let mut log = EventLog::default();
+        log.push(2, 5, 1);
+        log.push(2, 5, 1);
+        log.push(1, 6, 1);
+        log.push(2, 4, 0);
+        log.push(2, 9, 2);
+        let seen: Vec<(usize, u64)> = log.take().iter().map(|e| (e.agent, e.events)).collect();
+        assert_eq!(seen, [(2, 1), (1, 1), (2, 2)]);
+        assert!(log.take().is_empty());
+        for k in 0..(EventLog::CAP as u64 + 3) {
+            log.push(1, k, k + 2);
+        }
+        assert_eq!((log.take().len(), log.missed), (EventLog::CAP, 3));
     }
 
     #[test]

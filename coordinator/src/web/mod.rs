@@ -6,6 +6,8 @@
 //!
 //! `server.rs` is the HTTP side (axum, server-sent events), `live.rs` the Zenoh side
 //! (it only subscribes), `state.rs` and `layout.rs` the plain data in between.
+//! `monitor --web` attaches through `monitor::views`; `--foxglove` (`crate::foxglove`)
+//! publishes the same state to the Foxglove app.
 
 pub mod layout;
 pub mod live;
@@ -14,12 +16,11 @@ pub mod server;
 pub mod state;
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use anyhow::{bail, Context, Result};
-use design::config::Swarm;
+use anyhow::{bail, Result};
 
 use live::{Follow, Listeners, Live};
 use server::Server;
@@ -100,20 +101,21 @@ impl LiveWeb {
         if flags.web.is_none() {
             return Ok(None);
         }
-        let follow = Follow {
-            swarm: Arc::new(prepared.swarm.clone()),
-            plans: prepared.plans.clone(),
-            base_run_id: prepared.base_run_id.clone(),
-            mode: prepared.mode_name().to_owned(),
-            config: config.display().to_string(),
-            out: prepared.out.clone(),
-        };
+        let follow = Follow::of_run(prepared, config);
         let mut web = LiveWeb::start(flags, session, follow).await?;
         web.quiet = prepared.quiet;
         if !prepared.quiet {
             eprintln!("coordinator: live view at {}", web.url);
         }
         Ok(Some(web))
+    }
+
+    /// Whether the last plan has run and its coordinator is gone.
+    pub fn all_done(&self) -> bool {
+        self.live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .all_done()
     }
 
     /// The command is over (`failure`: why not, if it failed): the page shows it, and
@@ -161,89 +163,4 @@ impl LiveWeb {
         self.refresh.abort();
         drop(self.server);
     }
-}
-
-/// `monitor --web`: attaches to the swarm of the newest live `run.json` under `out`
-/// (or of `--run`), loads its scenario from run.json's `config`, and serves the view
-/// until its last plan ends (then the linger) or Ctrl-C.
-pub async fn monitor_web(attach: &crate::monitor::Attach, flags: &WebFlags) -> Result<()> {
-    let (path, info) = find_run_json(&attach.out, attach.run.as_deref())?;
-    let field = |k: &str| -> Result<String> {
-        info[k]
-            .as_str()
-            .map(str::to_owned)
-            .with_context(|| format!("{}: no {k:?}", path.display()))
-    };
-    let endpoint = match &attach.connect {
-        Some(e) => e.clone(),
-        None => field("endpoint")?,
-    };
-    let config = PathBuf::from(field("config")?);
-    let swarm = Swarm::load(&config)
-        .with_context(|| format!("loading the run's scenario {}", config.display()))?;
-    let names: Vec<String> = info["plans"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|v| v.as_str().map(str::to_owned))
-                .collect()
-        })
-        .unwrap_or_default();
-    if names.is_empty() {
-        bail!("{}: no plans", path.display());
-    }
-    let plans = names
-        .iter()
-        .map(|n| layout::plan_named(&swarm, n))
-        .collect::<Result<Vec<_>>>()?;
-    let follow = Follow {
-        swarm: Arc::new(swarm),
-        plans,
-        base_run_id: field("base_run_id")?,
-        mode: field("mode")?,
-        config: config.display().to_string(),
-        out: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-    };
-    let session = attach.open(&endpoint).await?;
-    let web = LiveWeb::start(flags, &session, follow).await?;
-    println!("monitor: live view at {}", web.url);
-    let mut signals = crate::process::Signals::new();
-    let pid = info["pid"].as_u64().unwrap_or(0);
-    loop {
-        tokio::select! {
-            _ = signals.recv() => {
-                let _ = session.close().await;
-                return Ok(());
-            }
-            _ = tokio::time::sleep(Duration::from_millis(200)) => {}
-        }
-        let done = web
-            .live
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .all_done();
-        let gone = pid > 0 && !Path::new(&format!("/proc/{pid}")).exists();
-        if done || gone {
-            break;
-        }
-    }
-    web.end(None, &mut signals).await;
-    let _ = session.close().await;
-    Ok(())
-}
-
-/// The `run.json` to attach to: the newest one under `out` whose coordinator is alive
-/// (of run `run` if given).
-fn find_run_json(out: &Path, run: Option<&str>) -> Result<(PathBuf, serde_json::Value)> {
-    crate::monitor::discover::newest_live_run(out, |v| {
-        run.is_none_or(|r| v["run_id"] == r || v["base_run_id"] == r)
-    })
-    .with_context(|| {
-        format!(
-            "monitor --web: no run.json of a live coordinator under {}{} (the view needs \
-             its scenario file and plans)",
-            out.display(),
-            run.map(|r| format!(" for run {r}")).unwrap_or_default()
-        )
-    })
 }
