@@ -4,7 +4,8 @@
 //! sends garbage and is answered with a status; one subscribes and never reads. The
 //! run completes with exact counts, the events channel ends on report.json's counts,
 //! and it keeps time like the same run without `--foxglove` (run just before). Also:
-//! an address in use fails before any agent exists.
+//! an address in use fails before any agent exists, and `monitor --foxglove --web`
+//! attaches to a running swarm and ends with it.
 
 #[path = "runtime_support/mod.rs"]
 mod support;
@@ -377,4 +378,113 @@ fn an_address_in_use_fails_before_any_agent_is_spawned() {
     let finished = coord.wait(Duration::from_secs(30));
     assert!(!finished.status.success());
     assert!(finished.stderr.contains("nowhere"), "{}", finished.stderr);
+}
+
+/// A child killed on drop (the `monitor` of a test).
+struct Child(std::process::Child);
+
+impl Drop for Child {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn monitor_foxglove_and_web_attach_to_a_running_swarm() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("run");
+    let cfg = config("case1-state.toml").to_string_lossy().into_owned();
+    let mut coord = Coordinator::start(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "2",
+        ],
+        &out,
+    );
+    coord.wait_state("spawned", Duration::from_secs(30));
+    let mut monitor = Child(
+        Command::new(bin())
+            .args([
+                "monitor",
+                "--foxglove",
+                "--web",
+                "--web-linger",
+                "0",
+                "--out",
+            ])
+            .arg(&out)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("starting monitor --foxglove --web"),
+    );
+    let stdout = monitor.0.stdout.take().expect("stdout");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let (mut ws_url, mut web) = (None, false);
+    while ws_url.is_none() || !web {
+        let line = rx
+            .recv_timeout(Duration::from_secs(20))
+            .expect("monitor printed no foxglove and live view URLs");
+        if let Some(u) = line.strip_prefix("monitor: foxglove at ") {
+            ws_url = Some(u.trim().to_owned());
+        }
+        web |= line.starts_with("monitor: live view at http://");
+    }
+    let url = ws_url.unwrap_or_default();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("a runtime");
+    let frames = rt.block_on(async {
+        let mut ws = connect(&url).await;
+        let ch = channels(&mut ws).await;
+        subscribe(&mut ws, &[(1, ch["/swarm/positions"].0)]).await;
+        let mut frames = 0;
+        while frames < 5 {
+            match next(&mut ws).await {
+                Some(Message::Binary(b)) => {
+                    let (sub, v) = message_data(&b);
+                    assert_eq!(sub, 1);
+                    assert!(v["entities"].is_array(), "{v}");
+                    frames += 1;
+                }
+                Some(_) => {}
+                None => break,
+            }
+        }
+        frames
+    });
+    assert_eq!(frames, 5, "positions frames from monitor --foxglove");
+    let finished = coord.wait(Duration::from_secs(60));
+    assert!(finished.status.success(), "{}", finished.stderr);
+    // The monitor ends by itself once the run is over.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(s) = monitor.0.try_wait().expect("polling the monitor") {
+            break s;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "monitor still running after the run"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status}");
 }
