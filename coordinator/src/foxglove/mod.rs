@@ -18,7 +18,7 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use foxglove_live::scene::Time;
 use foxglove_live::Server;
 
@@ -71,9 +71,9 @@ impl LiveFoxglove {
     /// Binds the server on `addr` (failing with the address named), advertises the
     /// channels and subscribes to the plans of `follow` on `session`.
     pub async fn start(addr: &str, session: &zenoh::Session, follow: Follow) -> Result<Self> {
-        let server = Arc::new(
-            Server::bind(addr).with_context(|| format!("--foxglove: cannot serve on {addr}"))?,
-        );
+        // The error's text names the address and its cause already (its source
+        // again through anyhow's chain would say the cause twice).
+        let server = Arc::new(Server::bind(addr).map_err(|e| anyhow::anyhow!("--foxglove: {e}"))?);
         let channels = Channels::advertise(&server);
         let live = Arc::new(Mutex::new(Live::new(follow).log_events()));
         let listeners = live::listen(session, &live).await?;
