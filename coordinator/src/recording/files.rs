@@ -108,6 +108,9 @@ pub fn meta(swarm: &Swarm, plan: &Plan, mode: &str, run_id: &str, config: &Path)
     ]);
     let mut meta = RecordMeta::new(metadata);
     meta.leaders = leaders;
+    // The frame of `--foxglove`'s live scene (`foxglove::channels::FRAME_ID`), so that
+    // one Foxglove layout shows both.
+    meta.frame_id = "formation".to_owned();
     meta.radius = radius(swarm, plan);
     meta
 }
