@@ -240,13 +240,40 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         "5000",
     ];
     let swarm = run_swarm(&config, &tmp.join(format!("rt-{n}")), &rt_args);
-    let (r, rt, (private, pss)) = match swarm {
-        Ok(done) => done,
-        Err(e) => {
-            println!("  real time: the run failed: {e}");
-            return Ok(());
-        }
-    };
+    match swarm {
+        Ok((r, rt, mem)) => print_realtime(n, &r, &rt, mem, period, &bare)?,
+        Err(e) => println!("  real time: the run failed: {e}"),
+    }
+    if let Some(base) = baseline::binary() {
+        baseline::compare(n, this_build(), &base, 3, |bin, tag, f| {
+            let (r, rt, _) =
+                run_swarm_with(bin, &config, &tmp.join(format!("b-lock-{n}-{tag}")), &[])?;
+            let run_s = rt["run_s"].as_f64().unwrap_or(f64::NAN);
+            f.instants_per_s.push(r.steps as f64 / run_s);
+            f.lock_cpu_us.push(agent_cpu_us(&r));
+            let (r, _, _) =
+                run_swarm_with(bin, &config, &tmp.join(format!("b-rt-{n}-{tag}")), &rt_args)?;
+            f.rt_cpu_us.push(agent_cpu_us(&r));
+            let wires = r.agents.iter().filter_map(|a| a.wire.as_ref());
+            let mut p50: Vec<f64> = wires.clone().filter_map(|w| w.latency_p50_us).collect();
+            let mut p99: Vec<f64> = wires.filter_map(|w| w.latency_p99_us).collect();
+            f.p50_us.push(median(&mut p50));
+            f.p99_us.push(median(&mut p99));
+            Ok(())
+        })?;
+    }
+    Ok(())
+}
+
+/// The real-time run's figures beside its floors.
+fn print_realtime(
+    n: usize,
+    r: &Report,
+    rt: &Value,
+    (private, pss): (f64, f64),
+    period: Duration,
+    bare: &floor::zenoh::Realtime,
+) -> Result<(), String> {
     let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
     let ticks = (n * r.steps) as f64;
     let overruns: u64 = wires.iter().filter_map(|w| w.tick_overruns).sum();
@@ -284,24 +311,6 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         median(&mut p99) / bare.p99_us,
         per / bare.cpu_us
     );
-    if let Some(base) = baseline::binary() {
-        baseline::compare(n, this_build(), &base, 3, |bin, tag, f| {
-            let (r, rt, _) =
-                run_swarm_with(bin, &config, &tmp.join(format!("b-lock-{n}-{tag}")), &[])?;
-            let run_s = rt["run_s"].as_f64().unwrap_or(f64::NAN);
-            f.instants_per_s.push(r.steps as f64 / run_s);
-            f.lock_cpu_us.push(agent_cpu_us(&r));
-            let (r, _, _) =
-                run_swarm_with(bin, &config, &tmp.join(format!("b-rt-{n}-{tag}")), &rt_args)?;
-            f.rt_cpu_us.push(agent_cpu_us(&r));
-            let wires = r.agents.iter().filter_map(|a| a.wire.as_ref());
-            let mut p50: Vec<f64> = wires.clone().filter_map(|w| w.latency_p50_us).collect();
-            let mut p99: Vec<f64> = wires.filter_map(|w| w.latency_p99_us).collect();
-            f.p50_us.push(median(&mut p50));
-            f.p99_us.push(median(&mut p99));
-            Ok(())
-        })?;
-    }
     Ok(())
 }
 

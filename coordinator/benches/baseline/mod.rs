@@ -38,12 +38,18 @@ pub fn compare(
     let (mut new, mut old) = (Figures::default(), Figures::default());
     for round in 0..repeats {
         // Alternate which goes first, so that a drift of the machine hits both.
+        // A run that fails (an overloaded machine) is said and left out.
+        let mut one = |bin: &Path, tag: String, f: &mut Figures| {
+            if let Err(e) = measure(bin, &tag, f) {
+                println!("    {tag} ({}): the run failed: {e}", bin.display());
+            }
+        };
         if round % 2 == 0 {
-            measure(this, &format!("new{round}"), &mut new)?;
-            measure(baseline, &format!("base{round}"), &mut old)?;
+            one(this, format!("new{round}"), &mut new);
+            one(baseline, format!("base{round}"), &mut old);
         } else {
-            measure(baseline, &format!("base{round}"), &mut old)?;
-            measure(this, &format!("new{round}"), &mut new)?;
+            one(baseline, format!("base{round}"), &mut old);
+            one(this, format!("new{round}"), &mut new);
         }
     }
     let row = |name: &str, a: &mut Vec<f64>, b: &mut Vec<f64>, unit: &str| {
