@@ -46,6 +46,10 @@ pub struct AgentArgs {
     /// the scenario) at start, in ms.
     #[arg(long, default_value_t = 10_000)]
     pub connect_timeout_ms: u64,
+    /// External plant: how long to wait for a measurement (the first one, each
+    /// lockstep instant's, and in real time the longest silence).
+    #[arg(long, default_value_t = 10_000)]
+    pub plant_timeout_ms: u64,
     // TLS to the router (--connect is then a tls/HOST:PORT endpoint).
     #[command(flatten)]
     pub tls: TlsArgs,

@@ -222,6 +222,28 @@ impl Core {
         self.node.release_due(now_ns);
     }
 
+    /// The length of an external plant's measurement (`None`: simulated here).
+    pub fn measurement_len(&self) -> Option<usize> {
+        self.node.measurement_len()
+    }
+
+    /// Applies an external plant's measurement of instant `k` (see `Node::measure`);
+    /// it was checked on arrival (`crate::plant`), so a refusal here is a protocol
+    /// error naming the agent.
+    pub fn measure(&mut self, k: u64, values: &[f64]) -> Result<(), AgentError> {
+        self.node.measure(values).map_err(|m| {
+            AgentError::Protocol(format!(
+                "agent {}: the plant's measurement of instant {k}: {m}",
+                self.id()
+            ))
+        })
+    }
+
+    /// The input of the last step, for an external plant.
+    pub fn plant_input(&self) -> Option<Vec<f64>> {
+        self.node.plant_input().map(|u| u.iter().copied().collect())
+    }
+
     /// (d, m).
     pub fn dims(&self) -> (usize, usize) {
         (self.d, self.m)
@@ -302,10 +324,14 @@ impl Core {
             foreign_controls: wire.foreign_controls,
             p_final: self.node.agent().p().iter().copied().collect(),
             adaptive: self.node.agent().adaptive(),
-            plant_extras: self
-                .node
-                .agent()
-                .plant_extras(self.node.steps_done(), self.dt),
+            plant_extras: {
+                let mut extras = self
+                    .node
+                    .agent()
+                    .plant_extras(self.node.steps_done(), self.dt);
+                extras.extend(wire.plant_link);
+                extras
+            },
             steps_done: self.node.steps_done(),
             tick_overruns: wire.tick_overruns,
             latency_p50_us: wire.latency_p50_us,
@@ -360,4 +386,6 @@ pub(crate) struct WireFigures {
     pub latency_p50_us: Option<f64>,
     pub latency_p99_us: Option<f64>,
     pub latency_from: Vec<wire::SenderLatency>,
+    /// What the link to an external plant counted (empty otherwise).
+    pub plant_link: wire::Extras,
 }

@@ -30,6 +30,8 @@ pub enum AgentError {
     ParentGone,
     #[error("deadline: {what} not received within {ms} ms")]
     Deadline { what: String, ms: u64 },
+    #[error("agent {id}'s plant: {what} within {ms} ms (is its plant process running? see docs/plant.md)")]
+    PlantSilent { id: usize, what: String, ms: u64 },
     #[error("protocol: {0}")]
     Protocol(String),
     #[error("target: {0}")]

@@ -17,6 +17,7 @@ use control::Sample;
 use wire::members::SourceId;
 
 use crate::members::MemberGate;
+use crate::plant::PlantInbox;
 
 /// A filed sample's slot: the initial broadcast sorts before an event at instant 0
 /// (the channel model's own ordering).
@@ -42,6 +43,8 @@ pub(crate) struct Filer {
     pub by_sender: Vec<Spread>,
     /// Who may speak; what was rejected.
     pub members: MemberGate,
+    /// The external plant's measurements (`None` for a plant simulated here).
+    pub plant: Option<PlantInbox>,
 }
 
 impl Filer {
@@ -57,6 +60,14 @@ impl Filer {
             dropped: 0,
             latencies_ns: Vec::new(),
             by_sender: vec![Spread::default(); k],
+            plant: None,
+        }
+    }
+
+    /// Validates and holds an external plant's measurement (ignored without one).
+    pub fn file_measurement(&mut self, bytes: &[u8], source: Option<SourceId>) {
+        if let Some(p) = &mut self.plant {
+            p.file(bytes, source);
         }
     }
 

@@ -20,6 +20,8 @@ pub(crate) enum Incoming<'a> {
     },
     /// Raw bytes on a control key, and the publishing session.
     Control(&'a [u8], Option<SourceId>),
+    /// Raw bytes on the external plant's measurement key, and the publishing session.
+    Measurement(&'a [u8], Option<SourceId>),
     /// The coordinator's liveliness token appeared (true) or vanished (false).
     Coordinator(bool),
     Shutdown(Shutdown),
@@ -40,6 +42,7 @@ impl Incoming<'_> {
                 source,
             },
             Incoming::Control(bytes, source) => Input::Control(bytes.to_vec(), source),
+            Incoming::Measurement(bytes, source) => Input::Measurement(bytes.to_vec(), source),
             Incoming::Coordinator(up) => Input::Coordinator(up),
             Incoming::Shutdown(s) => Input::Shutdown(s),
         }

@@ -6,6 +6,11 @@
 //! `target_epoch` (a leader whose target changes broadcasts at k+1, forced) and decide
 //! k+1. The result is bit-for-bit that of `control::reference::Reference`.
 //!
+//! With an external plant, the Euler step publishes the input u_k on the plant's
+//! input key, and instant k+1 (or the end of the run, after the last instant) waits
+//! for the plant's measurement of k+1, applied before deciding: the plant holds the
+//! run's pace like a neighbour does (`docs/plant.md`).
+//!
 //! Why a synchronous state machine: the instants run inside the Zenoh callbacks that
 //! deliver the samples and the `Step` (through [`crate::hub::Hub`]), which publish the
 //! next instant right there, so an instant costs one wake-up of one thread instead of
@@ -36,6 +41,8 @@ pub(crate) struct Settings {
     pub idle: Duration,
     /// Longest wait for the neighbours' samples after `Step`.
     pub sample_wait: Duration,
+    /// Longest wait for an external plant's measurement.
+    pub plant_wait: Duration,
 }
 
 /// What instant `k` waits for.
@@ -45,6 +52,9 @@ enum Phase {
     Step,
     /// `Step{k}` arrived; waiting for the samples in `need`.
     Samples { target_epoch: u32 },
+    /// Instant k − 1 is stepped and its input sent; waiting for the external plant's
+    /// measurement of k.
+    Measurement { target_epoch: u32 },
 }
 
 /// The lockstep run of one agent, fed one input at a time.
@@ -154,6 +164,10 @@ impl Instants {
                 self.files.file(pos, bytes, recv_ns, source);
                 self.try_advance();
             }
+            Incoming::Measurement(bytes, source) => {
+                self.files.file_measurement(bytes, source);
+                self.try_measured();
+            }
             Incoming::Control(bytes, source) => {
                 if let Some(c) = self.files.members.control(source, bytes) {
                     self.on_control(c);
@@ -204,7 +218,9 @@ impl Instants {
                 self.k
             )))),
             // Kept for the next instant, as the mailbox does while waiting for samples.
-            (Phase::Samples { .. }, other) => self.deferred.push_back(other),
+            (Phase::Samples { .. } | Phase::Measurement { .. }, other) => {
+                self.deferred.push_back(other)
+            }
         }
     }
 
@@ -226,7 +242,40 @@ impl Instants {
         if let Err(e) = self.core.advance() {
             return self.finish(Err(e));
         }
+        if let Some(u) = self.core.plant_input() {
+            if let Err(e) = self.out.plant_input_now(self.k, &u) {
+                return self.finish(Err(e));
+            }
+            self.k += 1;
+            self.phase = Phase::Measurement { target_epoch };
+            self.since = Instant::now();
+            return self.try_measured();
+        }
         self.k += 1;
+        self.next_instant(target_epoch);
+    }
+
+    /// With an external plant: once its measurement of instant k is in, applies it
+    /// and goes on to instant k (or ends the run after the last one).
+    fn try_measured(&mut self) {
+        let Phase::Measurement { target_epoch } = self.phase else {
+            return;
+        };
+        let k = self.k;
+        let Some(plant) = self.files.plant.as_mut().filter(|p| p.has(k)) else {
+            return;
+        };
+        let Some((_, values)) = plant.take() else {
+            return;
+        };
+        if let Err(e) = self.core.measure(k, &values) {
+            return self.finish(Err(e));
+        }
+        self.next_instant(target_epoch);
+    }
+
+    /// Instant k: ends the run after the last one, else switches epoch and decides.
+    fn next_instant(&mut self, target_epoch: u32) {
         if self.k >= self.settings.steps {
             self.finish(Ok(Ended::Completed));
             return;
@@ -257,6 +306,7 @@ impl Instants {
         let wait = match self.phase {
             Phase::Step => self.settings.idle,
             Phase::Samples { .. } => self.settings.sample_wait,
+            Phase::Measurement { .. } => self.settings.plant_wait,
         };
         let deadline = self.since.checked_add(wait)?;
         if now < deadline {
@@ -265,6 +315,18 @@ impl Instants {
         let what = match self.phase {
             Phase::Step => "the coordinator's Step".to_owned(),
             Phase::Samples { .. } => self.files.describe_missing(&self.need),
+            Phase::Measurement { .. } => {
+                let last = self.files.plant.as_ref().and_then(|p| p.last_instant());
+                self.finish(Err(AgentError::PlantSilent {
+                    id: self.core.id(),
+                    what: format!(
+                        "no measurement of instant {} (the last was of {last:?})",
+                        self.k
+                    ),
+                    ms: wait.as_millis() as u64,
+                }));
+                return None;
+            }
         };
         self.finish(Err(AgentError::Deadline {
             what,

@@ -23,6 +23,7 @@ mod mailbox;
 mod members;
 mod outbox;
 mod outcome;
+mod plant;
 mod protocol;
 mod realtime;
 mod setup;
@@ -229,14 +230,23 @@ where
     });
 
     let (d, m) = (slice.dim(), slice.inputs());
-    let core = compute::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
+    let mut core = compute::Core::new(&slice, args.out.as_deref(), args.trace_every)?;
     drop(slice);
     let ids = core.neighbour_ids();
-    let subs = subscriptions::subscribe(session, &keys, args.id, &ids, &hub).await?;
-    let out = outbox::Outbox::declare(session, &keys, args.id).await?;
+    let external = core.measurement_len();
+    let subs =
+        subscriptions::subscribe(session, &keys, args.id, &ids, external.is_some(), &hub).await?;
+    let out = outbox::Outbox::declare(session, &keys, args.id, external.is_some()).await?;
+    let mut mb = mailbox::Mailbox::new(rx, ids, d, m, coordinator);
+    if let Some(len) = external {
+        // The vehicle's state at t = 0 is the plant's first measurement.
+        mb.files.plant = Some(plant::PlantInbox::new(len));
+        let wait = Duration::from_millis(args.plant_timeout_ms);
+        let (k, values) = mb.first_measurement(wait, args.id).await?;
+        core.measure(k, &values)?;
+    }
     // Last: the coordinator starts the run once it has seen every token.
     let token = subscriptions::declare_ready(session, &keys, args.id).await?;
-    let mut mb = mailbox::Mailbox::new(rx, ids, d, m, coordinator);
 
     let (result, out) = protocol::drive(core, out, &hub, &mut mb, args).await;
     if let (Err(e), Some(out)) = (&result, &out) {

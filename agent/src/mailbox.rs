@@ -46,6 +46,8 @@ pub(crate) enum Input {
     },
     /// Raw bytes on a control key, and the session that published them.
     Control(Vec<u8>, Option<SourceId>),
+    /// Raw bytes on the external plant's measurement key, and their session.
+    Measurement(Vec<u8>, Option<SourceId>),
     /// The coordinator's liveliness token appeared (true) or vanished (false).
     Coordinator(bool),
     Shutdown(Shutdown),
@@ -100,6 +102,10 @@ impl Mailbox {
                 Some(c) => Got::Control(c),
                 None => Got::Nothing,
             }),
+            Input::Measurement(bytes, source) => {
+                self.files.file_measurement(&bytes, source);
+                Ok(Got::Nothing)
+            }
             Input::Coordinator(true) => Ok(Got::Nothing),
             Input::Coordinator(false) => Err(AgentError::CoordinatorGone { phase: self.phase }),
             Input::Shutdown(s) => Err(s.into()),
@@ -161,6 +167,32 @@ impl Mailbox {
                         what: self.files.describe_missing(need),
                         ms: wait.as_millis() as u64,
                     });
+                }
+            }
+        }
+    }
+
+    /// Waits for the external plant's first measurement (the vehicle at t = 0) and
+    /// takes it; control messages meanwhile are kept for later.
+    pub async fn first_measurement(
+        &mut self,
+        wait: Duration,
+        id: usize,
+    ) -> Result<(u64, Vec<f64>), AgentError> {
+        let deadline = Instant::now() + wait;
+        loop {
+            if let Some(m) = self.files.plant.as_mut().and_then(|p| p.take()) {
+                return Ok(m);
+            }
+            match self.recv_until(deadline).await? {
+                Some(Got::Control(c)) => self.deferred.push_back(c),
+                Some(Got::Nothing) => {}
+                None => {
+                    return Err(AgentError::PlantSilent {
+                        id,
+                        what: "no first measurement (the vehicle's state at t = 0)".into(),
+                        ms: wait.as_millis() as u64,
+                    })
                 }
             }
         }

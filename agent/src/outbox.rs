@@ -25,6 +25,8 @@ pub(crate) struct Outbox {
     /// A declared publisher: the router caches its route (no subscriber has this
     /// exact key, so an undeclared key is routed afresh at every put).
     status: Publisher<'static>,
+    /// The input to an external plant (`plant/<id>/input`), if the plant is one.
+    plant_input: Option<Publisher<'static>>,
     /// Payload bytes published on the sample key.
     pub bytes_sent: u64,
     /// Sample puts so far (the sequence number of their source info).
@@ -39,12 +41,18 @@ impl Outbox {
         session: &zenoh::Session,
         keys: &RunKeys,
         id: usize,
+        external_plant: bool,
     ) -> Result<Outbox, AgentError> {
+        let plant_input = match external_plant {
+            true => Some(net::declare_publisher(session, keys.plant_input(id)).await?),
+            false => None,
+        };
         let sample = Sender::declare(session, keys.sample(id), true).await?;
         Ok(Outbox {
             sample_batched: sample.with_express(false),
             sample,
             status: net::declare_publisher(session, keys.status(id)).await?,
+            plant_input,
             bytes_sent: 0,
             sn: 0,
             msg: SampleMsg {
@@ -101,6 +109,18 @@ impl Outbox {
             .source_info(net::source_info(&self.status, 0))
             .wait()
             .map_err(|e| AgentError::zenoh("publishing a status", e))
+    }
+
+    /// Sends the input `u` of instant `k` to the external plant (`docs/plant.md`);
+    /// nothing without one.
+    pub fn plant_input_now(&self, k: u64, u: &[f64]) -> Result<(), AgentError> {
+        let Some(p) = &self.plant_input else {
+            return Ok(());
+        };
+        p.put(wire::plant::encode_plant(k, u))
+            .source_info(net::source_info(p, 0))
+            .wait()
+            .map_err(|e| AgentError::zenoh(format!("publishing the plant input of instant {k}"), e))
     }
 
     /// [`Outbox::sample_now`] for the async phases.

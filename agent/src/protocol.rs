@@ -46,6 +46,7 @@ pub(crate) async fn drive(
                 resumed: s.resumed,
                 idle,
                 sample_wait,
+                plant_wait: Duration::from_millis(args.plant_timeout_ms),
             };
             let back = match lockstep::run(hub, mb, core, out, settings).await {
                 Ok(back) => back,
@@ -59,7 +60,8 @@ pub(crate) async fn drive(
         }
         Some(s) => {
             let heartbeat = Duration::from_millis((args.hang_timeout_ms / 3).max(1));
-            match realtime::run(&mut core, mb, &mut out, s, heartbeat).await {
+            let plant_wait = Duration::from_millis(args.plant_timeout_ms);
+            match realtime::run(&mut core, mb, &mut out, s, heartbeat, plant_wait).await {
                 Ok((ended, overruns)) => (ended, Some(overruns)),
                 Err(e) => return (Err(e), Some(out)),
             }
@@ -97,6 +99,12 @@ async fn finish(
         latency_p50_us: p50,
         latency_p99_us: p99,
         latency_from,
+        plant_link: mb
+            .files
+            .plant
+            .as_ref()
+            .map(crate::plant::PlantInbox::extras)
+            .unwrap_or_default(),
     });
     out.status(&Status::Final(Box::new(status))).await?;
     if ended == Ended::Completed {

@@ -6,6 +6,11 @@
 //! their epoch starts. A heartbeat goes out only when the agent has published nothing
 //! for a third of the coordinator's hang timeout (a sample proves it alive too), so
 //! a quiet swarm costs the router a few messages per agent per second, not ten.
+//!
+//! With an external plant (`docs/plant.md`), each tick applies the newest measurement
+//! received (zero-order hold: a tick that finds none newer keeps the last, counted as
+//! stale) and sends the tick's input after the step; a plant silent for longer than
+//! the plant timeout ends the run with an error naming the agent.
 
 use std::time::Duration;
 
@@ -45,6 +50,7 @@ pub(crate) async fn run(
     out: &mut Outbox,
     start: Start,
     heartbeat: Duration,
+    plant_wait: Duration,
 ) -> Result<(Ended, u64), AgentError> {
     mb.phase = "real-time run";
     let t0 = instant_of(start.start_unix_ns) + Duration::from_nanos(core.phase_ns(start.period_ns));
@@ -84,6 +90,9 @@ pub(crate) async fn run(
             }
         }
         core.release_due(now_ns);
+        if core.measurement_len().is_some() {
+            take_measurement(core, mb, k, k == start.first, plant_wait)?;
+        }
         let forced = match core.epoch_at(k) {
             Some(e) if Some(e) != core.current_epoch() => core.use_epoch(e)?,
             _ => false,
@@ -93,10 +102,48 @@ pub(crate) async fn run(
             last_sent = Some(Instant::now());
         }
         core.advance()?;
+        if let Some(u) = core.plant_input() {
+            out.plant_input_now(k, &u)?;
+        }
         if last_sent.is_none_or(|t| t.elapsed() >= heartbeat) {
             out.status(&Status::Heartbeat { k }).await?;
             last_sent = Some(Instant::now());
         }
     }
     Ok((Ended::Completed, overruns))
+}
+
+/// Tick `k` of a run on an external plant: the newest measurement, if one came since
+/// the last tick (else the last one holds on, counted as stale unless this is the
+/// first tick); `Err` once the plant has been silent for `plant_wait`.
+fn take_measurement(
+    core: &mut Core,
+    mb: &mut Mailbox,
+    k: u64,
+    first: bool,
+    plant_wait: Duration,
+) -> Result<(), AgentError> {
+    let Some(plant) = mb.files.plant.as_mut() else {
+        return Ok(());
+    };
+    match plant.take() {
+        Some((at, values)) => core.measure(at, &values),
+        None => {
+            if !first {
+                plant.stale_ticks += 1;
+            }
+            let silent = plant.heard.is_none_or(|t| t.elapsed() > plant_wait);
+            if silent {
+                return Err(AgentError::PlantSilent {
+                    id: core.id(),
+                    what: format!(
+                        "no measurement since that of instant {:?} (tick {k})",
+                        plant.last_instant()
+                    ),
+                    ms: plant_wait.as_millis() as u64,
+                });
+            }
+            Ok(())
+        }
+    }
 }

@@ -1,4 +1,5 @@
-//! The agent's Zenoh subscriptions: its neighbours' sample keys, the coordinator's
+//! The agent's Zenoh subscriptions: its neighbours' sample keys, an external plant's
+//! measurement key, the coordinator's
 //! control keys and liveliness (all delivering to the [`Hub`]), and its own liveliness
 //! token, declared last (once the subscribers are known to the router, the
 //! coordinator may start the run). Its senders are `outbox.rs`.
@@ -25,9 +26,25 @@ pub(crate) async fn subscribe(
     keys: &RunKeys,
     id: usize,
     neighbour_ids: &[usize],
+    external_plant: bool,
     hub: &Arc<Hub>,
 ) -> Result<Subscriptions, AgentError> {
     let mut subs = Vec::new();
+    if external_plant {
+        let hub = Arc::clone(hub);
+        let key = keys.plant_measurement(id);
+        let sub = session
+            .declare_subscriber(key.clone())
+            .callback(move |s| {
+                hub.deliver(Incoming::Measurement(
+                    &s.payload().to_bytes(),
+                    net::source_of(&s),
+                ))
+            })
+            .await
+            .map_err(|e| AgentError::zenoh(format!("subscribing to {key}"), e))?;
+        subs.push(sub);
+    }
     for (pos, &nb) in neighbour_ids.iter().enumerate() {
         let hub = Arc::clone(hub);
         let key = keys.sample(nb);

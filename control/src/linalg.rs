@@ -41,13 +41,15 @@ pub fn norm2(x: &DVector<f64>) -> f64 {
 }
 
 /// The observer derivative of the output-based scheme, ż = Az + Bu + F(Cz − Cp)
-/// (40), with q = Cp measured from the true state; None in the state-based scheme.
+/// (40), with q = Cp measured from the true state, or `measured` when the plant
+/// measured it itself (an external plant); None in the state-based scheme.
 /// (The plant's own step is `crate::plant`'s.)
 pub fn observer_derivative(
     spec: &crate::law::AgentSpec,
     p: &DVector<f64>,
     z: &DVector<f64>,
     u: &DVector<f64>,
+    measured: Option<&DVector<f64>>,
 ) -> Option<DVector<f64>> {
     let (Some(c), Some(f)) = (&spec.c, &spec.f_gain) else {
         return None;
@@ -55,7 +57,14 @@ pub fn observer_derivative(
     let mut bu = matvec(&spec.b, u);
     // Cz − q with q = Cp.
     let mut innov = matvec(c, z);
-    let q = matvec(c, p);
+    let computed;
+    let q = match measured {
+        Some(q) => q,
+        None => {
+            computed = matvec(c, p);
+            &computed
+        }
+    };
     for i in 0..innov.len() {
         innov[i] -= q[i];
     }

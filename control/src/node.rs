@@ -230,6 +230,23 @@ impl Node {
         })
     }
 
+    /// An external plant's measurement (see [`Agent::measure`]), taken before
+    /// [`Node::decide`]; at t₀, before [`Node::initial_sample`], it is the vehicle's
+    /// initial state. `Err`: refused, nothing applied.
+    pub fn measure(&mut self, values: &[f64]) -> Result<(), String> {
+        self.agent.measure(values)
+    }
+
+    /// The measurement's length if the plant is external.
+    pub fn measurement_len(&self) -> Option<usize> {
+        self.agent.measurement_len()
+    }
+
+    /// The input of the last [`Node::advance`], for an external plant.
+    pub fn plant_input(&self) -> Option<&DVector<f64>> {
+        self.agent.plant_input()
+    }
+
     /// Instants of the events so far.
     pub fn events(&self) -> &[u64] {
         &self.events

@@ -54,6 +54,12 @@ pub fn simulate_plan_with(
     trace: Option<(&Path, u64)>,
     tolerance: f64,
 ) -> Result<Simulated> {
+    if swarm.plant.is_external() {
+        anyhow::bail!(
+            "[plant] model = \"external\": the vehicles live outside this process; \
+             run it with `coordinator run` and their plant processes (docs/plant.md)"
+        );
+    }
     let started = Instant::now();
     let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
     let steps = plan.steps as u64;

@@ -9,6 +9,9 @@
 //! - `affine/<run>/alive/coordinator`   the coordinator's liveliness token;
 //! - `affine/<run>/slice/<id>`          an agent's part of the scenario (a query the
 //!   coordinator answers);
+//! - `affine/<run>/plant/<id>/measurement` an external plant's measurement of agent
+//!   `<id>`'s vehicle (`docs/plant.md`);
+//! - `affine/<run>/plant/<id>/input`    agent `<id>`'s input uᵢ to its external plant;
 //! - `affine/@hosts/<name>/alive`      a host daemon's liveliness token;
 //! - `affine/@hosts/<name>/ctl`        the host's queryable (spawn, stop, fetch);
 //! - `affine/@hosts/<name>/events`     what the host reports (its agents' exits).
@@ -90,6 +93,16 @@ impl RunKeys {
     /// Every slice key (the coordinator's queryable).
     pub fn all_slices(&self) -> String {
         format!("{ROOT}/{}/slice/*", self.run)
+    }
+
+    /// Where agent `id`'s external plant publishes its measurements.
+    pub fn plant_measurement(&self, id: usize) -> String {
+        format!("{ROOT}/{}/plant/{id}/measurement", self.run)
+    }
+
+    /// Where agent `id` publishes its input to its external plant.
+    pub fn plant_input(&self, id: usize) -> String {
+        format!("{ROOT}/{}/plant/{id}/input", self.run)
     }
 
     pub fn alive_coordinator(&self) -> String {

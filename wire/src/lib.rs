@@ -2,7 +2,7 @@
 //!
 //! The messages of a run (`msg`) and of the host daemons (`host`) and their one codec
 //! (`codec`: bincode 2, a version byte, a size limit; `docs/wire.md` spells it out),
-//! every key expression (`keys`), who may speak (`members`), an agent's part of the
+//! every key expression (`keys`), an external plant's tiny codec (`plant`), who may speak (`members`), an agent's part of the
 //! scenario (`slice`), the channel model as data (`link`) and the vocabulary they
 //! share (`vocab`). An agent process, an observer or a test links this crate without
 //! any numerics, scenario parsing or design code.
@@ -13,6 +13,7 @@ pub mod keys;
 pub mod link;
 pub mod members;
 pub mod msg;
+pub mod plant;
 pub mod slice;
 pub mod vocab;
 

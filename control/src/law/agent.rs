@@ -113,6 +113,54 @@ impl Agent {
         self.plant.reset_to(p);
     }
 
+    /// How many components an external plant's measurement has: d (pᵢ, state-based)
+    /// or r (qᵢ = Cpᵢ, output-based); `None` for a plant simulated here.
+    pub fn measurement_len(&self) -> Option<usize> {
+        self.plant.external()?;
+        Some(match &self.spec.c {
+            Some(c) if self.spec.scheme == Scheme::Output => c.nrows(),
+            _ => self.spec.a.nrows(),
+        })
+    }
+
+    /// Takes an external plant's measurement: pᵢ itself (state-based), or qᵢ = Cpᵢ
+    /// for the observer (output-based; pᵢ, which the agent cannot know, is then its
+    /// estimate zᵢ). `Err` (nothing applied) for a plant simulated here or a
+    /// measurement of the wrong length.
+    pub fn measure(&mut self, values: &[f64]) -> Result<(), String> {
+        let Some(len) = self.measurement_len() else {
+            return Err("the plant is simulated in this process".into());
+        };
+        if values.len() != len {
+            return Err(format!(
+                "a measurement of {} components, expected {len}",
+                values.len()
+            ));
+        }
+        let output = self.spec.scheme == Scheme::Output;
+        let (p, z) = match &mut self.state {
+            AgentState::Leader(l) => (&mut l.p, &l.z),
+            AgentState::Follower(f) => (&mut f.p, &f.z),
+        };
+        if output {
+            p.copy_from(z);
+        } else {
+            p.copy_from_slice(values);
+        }
+        if let Some(s) = self.plant.external_mut() {
+            s.note(values);
+            if output {
+                s.output = Some(DVector::from_column_slice(values));
+            }
+        }
+        Ok(())
+    }
+
+    /// The input uᵢ of the last step, for an external plant.
+    pub fn plant_input(&self) -> Option<&DVector<f64>> {
+        self.plant.external()?.input.as_ref()
+    }
+
     /// The leader's current target, if it is a leader with one.
     pub fn target(&self) -> Option<&DVector<f64>> {
         match &self.state {

@@ -108,7 +108,7 @@ impl FollowerState {
         let dvarphi = dist2(&own.state, self.measured(spec));
         let dphi = self.d * dist2(&own.comp, &self.y);
         // ż (40) with pᵢ(tₖ), then the plant's step of pᵢ (`crate::plant`).
-        let dz = observer_derivative(spec, &self.p, &self.z, &u);
+        let dz = observer_derivative(spec, &self.p, &self.z, &u, plant.measured_output());
         plant.step(dt, &u, &mut self.p);
         if let Some(dz) = dz {
             euler(&mut self.z, dt, &dz);

@@ -67,7 +67,7 @@ impl LeaderState {
         // γ̇ᵢ = ‖ε‖² (7.1)/(43.1), with the values at tₖ.
         let dgamma = dist2(&own.state, self.measured(spec));
         // ż (40) with pᵢ(tₖ), then the plant's step of pᵢ (`crate::plant`).
-        let dz = observer_derivative(spec, &self.p, &self.z, &u);
+        let dz = observer_derivative(spec, &self.p, &self.z, &u, plant.measured_output());
         plant.step(dt, &u, &mut self.p);
         if let Some(dz) = dz {
             euler(&mut self.z, dt, &dz);

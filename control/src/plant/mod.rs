@@ -11,7 +11,9 @@
 //! - [`linear`]: ṗ = Ap + Bu (1), one forward-Euler step — the project's default;
 //! - [`unicycle`]: the unicycle (56) with its speed as an extra state, driven through
 //!   the inverse of its decoupling matrix so that p = (x, v̄ cos θ, y, v̄ sin θ) is a
-//!   double integrator away from v̄ = 0, with an explicit guard at v̄ = 0.
+//!   double integrator away from v̄ = 0, with an explicit guard at v̄ = 0;
+//! - [`external`]: a plant outside the process (over Zenoh, the agent's business):
+//!   its step only keeps uᵢ, and pᵢ (or qᵢ = Cpᵢ) comes from its measurements.
 //!
 //! [`PlantModel`] is the validated choice (scenario file; a slice carries it as a
 //! [`Spec`]); [`Plant`] is the running plant inside one agent. **Adding a plant is one
@@ -157,6 +159,30 @@ macro_rules! plants {
 plants! {
     Linear => linear::Linear,
     Unicycle => unicycle::UnicycleParams,
+    External => external::External,
+}
+
+impl Plant {
+    /// The external plant's state (`None` for a plant simulated in the process).
+    pub fn external(&self) -> Option<&external::ExternalState> {
+        match self {
+            Plant::External(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn external_mut(&mut self) -> Option<&mut external::ExternalState> {
+        match self {
+            Plant::External(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    /// The measured output qᵢ the observer uses instead of Cpᵢ (an external plant in
+    /// the output-based scheme); `None` otherwise.
+    pub fn measured_output(&self) -> Option<&DVector<f64>> {
+        self.external().and_then(|s| s.output.as_ref())
+    }
 }
 
 impl Default for PlantModel {
@@ -199,6 +225,11 @@ impl PlantModel {
             name: self.name().to_owned(),
             params: self.params(),
         }
+    }
+
+    /// Whether the plant lives outside the agent's process.
+    pub fn is_external(&self) -> bool {
+        matches!(self, PlantModel::External(_))
     }
 
     /// Whether this is the paper's linear plant.

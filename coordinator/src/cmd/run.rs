@@ -98,6 +98,17 @@ pub struct Args {
     /// scenario's recovery.max_restarts, else 3).
     #[arg(long)]
     pub max_restarts: Option<u32>,
+    /// One external plant process per agent (docs/plant.md), started from this
+    /// template through `sh -c`: {endpoint}, {run}, {agent}, {config} and {initial}
+    /// (the agent's initial state, comma-separated) are replaced. Without an external
+    /// plant in the file, every agent then uses one. Without the flag, agents on an
+    /// external plant wait for plants started by someone else.
+    #[arg(long, value_name = "TEMPLATE")]
+    pub plant_cmd: Option<String>,
+    /// How long an agent waits for its external plant's measurement (its first one,
+    /// each lockstep instant's, the longest silence in real time), in ms.
+    #[arg(long, default_value_t = 10_000)]
+    pub plants_timeout_ms: u64,
     #[command(flatten)]
     pub web: crate::web::WebFlags,
     #[command(flatten)]
@@ -160,6 +171,8 @@ impl Args {
             restart_on_failure: self.restart.map(|r| r == RestartArg::OnFailure),
             max_restarts: self.max_restarts,
             tls: self.tls.clone(),
+            plant_cmd: self.plant_cmd.clone(),
+            plants_timeout: Duration::from_millis(self.plants_timeout_ms),
         }
     }
 }

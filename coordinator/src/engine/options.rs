@@ -58,6 +58,13 @@ pub struct RunOptions {
     /// Restarts per agent (default: the scenario's `recovery.max_restarts`).
     pub max_restarts: Option<u32>,
     pub tls: agent::TlsArgs,
+    /// One external plant process per agent, from this template (`--plant-cmd`;
+    /// `process/plants.rs` lists the placeholders); with it, a file without an
+    /// external plant runs every agent on one.
+    pub plant_cmd: Option<String>,
+    /// How long an agent waits for its external plant's measurement
+    /// (`--plants-timeout-ms`).
+    pub plants_timeout: Duration,
 }
 
 impl Default for RunOptions {
@@ -86,6 +93,8 @@ impl Default for RunOptions {
             restart_on_failure: None,
             max_restarts: None,
             tls: agent::TlsArgs::default(),
+            plant_cmd: None,
+            plants_timeout: Duration::from_secs(10),
         }
     }
 }

@@ -23,6 +23,7 @@ use super::fleet::Fleet;
 use super::inbox::Inbox;
 use super::router::{write_run_json, RunInfo};
 use super::slices::{Bindings, SliceServer};
+use crate::process::plants::{PlantContext, Plants};
 use super::state::{Options, PlanRun};
 use super::{lockstep, realtime, results, setup};
 use crate::process::children::{describe, SpawnSpec};
@@ -95,9 +96,26 @@ pub async fn execute(
         connect_timeout_ms: opts.ready_timeout.as_millis() as u64,
         auth_file: opts.auth_file.clone(),
         tls: opts.tls.clone(),
+        plant_timeout_ms: opts.plants_timeout.as_millis() as u64,
     };
     let spawned = Instant::now();
     let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;
+    // Killed and reaped when the plan ends, like the agents.
+    let _plants = match &opts.plant_cmd {
+        Some(template) => Some(Plants::spawn(
+            template,
+            &PlantContext {
+                endpoint: &opts.endpoint,
+                run_id,
+                config: &opts.config,
+                dir,
+            },
+            &(0..swarm.n)
+                .map(|i| design::slice_of(swarm, i).p0)
+                .collect::<Vec<_>>(),
+        )?),
+        None => None,
+    };
     info.state = "spawned";
     info.agent_pids = fleet.pids();
     info.agent_hosts = (1..=swarm.n)

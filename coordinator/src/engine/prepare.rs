@@ -56,7 +56,7 @@ impl Prepared {
 /// Loads and checks everything the command needs; a config error fails here,
 /// before any process exists.
 pub fn prepare(args: &RunOptions) -> Result<Prepared> {
-    let (swarm, plans) = crate::scenario::load(
+    let (mut swarm, plans) = crate::scenario::load(
         &args.config,
         &args.scenario,
         args.trigger.as_deref(),
@@ -64,6 +64,12 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
     )?;
     if !args.quiet {
         crate::scenario::print_warnings(&swarm);
+    }
+    if args.plant_cmd.is_some() && !swarm.plant.is_external() {
+        swarm.plant = control::plant::PlantModel::External(control::plant::external::External);
+    }
+    if args.plants_timeout.is_zero() {
+        bail!("--plants-timeout-ms must be positive");
     }
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
         bail!("--speedup must be a positive number, not {}", args.speedup);
@@ -154,6 +160,8 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
             tls,
             hosts,
             tolerance: args.tolerance,
+            plant_cmd: args.plant_cmd.clone(),
+            plants_timeout: args.plants_timeout,
         },
         hosts_timeout: args.hosts_timeout,
     })

@@ -47,6 +47,10 @@ pub struct Options {
     pub hosts: Option<HostPlan>,
     /// `--tolerance`: the fraction of the formation's diameter it must come within.
     pub tolerance: f64,
+    /// `--plant-cmd`: one external plant process per agent.
+    pub plant_cmd: Option<String>,
+    /// How long an agent waits for its external plant's measurement.
+    pub plants_timeout: Duration,
 }
 
 /// What the run logic hears from the swarm, failures aside.

@@ -40,6 +40,8 @@ pub struct SpawnSpec {
     /// TLS files, checked, passed on to the agents (`--tls-ca`, `--tls-cert`,
     /// `--tls-key`): they check the router with the CA and present the certificate.
     pub tls: Option<net::Tls>,
+    /// How long an agent waits for its external plant's measurement.
+    pub plant_timeout_ms: u64,
 }
 
 /// The program that runs agents: a standalone `agent` binary (`--agent-bin`), or this
@@ -291,6 +293,8 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         .arg(spec.hang_timeout_ms.to_string())
         .arg("--connect-timeout-ms")
         .arg(spec.connect_timeout_ms.to_string())
+        .arg("--plant-timeout-ms")
+        .arg(spec.plant_timeout_ms.to_string())
         .arg("--exit-with-parent");
     if let Some(path) = &spec.auth_file {
         cmd.arg("--auth-file").arg(path);

@@ -6,6 +6,7 @@
 //! exit path and no signal is lost between two waits.
 
 pub mod children;
+pub mod plants;
 pub mod signals;
 
 pub use signals::{shutdown_signal, Signals};

@@ -1,0 +1,187 @@
+#!/usr/bin/env python3
+"""A reference external plant for affine-swarm: one agent's linear vehicle, outside Rust.
+
+    python3 plant.py ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP]
+
+ENDPOINT is the router (`{endpoint}` of `coordinator run --plant-cmd`), RUN the run
+id, AGENT the 1-based agent id, CONFIG the scenario file (A, B, C and dt are read
+from it with tomllib) and INITIAL the vehicle's state at t = 0 as comma-separated
+numbers. It speaks docs/plant.md and nothing else, with the PyPI zenoh client
+(requirements.txt beside this file) and the standard library:
+
+- measurement (plant -> agent) on affine/RUN/plant/AGENT/measurement: the instant k
+  as a little-endian u64, then y_k = p_k (state-based scheme) or y_k = C p_k
+  (output-based, when the file has a C) as little-endian f64s;
+- input (agent -> plant) on affine/RUN/plant/AGENT/input: k, then u_k, the same way.
+
+The vehicle is p' = Ap + Bu, one forward-Euler step per instant, summed in the
+order docs/plant.md gives (the order of the Rust reference, so that a lockstep run
+on this plant gives the very events of `coordinator simulate`):
+
+    p_{k+1}[i] = p_k[i] + dt * ((sum_j A[i][j] p_k[j]) + (sum_j B[i][j] u_k[j]))
+
+Lockstep (the default): it announces y_0 until the first input arrives (every 50 ms:
+the agent may subscribe after it starts), then steps once per input u_k of its
+current instant k and publishes y_{k+1}. With --clock SPEEDUP it runs on its own
+clock instead, one step per dt / SPEEDUP seconds of wall time from the first input
+on, holding the newest input (zero-order hold), as a real vehicle would. It ends
+when the coordinator's liveliness token goes, or at SIGINT/SIGTERM.
+"""
+
+import argparse
+import json
+import math
+import queue
+import signal
+import struct
+import sys
+import threading
+import time
+import tomllib
+
+
+def read_model(path):
+    """A, B, C (None in the state-based scheme) and dt of a scenario file."""
+    with open(path, "rb") as f:
+        doc = tomllib.load(f)
+    system = doc["system"]
+    dt = float(doc.get("simulation", {}).get("dt", 0.01))
+    return system["A"], system["B"], system.get("C"), dt
+
+
+def matvec(m, x):
+    """m x, each row summed over ascending columns from 0.0 (docs/plant.md)."""
+    out = []
+    for row in m:
+        s = 0.0
+        for a, v in zip(row, x):
+            s += a * v
+        out.append(0.0 + s)
+    return out
+
+
+def euler(a, b, dt, p, u):
+    """One forward-Euler step of p' = Ap + Bu."""
+    bu = matvec(b, u)
+    dp = matvec(a, p)
+    return [pi + dt * (dpi + bui) for pi, dpi, bui in zip(p, dp, bu)]
+
+
+def encode(k, values):
+    return struct.pack(f"<Q{len(values)}d", k, *values)
+
+
+def decode(payload, m):
+    """(k, u) of an input, or None if it is not k then m finite f64s."""
+    if len(payload) != 8 + 8 * m:
+        return None
+    k, *u = struct.unpack(f"<Q{m}d", payload)
+    if not all(math.isfinite(v) for v in u):
+        return None
+    return k, u
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("endpoint")
+    ap.add_argument("run")
+    ap.add_argument("agent", type=int)
+    ap.add_argument("config")
+    ap.add_argument("initial")
+    ap.add_argument("--clock", type=float, metavar="SPEEDUP",
+                    help="run on its own clock, dt / SPEEDUP seconds per step")
+    args = ap.parse_args()
+    import zenoh
+
+    a, b, c, dt = read_model(args.config)
+    p = [float(v) for v in args.initial.split(",")]
+    if len(p) != len(a):
+        sys.exit(f"plant.py: INITIAL has {len(p)} numbers, A is {len(a)}x{len(a)}")
+    m = len(b[0])
+    measure = (lambda x: matvec(c, x)) if c is not None else (lambda x: list(x))
+
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([args.endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    config.insert_json5("connect/timeout_ms", "10000")
+    session = zenoh.open(config)
+    base = f"affine/{args.run}/plant/{args.agent}"
+    pub = session.declare_publisher(f"{base}/measurement")
+    sn = [0]
+
+    def publish(k, state):
+        sn[0] += 1
+        pub.put(encode(k, measure(state)), source_info=zenoh.SourceInfo(pub.id, sn[0]))
+
+    inputs = queue.Queue()
+    stop = threading.Event()
+    bound = []
+
+    def on_input(sample):
+        info = sample.source_info
+        source = str(info.source_id.zid) if info is not None else None
+        if not bound:
+            bound.append(source)
+        if source != bound[0]:
+            return  # only the first session heard speaks for the agent
+        got = decode(sample.payload.to_bytes(), m)
+        if got is not None:
+            inputs.put(got)
+
+    def on_coordinator(sample):
+        if sample.kind == zenoh.SampleKind.DELETE:
+            stop.set()
+
+    sub = session.declare_subscriber(f"{base}/input", on_input)
+    alive = session.liveliness().declare_subscriber(
+        f"affine/{args.run}/alive/coordinator", on_coordinator, history=True)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda _s, _f: stop.set())
+
+    k = 0
+    try:
+        # Announce the state at t = 0 until the agent answers.
+        while not stop.is_set():
+            publish(0, p)
+            try:
+                first = inputs.get(timeout=0.05)
+                break
+            except queue.Empty:
+                continue
+        else:
+            return
+        if args.clock is None:
+            got = first
+            while not stop.is_set():
+                if got is not None and got[0] == k:
+                    p = euler(a, b, dt, p, got[1])
+                    k += 1
+                    publish(k, p)
+                try:
+                    got = inputs.get(timeout=0.2)
+                except queue.Empty:
+                    got = None
+        else:
+            period = dt / args.clock
+            u = first[1]
+            t0 = time.monotonic()
+            while not stop.is_set():
+                while True:
+                    try:
+                        u = inputs.get_nowait()[1]
+                    except queue.Empty:
+                        break
+                p = euler(a, b, dt, p, u)
+                k += 1
+                publish(k, p)
+                time.sleep(max(0.0, t0 + k * period - time.monotonic()))
+    finally:
+        sub.undeclare()
+        alive.undeclare()
+        session.close()
+        print(f"plant.py: agent {args.agent}: {k} steps", file=sys.stderr, flush=True)
+
+
+if __name__ == "__main__":
+    main()
