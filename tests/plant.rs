@@ -42,10 +42,21 @@ fn no_refusals(a: &report::AgentReport) {
     }
 }
 
-fn initial_states(cfg: &Path) -> Vec<Vec<f64>> {
-    let swarm = design::config::Swarm::load(cfg).expect("the config");
-    (0..swarm.n)
-        .map(|i| design::slice_of(&swarm, i).p0)
+/// Every agent's p(0) from row k = 0 of the reference's `trace.csv` in `dir`.
+fn initial_states(dir: &Path, n: usize) -> Vec<Vec<f64>> {
+    let text = read(&dir.join("trace.csv"));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let row: Vec<&str> = lines.next().expect("row 0").split(',').collect();
+    (1..=n)
+        .map(|id| {
+            (0..)
+                .map_while(|i| {
+                    let col = header.iter().position(|h| *h == format!("a{id}.p{i}"))?;
+                    row[col].parse::<f64>().ok()
+                })
+                .collect()
+        })
         .collect()
 }
 
@@ -65,19 +76,30 @@ fn lockstep_on_python_plants_equals_simulate() {
     );
     let (a, b) = (report(&sim, "nominal"), report(&run, "nominal"));
     assert_eq!(b.mode, "lockstep");
-    let initial = initial_states(&cfg);
+    let initial = initial_states(&sim.join("nominal"), a.agents.len());
     for (x, y) in a.agents.iter().zip(&b.agents) {
         assert_eq!(x.events, y.events, "agent {}", x.id);
         for (p, q) in x.final_state.iter().zip(&y.final_state) {
             assert!((p - q).abs() <= 1e-9, "agent {}: {p} vs {q}", x.id);
         }
+        assert_eq!(initial[x.id - 1].len(), 3, "agent {}", x.id);
         for (i, v) in initial[x.id - 1].iter().enumerate() {
-            assert_eq!(vehicle(y, &format!("initial_{i}")), *v, "agent {}", x.id);
+            // report.json holds the exact value; serde_json's default float parser
+            // may read it back one ulp off.
+            let got = vehicle(y, &format!("initial_{i}"));
+            assert!(
+                (got - v).abs() <= 1e-15 * v.abs().max(1.0),
+                "agent {}: {got} vs {v}",
+                x.id
+            );
         }
         assert_eq!(vehicle(y, "measurements"), 301.0, "agent {}", x.id);
         no_refusals(y);
     }
-    eprintln!("case 1 nominal, 3 s, lockstep on Python plants: {:?}", f.elapsed);
+    eprintln!(
+        "case 1 nominal, 3 s, lockstep on Python plants: {:?}",
+        f.elapsed
+    );
 }
 
 #[test]
@@ -92,8 +114,18 @@ fn realtime_on_python_plants_converges() {
     let run = tmp.path().join("run");
     run_ok(
         &[
-            "run", &cfg_s, "--scenario", "nominal", "--mode", "realtime", "--speedup", "2",
-            "--hang-timeout-ms", "3000", "--plant-cmd", &cmd,
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "2",
+            "--hang-timeout-ms",
+            "3000",
+            "--plant-cmd",
+            &cmd,
         ],
         &run,
         Duration::from_secs(180),
@@ -122,8 +154,14 @@ fn a_silent_plant_fails_the_run_naming_the_agent() {
     let cfg_s = cfg.to_string_lossy().into_owned();
     let mut c = Coordinator::start(
         &[
-            "run", &cfg_s, "--scenario", "nominal", "--plants-timeout-ms", "1500",
-            "--ready-timeout-ms", "20000",
+            "run",
+            &cfg_s,
+            "--scenario",
+            "nominal",
+            "--plants-timeout-ms",
+            "1500",
+            "--ready-timeout-ms",
+            "20000",
         ],
         &tmp.path().join("run"),
     );

@@ -81,16 +81,28 @@ def decode(payload, m):
     return k, u
 
 
+def parse_args(argv):
+    """ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP], by hand: INITIAL may
+    start with a minus sign, which argparse would take for an option."""
+    argv = list(argv)
+    clock = None
+    if "--clock" in argv:
+        i = argv.index("--clock")
+        if i + 1 >= len(argv):
+            sys.exit("plant.py: --clock needs SPEEDUP")
+        clock = float(argv[i + 1])
+        del argv[i:i + 2]
+        if not clock > 0:
+            sys.exit("plant.py: --clock SPEEDUP must be > 0")
+    if len(argv) != 5 or any(a in ("-h", "--help") for a in argv):
+        sys.exit(__doc__)
+    endpoint, run, agent, config, initial = argv
+    return argparse.Namespace(endpoint=endpoint, run=run, agent=int(agent), config=config,
+                              initial=initial, clock=clock)
+
+
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("endpoint")
-    ap.add_argument("run")
-    ap.add_argument("agent", type=int)
-    ap.add_argument("config")
-    ap.add_argument("initial")
-    ap.add_argument("--clock", type=float, metavar="SPEEDUP",
-                    help="run on its own clock, dt / SPEEDUP seconds per step")
-    args = ap.parse_args()
+    args = parse_args(sys.argv[1:])
     import zenoh
 
     a, b, c, dt = read_model(args.config)

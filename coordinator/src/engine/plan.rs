@@ -23,10 +23,10 @@ use super::fleet::Fleet;
 use super::inbox::Inbox;
 use super::router::{write_run_json, RunInfo};
 use super::slices::{Bindings, SliceServer};
-use crate::process::plants::{PlantContext, Plants};
 use super::state::{Options, PlanRun};
 use super::{lockstep, realtime, results, setup};
 use crate::process::children::{describe, SpawnSpec};
+use crate::process::plants::{PlantContext, Plants};
 
 /// Timings of one plan.
 #[derive(Debug, Clone, Copy)]

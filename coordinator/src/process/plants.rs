@@ -104,7 +104,12 @@ mod tests {
             dir: Path::new("/tmp"),
         };
         assert_eq!(
-            expand("p {endpoint} {run} {agent} {config} {initial}", &ctx, 3, &[1.0, -0.5]),
+            expand(
+                "p {endpoint} {run} {agent} {config} {initial}",
+                &ctx,
+                3,
+                &[1.0, -0.5]
+            ),
             "p tcp/127.0.0.1:7447 r1 3 /x/case.toml 1.0,-0.5"
         );
     }
