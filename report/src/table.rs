@@ -65,7 +65,11 @@ pub fn event_table(report: &Report) -> String {
         }
         let _ = writeln!(s);
     }
-    if report.agents.iter().any(|a| a.vehicle.is_some()) {
+    if report
+        .agents
+        .iter()
+        .any(|a| a.figure("guard_fraction").is_some())
+    {
         let _ = write!(s, "{:<10}", "guard %");
         for a in &report.agents {
             match a.figure("guard_fraction") {
@@ -107,17 +111,24 @@ pub fn event_table(report: &Report) -> String {
         let _ = writeln!(s, "{line}");
     }
     if let Some(l) = &report.linear_plant {
-        let guard: u64 = report
+        let guards: Vec<f64> = report
             .agents
             .iter()
             .filter_map(|a| a.figure("guard_steps"))
-            .sum::<f64>() as u64;
+            .collect();
+        let guard = match guards.is_empty() {
+            true => String::new(),
+            false => format!(
+                " (singularity guard on {} of {} agent-steps)",
+                guards.iter().sum::<f64>() as u64,
+                report.steps * report.agents.len()
+            ),
+        };
         let _ = writeln!(
             s,
-            "{} plant (singularity guard on {guard} of {} agent-steps); the linear plant: \
+            "{} plant{guard}; the linear plant: \
              leaders {:.2e}, followers {:.2e}, stress {:.2e}, {} events",
             report.plant,
-            report.steps * report.agents.len(),
             l.final_leader_error,
             l.final_follower_error,
             l.final_stress_error,
