@@ -58,6 +58,12 @@ pub fn simulate_plan_with(
     tolerance: f64,
     mut recording: Option<&mut InProcess<'_>>,
 ) -> Result<Simulated> {
+    if swarm.plant.is_external() {
+        anyhow::bail!(
+            "[plant] model = \"external\": the vehicles live outside this process; \
+             run it with `coordinator run` and their plant processes (docs/plant.md)"
+        );
+    }
     let started = Instant::now();
     let mut sim = design::reference(swarm, plan).context("setting up the reference")?;
     let steps = plan.steps as u64;

@@ -61,6 +61,13 @@ pub struct RunOptions {
     /// `--record FILE.mcap`: every plan's recording (one file per plan, see
     /// `crate::recording::plan_path`).
     pub record: Option<PathBuf>,
+    /// One external plant process per agent, from this template (`--plant-cmd`;
+    /// `process/plants.rs` lists the placeholders); with it, a file without an
+    /// external plant runs every agent on one.
+    pub plant_cmd: Option<String>,
+    /// How long an agent waits for its external plant's measurement
+    /// (`--plants-timeout-ms`).
+    pub plants_timeout: Duration,
 }
 
 impl Default for RunOptions {
@@ -90,6 +97,8 @@ impl Default for RunOptions {
             max_restarts: None,
             tls: agent::TlsArgs::default(),
             record: None,
+            plant_cmd: None,
+            plants_timeout: Duration::from_secs(10),
         }
     }
 }

@@ -49,6 +49,10 @@ pub struct Options {
     pub tolerance: f64,
     /// `--record`: the recordings' file (one per plan).
     pub record: Option<PathBuf>,
+    /// `--plant-cmd`: one external plant process per agent.
+    pub plant_cmd: Option<String>,
+    /// How long an agent waits for its external plant's measurement.
+    pub plants_timeout: Duration,
 }
 
 /// What the run logic hears from the swarm, failures aside.
