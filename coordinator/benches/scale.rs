@@ -34,8 +34,16 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The coordinator under test: this package's binary, or `AFFINE_THIS` (e.g. the
+/// binary of `cargo build --release`, whose features are not unified with the
+/// dev-dependencies the way a bench build's are, to compare like with like).
 fn this_build() -> &'static Path {
-    Path::new(env!("CARGO_BIN_EXE_coordinator"))
+    static THIS: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    THIS.get_or_init(|| {
+        std::env::var_os("AFFINE_THIS")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_coordinator")))
+    })
 }
 
 fn coordinator() -> Command {
