@@ -55,14 +55,6 @@ impl PlantKind for External {
         Ok(External)
     }
 
-    fn params(&self) -> Vec<(String, f64)> {
-        Vec::new()
-    }
-
-    fn check(&self, _a: &DMatrix<f64>, _b: &DMatrix<f64>) -> Result<(), String> {
-        Ok(())
-    }
-
     fn start(
         &self,
         _a: &DMatrix<f64>,

@@ -30,12 +30,16 @@ pub trait PlantKind: Sized + Copy + PartialEq + std::fmt::Debug {
     /// (`min_speed must be > 0, …`) and are reported under `plant.<param>`.
     fn from_params(params: &Params) -> Result<Self, (&'static str, String)>;
 
-    /// Its parameter values, as a slice's spec carries them.
-    fn params(&self) -> Vec<(String, f64)>;
+    /// Its parameter values, as a slice's spec carries them (none by default).
+    fn params(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
 
     /// Whether it can run with the linear model (A, B) the controller was designed
-    /// for; the message says why not.
-    fn check(&self, a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), String>;
+    /// for; the message says why not (any model by default).
+    fn check(&self, _a: &DMatrix<f64>, _b: &DMatrix<f64>) -> Result<(), String> {
+        Ok(())
+    }
 
     /// The plant at the initial state `p0`, and the initial pᵢ it gives (p0 itself,
     /// or p0 up to rounding for a plant with states of its own).

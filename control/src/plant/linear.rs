@@ -33,14 +33,6 @@ impl PlantKind for Linear {
         Ok(Linear)
     }
 
-    fn params(&self) -> Vec<(String, f64)> {
-        Vec::new()
-    }
-
-    fn check(&self, _a: &DMatrix<f64>, _b: &DMatrix<f64>) -> Result<(), String> {
-        Ok(())
-    }
-
     fn start(
         &self,
         a: &DMatrix<f64>,

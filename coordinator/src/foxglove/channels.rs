@@ -209,31 +209,13 @@ pub fn event_message(layout: &Layout, event: &EventSeen, time: Time) -> Vec<u8> 
 mod tests {
     use std::sync::Arc;
 
-    use design::config::Swarm;
     use serde_json::Value;
 
     use super::*;
-    use crate::web::layout::{plan_named, LayoutInfo};
     use crate::web::state::WebState;
 
     fn state() -> WebState {
-        let path = format!("{}/../configs/case1-state.toml", env!("CARGO_MANIFEST_DIR"));
-        let swarm = Arc::new(Swarm::load(std::path::Path::new(&path)).unwrap());
-        let plan = plan_named(&swarm, "nominal").unwrap();
-        let plans = vec![plan.name.clone()];
-        let layout = Layout::of(
-            &swarm,
-            &plan,
-            &LayoutInfo {
-                run: "r",
-                config: "c",
-                mode: "realtime",
-                plan_index: 0,
-                plans: &plans,
-                positions: "samples",
-            },
-        );
-        WebState::new(swarm, plan, layout)
+        crate::web::state::tests::state("nominal")
     }
 
     fn json(bytes: &[u8]) -> Value {

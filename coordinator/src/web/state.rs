@@ -371,11 +371,13 @@ impl WebState {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::layout::{plan_named, LayoutInfo};
     use super::*;
 
-    fn state(scenario: &str) -> WebState {
+    /// Case 1's page state at `scenario`, for the tests of this view and of the
+    /// Foxglove channels built from it.
+    pub(crate) fn state(scenario: &str) -> WebState {
         let path = format!("{}/../configs/case1-state.toml", env!("CARGO_MANIFEST_DIR"));
         let swarm = Arc::new(Swarm::load(std::path::Path::new(&path)).unwrap());
         let plan = plan_named(&swarm, scenario).unwrap();
