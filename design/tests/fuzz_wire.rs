@@ -127,6 +127,7 @@ fn valid_messages() -> &'static Vec<Vec<u8>> {
                 trace_every: 1,
                 hang_timeout_ms: 1000,
                 connect_timeout_ms: 5000,
+                plant_timeout_ms: 10_000,
             })),
             wire::encode(&wire::HostRequest::Fetch {
                 run_id: "r1".into(),

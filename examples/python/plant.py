@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A reference external plant for affine-swarm: one agent's linear vehicle, outside Rust.
 
-    python3 plant.py ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP]
+    python3 plant.py ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP] [--auth-file FILE]
 
 ENDPOINT is the router (`{endpoint}` of `coordinator run --plant-cmd`), RUN the run
 id, AGENT the 1-based agent id, CONFIG the scenario file (A, B, C and dt are read
@@ -26,6 +26,11 @@ current instant k and publishes y_{k+1}. With --clock SPEEDUP it runs on its own
 clock instead, one step per dt / SPEEDUP seconds of wall time from the first input
 on, holding the newest input (zero-order hold), as a real vehicle would. It ends
 when the coordinator's liveliness token goes, or at SIGINT/SIGTERM.
+
+With --auth-file FILE it logs in to the router with the first `user:password` line
+of FILE (zenoh's user/password authentication, as `coordinator run --auth-file`):
+give plants a user of their own, which the router's access control lets speak on
+the plant keys only (configs/acl-observers.json5, subject "plants").
 """
 
 import argparse
@@ -81,24 +86,51 @@ def decode(payload, m):
     return k, u
 
 
+def take_option(argv, name, what):
+    """Removes `name VALUE` from argv and returns VALUE (None if absent)."""
+    if name not in argv:
+        return None
+    i = argv.index(name)
+    if i + 1 >= len(argv):
+        sys.exit(f"plant.py: {name} needs {what}")
+    value = argv[i + 1]
+    del argv[i:i + 2]
+    return value
+
+
+def read_login(path):
+    """(user, password) from the first `user:password` line of the file at path."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            line = f.readline().strip()
+    except OSError as e:
+        sys.exit(f"plant.py: --auth-file {path}: {e.strerror}")
+    user, sep, password = line.partition(":")
+    if not sep or not user or not password:
+        sys.exit(f"plant.py: --auth-file {path}: the first line is not user:password")
+    return user, password
+
+
 def parse_args(argv):
-    """ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP], by hand: INITIAL may
-    start with a minus sign, which argparse would take for an option."""
+    """ENDPOINT RUN AGENT CONFIG INITIAL [--clock SPEEDUP] [--auth-file FILE], by
+    hand: INITIAL may start with a minus sign, which argparse would take for an
+    option."""
     argv = list(argv)
-    clock = None
-    if "--clock" in argv:
-        i = argv.index("--clock")
-        if i + 1 >= len(argv):
-            sys.exit("plant.py: --clock needs SPEEDUP")
-        clock = float(argv[i + 1])
-        del argv[i:i + 2]
+    clock = take_option(argv, "--clock", "SPEEDUP")
+    if clock is not None:
+        try:
+            clock = float(clock)
+        except ValueError:
+            clock = 0.0
         if not clock > 0:
-            sys.exit("plant.py: --clock SPEEDUP must be > 0")
+            sys.exit("plant.py: --clock SPEEDUP must be a number > 0")
+    auth = take_option(argv, "--auth-file", "FILE")
+    login = read_login(auth) if auth is not None else None
     if len(argv) != 5 or any(a in ("-h", "--help") for a in argv):
         sys.exit(__doc__)
     endpoint, run, agent, config, initial = argv
     return argparse.Namespace(endpoint=endpoint, run=run, agent=int(agent), config=config,
-                              initial=initial, clock=clock)
+                              initial=initial, clock=clock, login=login)
 
 
 def main():
@@ -117,9 +149,15 @@ def main():
     config.insert_json5("connect/endpoints", json.dumps([args.endpoint]))
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("connect/timeout_ms", "10000")
+    if args.login is not None:
+        config.insert_json5("transport/auth/usrpwd/user", json.dumps(args.login[0]))
+        config.insert_json5("transport/auth/usrpwd/password", json.dumps(args.login[1]))
     session = zenoh.open(config)
     base = f"affine/{args.run}/plant/{args.agent}"
-    pub = session.declare_publisher(f"{base}/measurement")
+    # Block, not drop, when the link is congested: a measurement lost in lockstep
+    # would stall the agent until the plants timeout.
+    pub = session.declare_publisher(f"{base}/measurement",
+                                    congestion_control=zenoh.CongestionControl.BLOCK)
     sn = [0]
 
     def publish(k, state):

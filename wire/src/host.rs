@@ -16,6 +16,9 @@ pub struct SpawnOrder {
     pub trace_every: u64,
     pub hang_timeout_ms: u64,
     pub connect_timeout_ms: u64,
+    /// How long an agent on an external plant waits for its measurements
+    /// (`run --plants-timeout-ms`).
+    pub plant_timeout_ms: u64,
 }
 
 /// Coordinator → host, the payload of a query on the host's `ctl` key.
@@ -131,6 +134,7 @@ mod tests {
             trace_every: 1,
             hang_timeout_ms: 1000,
             connect_timeout_ms: 5000,
+            plant_timeout_ms: 10_000,
         };
         let req = HostRequest::Spawn(order.clone());
         assert_eq!(decode_host_request(&encode(&req)).unwrap(), req);

@@ -97,6 +97,7 @@ impl Fleet {
                 trace_every: spec.trace_every,
                 hang_timeout_ms: spec.hang_timeout_ms,
                 connect_timeout_ms: spec.connect_timeout_ms,
+                plant_timeout_ms: spec.plant_timeout_ms,
             };
             let r = RemoteHost::spawn(session, &host, order, tx.clone()).await?;
             for &id in &r.ids {

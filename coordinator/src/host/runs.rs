@@ -199,8 +199,7 @@ impl<'a> Runs<'a> {
             connect_timeout_ms: order.connect_timeout_ms,
             auth_file: self.opts.auth_file.clone(),
             tls: self.opts.tls.clone(),
-            // The spawn order carries no plant timeout: an agent's default.
-            plant_timeout_ms: 10_000,
+            plant_timeout_ms: order.plant_timeout_ms,
         };
         let ids: Vec<usize> = order.ids.iter().map(|&i| i as usize).collect();
         let (exits, run) = (self.exits_tx.clone(), order.run_id.clone());

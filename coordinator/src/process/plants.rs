@@ -8,7 +8,8 @@
 //! with `{endpoint}` (the router the agents use), `{run}` (the run id), `{agent}`
 //! (the 1-based id), `{config}` (the scenario file, absolute) and `{initial}` (the
 //! agent's resolved initial state p(0), comma-separated, shortest round-trip
-//! decimals) replaced; its output goes to `logs/plant-<id>.log`.
+//! decimals) replaced; its output goes to `logs/plant-<id>.log`. Each plant leads a
+//! process group, killed whole at the end: nothing a plant started outlives the run.
 
 use std::fs;
 use std::os::unix::process::CommandExt;
@@ -81,6 +82,13 @@ impl Plants {
 impl Drop for Plants {
     fn drop(&mut self) {
         for (id, child) in &mut self.children {
+            // The plant leads a process group of its own: whatever it started (a
+            // wrapper's simulator, a bridge's helpers) goes with it, even if the
+            // plant itself has already exited.
+            if let Ok(pgid) = libc::pid_t::try_from(child.id()) {
+                // SAFETY: killpg only sends a signal; ESRCH (group gone) is harmless.
+                unsafe { libc::killpg(pgid, libc::SIGKILL) };
+            }
             if let Ok(None) = child.try_wait() {
                 let _ = child.kill();
             }
@@ -112,5 +120,49 @@ mod tests {
             ),
             "p tcp/127.0.0.1:7447 r1 3 /x/case.toml 1.0,-0.5"
         );
+    }
+
+    #[test]
+    fn what_a_plant_started_goes_with_it() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let pid_file = dir.path().join("helper.pid");
+        let ctx = PlantContext {
+            endpoint: "tcp/127.0.0.1:7447",
+            run_id: "r1",
+            config: Path::new("/x/case.toml"),
+            dir: dir.path(),
+        };
+        // A wrapper that leaves a helper of its own behind, then exits.
+        let template = format!("sh -c 'sleep 600 & echo $! > {}'", pid_file.display());
+        let plants = Plants::spawn(&template, &ctx, &[vec![0.0]]).expect("spawn");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        let helper = loop {
+            let text = std::fs::read_to_string(&pid_file).unwrap_or_default();
+            if let Ok(pid) = text.trim().parse::<libc::pid_t>() {
+                break pid;
+            }
+            assert!(std::time::Instant::now() < deadline, "no helper pid");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        };
+        // SAFETY: signal 0 only checks that the process exists.
+        let alive = |pid| unsafe { libc::kill(pid, 0) } == 0;
+        assert!(alive(helper));
+        drop(plants);
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        // The helper is not our child: once killed it may linger as a zombie until
+        // init reaps it, so look at its state, not only its existence.
+        let gone = || {
+            !alive(helper)
+                || std::fs::read_to_string(format!("/proc/{helper}/stat"))
+                    .map(|s| s.split_whitespace().nth(2) == Some("Z"))
+                    .unwrap_or(true)
+        };
+        while !gone() {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the helper outlived its plant"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
     }
 }
