@@ -25,6 +25,7 @@
 //! release mode and 10–20 s unoptimized (the `hundred_agents` test prints the time).
 
 mod check;
+mod cholesky;
 mod cliques;
 mod conditioned;
 mod error;
@@ -32,6 +33,7 @@ mod evaluate;
 mod global;
 mod lanczos;
 mod local;
+mod ordering;
 mod problem;
 mod result;
 mod sdp;

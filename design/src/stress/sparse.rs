@@ -4,9 +4,8 @@
 //! Why this exists: the dense checks of `stress.rs` (full eigen-decompositions of Ω and
 //! Ω_ff) take seconds at n = 1000. Here, with l leaders and f = n − l followers:
 //!
-//! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`nalgebra_sparse::factorization::
-//!   CscCholesky`, after a reverse Cuthill–McKee ordering to limit fill) succeeds, and
-//!   λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
+//! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`cholesky.rs`, after the
+//!   fill-reducing order of `ordering.rs`) succeeds, and λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
 //! * then Ω ⪰ 0 ⇔ the Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl (l×l, dense) is
 //!   ⪰ 0, and rank(Ω) = f + rank(S);
 //! * λ_max(Ω), λ_max(Ω_ff) and the few largest eigenvalues come from Lanczos on Ω and
@@ -20,14 +19,17 @@
 //! vectors, no hashing, no threads).
 
 use nalgebra::{DMatrix, DVector};
-use nalgebra_sparse::factorization::CscCholesky;
-use nalgebra_sparse::{CooMatrix, CscMatrix};
 
+use super::cholesky::{Cholesky, Upper};
 use super::error::StressError;
 use super::lanczos::lanczos;
+use super::ordering;
 use super::problem::{numerical, CHECK_TOL};
 use super::result::SPECTRUM_FEW;
 use super::sdp;
+
+/// Matrices with at least this many rows are ordered by nested dissection.
+const DISSECT_FROM: usize = 200;
 
 /// A symmetric sparse matrix: diagonal plus the upper off-diagonal entries (i < j).
 pub(super) struct SymSparse {
@@ -80,8 +82,10 @@ impl SymSparse {
         }
     }
 
-    /// Reverse Cuthill–McKee order (`order[new] = old`) of the pattern, deterministic.
-    fn rcm(&self) -> Vec<usize> {
+    /// The fill-reducing order (`order[new] = old`) of the pattern: reverse
+    /// Cuthill–McKee up to [`DISSECT_FROM`] rows, nested dissection above
+    /// (`ordering.rs`). Deterministic.
+    fn fill_order(&self) -> Vec<usize> {
         let mut adj: Vec<Vec<usize>> = vec![Vec::new(); self.n];
         for &(i, j, v) in &self.off {
             if v != 0.0 {
@@ -89,79 +93,73 @@ impl SymSparse {
                 adj[j].push(i);
             }
         }
-        let degree: Vec<usize> = adj.iter().map(Vec::len).collect();
         for list in &mut adj {
-            list.sort_by_key(|&k| (degree[k], k));
+            list.sort_unstable();
+            list.dedup();
         }
-        let mut by_degree: Vec<usize> = (0..self.n).collect();
-        by_degree.sort_by_key(|&k| (degree[k], k));
-        let mut seen = vec![false; self.n];
-        let mut order = Vec::with_capacity(self.n);
-        for &start in &by_degree {
-            if seen[start] {
-                continue;
-            }
-            seen[start] = true;
-            let mut head = order.len();
-            order.push(start);
-            while head < order.len() {
-                let v = order[head];
-                head += 1;
-                for &u in &adj[v] {
-                    if !seen[u] {
-                        seen[u] = true;
-                        order.push(u);
-                    }
-                }
-            }
+        if self.n < DISSECT_FROM {
+            ordering::rcm(&adj)
+        } else {
+            ordering::nested_dissection(&adj)
         }
-        order.reverse();
-        order
     }
 
-    /// Cholesky factor of A + shift·I in RCM order; `None` if not positive definite.
+    /// Cholesky factor of A + shift·I in a fill-reducing order (`cholesky.rs`); `None`
+    /// if not positive definite.
     pub(super) fn cholesky(&self, shift: f64) -> Option<Factor> {
-        let order = self.rcm();
+        let order = self.fill_order();
         let mut new_of = vec![0; self.n];
         for (new, &old) in order.iter().enumerate() {
             new_of[old] = new;
         }
-        let mut coo = CooMatrix::new(self.n, self.n);
-        for (i, &d) in self.diag.iter().enumerate() {
-            coo.push(new_of[i], new_of[i], d + shift);
-        }
-        for &(i, j, v) in &self.off {
-            coo.push(new_of[i], new_of[j], v);
-            coo.push(new_of[j], new_of[i], v);
-        }
-        let chol = CscCholesky::factor(&CscMatrix::from(&coo)).ok()?;
+        let diag: Vec<f64> = order.iter().map(|&old| self.diag[old] + shift).collect();
+        let off: Vec<(usize, usize, f64)> = self
+            .off
+            .iter()
+            .map(|&(i, j, v)| (new_of[i], new_of[j], v))
+            .collect();
+        let chol = Cholesky::factor(&Upper::from_entries(&diag, &off))?;
         Some(Factor { chol, order })
     }
 }
 
 /// A sparse Cholesky factor with its ordering.
 pub(super) struct Factor {
-    chol: CscCholesky<f64>,
+    chol: Cholesky,
     order: Vec<usize>,
 }
 
 impl Factor {
     /// X = A⁻¹ B for the n×k matrix B.
-    fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
-        let permuted = DMatrix::from_fn(b.nrows(), b.ncols(), |r, c| b[(self.order[r], c)]);
-        let x = self.chol.solve(&permuted);
+    pub(super) fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
         let mut out = DMatrix::zeros(b.nrows(), b.ncols());
-        for (new, &old) in self.order.iter().enumerate() {
-            for c in 0..b.ncols() {
-                out[(old, c)] = x[(new, c)];
+        let mut x = vec![0.0; b.nrows()];
+        for c in 0..b.ncols() {
+            for (new, &old) in self.order.iter().enumerate() {
+                x[new] = b[(old, c)];
+            }
+            self.chol.solve_in_place(&mut x);
+            for (new, &old) in self.order.iter().enumerate() {
+                out[(old, c)] = x[new];
             }
         }
         out
     }
 
     pub(super) fn solve_vec(&self, b: &DVector<f64>) -> DVector<f64> {
-        let m = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
-        DVector::from_column_slice(self.solve(&m).as_slice())
+        let mut x: Vec<f64> = self.order.iter().map(|&old| b[old]).collect();
+        self.chol.solve_in_place(&mut x);
+        let mut out = DVector::zeros(b.len());
+        for (new, &old) in self.order.iter().enumerate() {
+            out[old] = x[new];
+        }
+        out
+    }
+
+    /// Entries of the factor L.
+    #[allow(dead_code)]
+    pub(super) fn nnz(&self) -> usize {
+        self.chol.nnz()
     }
 }
 
