@@ -10,7 +10,7 @@
 //! an older `coordinator` binary (e.g. one built from main before this change), the
 //! same files are also designed by `$AFFINE_OLD design FILE` in a child process, once
 //! per size (the old path takes minutes at 10,000), and the ratio old/new is printed.
-//! `DESIGN_SIZES=1000,2000` picks sizes. CPU seconds are quoted beside the wall clock
+//! `DESIGN_SIZES=1000,2000` picks sizes, `DESIGN_GRAPHS=delaunay` the graphs. CPU seconds are quoted beside the wall clock
 //! because the machine is shared: they are what the design costs.
 
 use std::path::PathBuf;
@@ -69,18 +69,31 @@ fn main() {
         .split(',')
         .filter_map(|s| s.trim().parse().ok())
         .collect();
+    let graphs = std::env::var("DESIGN_GRAPHS").unwrap_or_else(|_| "delaunay,knn".into());
     let old = std::env::var("AFFINE_OLD").ok().map(PathBuf::from);
     let dir = std::env::temp_dir().join(format!("design-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     println!(
-        "{:<16} {:>7} {:>10} {:>10} {:>12} {:>12} {:>8} {:>10}",
-        "formation", "edges", "new wall", "new CPU", "old wall", "old CPU", "old/new", "cond(Ω_ff)"
+        "{:<16} {:>7} {:>10} {:>10} {:>12} {:>12} {:>8} {:>10} {:>5}",
+        "formation",
+        "edges",
+        "new wall",
+        "new CPU",
+        "old wall",
+        "old CPU",
+        "old/new",
+        "cond(Ω_ff)",
+        "iter"
     );
     for &n in &sizes {
         for graph in [GraphRule::Delaunay, GraphRule::Knn { k: 14 }] {
+            if !graphs.split(',').any(|g| g == graph.name()) {
+                continue;
+            }
             let c = case(n, graph);
             let (mut walls, mut cpus) = (Vec::new(), Vec::new());
             let mut cond = 0.0;
+            let mut iterations = 0;
             for _ in 0..repeats {
                 let (cpu0, _) = cpu_seconds();
                 let t = Instant::now();
@@ -88,6 +101,9 @@ fn main() {
                 walls.push(t.elapsed().as_secs_f64());
                 cpus.push(cpu_seconds().0 - cpu0);
                 cond = swarm.stress.omega_ff_condition().unwrap_or(0.0);
+                if let Some(c) = swarm.stress.conditioning {
+                    iterations = c.iterations;
+                }
                 std::hint::black_box(&swarm);
             }
             let (wall, cpu) = (median(walls), median(cpus));
@@ -114,7 +130,7 @@ fn main() {
                 }
             }
             println!(
-                "{:<16} {:>7} {:>9.2}s {:>9.2}s {:>11.2}s {:>11.2}s {:>7.1}× {:>10.1}",
+                "{:<16} {:>7} {:>9.2}s {:>9.2}s {:>11.2}s {:>11.2}s {:>7.1}× {:>10.1} {:>5}",
                 c.label,
                 c.edges,
                 wall,
@@ -122,7 +138,8 @@ fn main() {
                 old_wall,
                 old_cpu,
                 old_cpu / cpu,
-                cond
+                cond,
+                iterations
             );
         }
     }

@@ -36,6 +36,7 @@ mod local;
 mod ordering;
 mod problem;
 mod result;
+mod schur;
 mod sdp;
 mod sparse;
 mod stacked;

@@ -56,8 +56,14 @@ pub fn design(
 /// Cliques looked at before the clique terms are given up for neighbourhood terms
 /// (a graph that dense is small or a hub, and the SDP terms serve it).
 const CLIQUE_CAP: usize = 2_000_000;
-/// Iterations of the first-order method at most.
+/// Iterations of the first-order method at most, for up to [`FULL_UNTIL`] followers.
 const ITERATIONS: usize = 60;
+/// Above this many followers the iterations are cut to ITERATIONS·FULL_UNTIL/f (at
+/// least [`MIN_ITERATIONS`]): each costs a sparse Cholesky factor of Ω_ff and ~40
+/// solves, so at 10,000 agents 60 of them took 13 of the design's 15 CPU seconds
+/// (issue 21.5); the first iterations gain the most (measured in BENCHMARKS.md).
+const FULL_UNTIL: usize = 2_000;
+const MIN_ITERATIONS: usize = 12;
 /// Stop when the ratio gained less than this (relative) over [`PATIENCE`] iterations.
 const STALL: f64 = 0.01;
 const PATIENCE: usize = 10;
@@ -321,7 +327,13 @@ impl<'a> Problem<'a> {
         let mut history = vec![ratio];
         let mut step = STEP;
         let mut iterations = 0;
-        while iterations < ITERATIONS {
+        let nf = self.followers.len();
+        let budget = if nf <= FULL_UNTIL {
+            ITERATIONS
+        } else {
+            (ITERATIONS * FULL_UNTIL / nf).max(MIN_ITERATIONS)
+        };
+        while iterations < budget {
             iterations += 1;
             let gmax = grad.iter().fold(0.0_f64, |a, &x| a.max(x.abs()));
             if !(gmax > 0.0 && gmax.is_finite()) {

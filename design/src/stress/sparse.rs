@@ -6,8 +6,9 @@
 //!
 //! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`cholesky.rs`, after the
 //!   fill-reducing order of `ordering.rs`) succeeds, and λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
-//! * then Ω ⪰ 0 ⇔ the Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl (l×l, dense) is
-//!   ⪰ 0, and rank(Ω) = f + rank(S);
+//! * then Ω ⪰ 0 with rank(Ω) = n − d − 1 ⇔ the Schur complement of Ω on d + 1
+//!   affinely independent leaders is ⪰ 0 of rank 0 with the rest positive definite
+//!   (`schur.rs`, O(d) solves), else by the Schur complement on all the leaders;
 //! * λ_max(Ω), λ_max(Ω_ff) and the few largest eigenvalues come from Lanczos on Ω and
 //!   Ω_ff, the few smallest nontrivial ones of Ω from shift-invert Lanczos on
 //!   (Ω + σI)⁻¹ restricted to range([P 1])^⊥ (σ = 10⁻²·λ_min(Ω_ff)), and the d + 1 trivial
@@ -26,6 +27,7 @@ use super::lanczos::lanczos;
 use super::ordering;
 use super::problem::{numerical, CHECK_TOL};
 use super::result::SPECTRUM_FEW;
+use super::schur;
 use super::sdp;
 
 /// Matrices with at least this many rows are ordered by nested dissection.
@@ -237,54 +239,20 @@ pub(super) fn evaluate(
         (Some(factor), values)
     };
 
-    // Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl.
-    let l = leaders.len();
-    let mut at = vec![usize::MAX; n];
-    for (k, &i) in leaders.iter().enumerate() {
-        at[i] = k;
-    }
-    let mut at_f = vec![usize::MAX; n];
-    for (k, &i) in followers.iter().enumerate() {
-        at_f[i] = k;
-    }
-    let mut s = DMatrix::from_fn(
-        l,
-        l,
-        |a, b| {
-            if a == b {
-                omega.diag[leaders[a]]
-            } else {
-                0.0
-            }
-        },
-    );
-    let mut fl = DMatrix::zeros(nf, l);
-    for &(i, j, v) in &omega.off {
-        match (at[i], at[j]) {
-            (usize::MAX, usize::MAX) => {}
-            (a, usize::MAX) => fl[(at_f[j], a)] += v,
-            (usize::MAX, b) => fl[(at_f[i], b)] += v,
-            (a, b) => {
-                s[(a, b)] += v;
-                s[(b, a)] += v;
-            }
-        }
-    }
-    let x = match &factor {
-        Some(f) => f.solve(&fl),
-        None => DMatrix::zeros(0, l),
+    let rank = match schur::anchored_rank(omega, &leaders, range, tol).map_err(|e| match e {
+        StressError::NotPsd { min_eig } => not_psd(min_eig.min(lambda_min_est)),
+        other => other,
+    })? {
+        Some(rank) => rank,
+        None => schur::full_rank(
+            omega,
+            followers,
+            &leaders,
+            factor.as_ref(),
+            tol,
+            lambda_min_est,
+        )?,
     };
-    s -= fl.transpose() * &x;
-    let (s_values, s_vectors) = sdp::sym_eigen(&s).map_err(numerical)?;
-    if let Some(&min_s) = s_values.first() {
-        if min_s < -tol {
-            // y = eigenvector of S, x = [−Ω_ff⁻¹Ω_fl y; y]: xᵀΩx/‖x‖² = min_s/‖x‖² ≥ λ_min(Ω).
-            let y = s_vectors.column(0);
-            let bound = min_s / (1.0 + (&x * y).norm_squared());
-            return Err(not_psd(bound.min(lambda_min_est)));
-        }
-    }
-    let rank = nf + s_values.iter().filter(|&&v| v > tol).count();
     if rank != expected {
         return Err(StressError::WrongRank { rank, expected });
     }
