@@ -230,3 +230,7 @@ pub(super) fn full_rank(
     }
     Ok(nf + s_values.iter().filter(|&&v| v > tol).count())
 }
+
+#[cfg(test)]
+#[path = "schur_tests.rs"]
+mod tests;
