@@ -40,6 +40,7 @@ mod schur;
 mod sdp;
 mod sparse;
 mod stacked;
+mod symsparse;
 
 use nalgebra::DMatrix;
 

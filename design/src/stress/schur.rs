@@ -26,7 +26,7 @@ use super::error::StressError;
 use super::lanczos::lanczos;
 use super::problem::numerical;
 use super::sdp;
-use super::sparse::{Factor, SymSparse};
+use super::symsparse::{Factor, SymSparse};
 
 /// Leaders below which the full complement is as cheap as the anchored one.
 const ANCHOR_FROM: usize = 64;
