@@ -4,11 +4,11 @@
 //! Why this exists: the dense checks of `stress.rs` (full eigen-decompositions of Ω and
 //! Ω_ff) take seconds at n = 1000. Here, with l leaders and f = n − l followers:
 //!
-//! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`nalgebra_sparse::factorization::
-//!   CscCholesky`, after a reverse Cuthill–McKee ordering to limit fill) succeeds, and
-//!   λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
-//! * then Ω ⪰ 0 ⇔ the Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl (l×l, dense) is
-//!   ⪰ 0, and rank(Ω) = f + rank(S);
+//! * Ω_ff ≻ 0 ⇔ its sparse Cholesky factorization (`cholesky.rs`, after the
+//!   fill-reducing order of `ordering.rs`) succeeds, and λ_min(Ω_ff) (Lanczos on Ω_ff⁻¹ with that factor) is above the tolerance;
+//! * then Ω ⪰ 0 with rank(Ω) = n − d − 1 ⇔ the Schur complement of Ω on d + 1
+//!   affinely independent leaders is ⪰ 0 of rank 0 with the rest positive definite
+//!   (`schur.rs`, O(d) solves), else by the Schur complement on all the leaders;
 //! * λ_max(Ω), λ_max(Ω_ff) and the few largest eigenvalues come from Lanczos on Ω and
 //!   Ω_ff, the few smallest nontrivial ones of Ω from shift-invert Lanczos on
 //!   (Ω + σI)⁻¹ restricted to range([P 1])^⊥ (σ = 10⁻²·λ_min(Ω_ff)), and the d + 1 trivial
@@ -20,150 +20,15 @@
 //! vectors, no hashing, no threads).
 
 use nalgebra::{DMatrix, DVector};
-use nalgebra_sparse::factorization::CscCholesky;
-use nalgebra_sparse::{CooMatrix, CscMatrix};
 
 use super::error::StressError;
 use super::lanczos::lanczos;
 use super::problem::{numerical, CHECK_TOL};
 use super::result::SPECTRUM_FEW;
+use super::schur;
 use super::sdp;
 
-/// A symmetric sparse matrix: diagonal plus the upper off-diagonal entries (i < j).
-pub(super) struct SymSparse {
-    pub n: usize,
-    pub diag: Vec<f64>,
-    pub off: Vec<(usize, usize, f64)>,
-}
-
-impl SymSparse {
-    /// Ω of the weights on the edges (i < j) with the given diagonal.
-    pub fn stress(edges: &[(usize, usize)], weights: &[f64], diag: &[f64]) -> Self {
-        let off = edges
-            .iter()
-            .zip(weights)
-            .map(|(&(i, j), &w)| (i, j, -w))
-            .collect();
-        SymSparse {
-            n: diag.len(),
-            diag: diag.to_vec(),
-            off,
-        }
-    }
-
-    /// y = A x.
-    pub fn apply(&self, x: &DVector<f64>) -> DVector<f64> {
-        let mut y = DVector::from_fn(self.n, |i, _| self.diag[i] * x[i]);
-        for &(i, j, v) in &self.off {
-            y[i] += v * x[j];
-            y[j] += v * x[i];
-        }
-        y
-    }
-
-    /// The principal submatrix on `rows` (ascending) and, for the other indices, the map.
-    pub(super) fn principal(&self, rows: &[usize]) -> SymSparse {
-        let mut at = vec![usize::MAX; self.n];
-        for (k, &r) in rows.iter().enumerate() {
-            at[r] = k;
-        }
-        let off = self
-            .off
-            .iter()
-            .filter(|&&(i, j, _)| at[i] != usize::MAX && at[j] != usize::MAX)
-            .map(|&(i, j, v)| (at[i], at[j], v))
-            .collect();
-        SymSparse {
-            n: rows.len(),
-            diag: rows.iter().map(|&r| self.diag[r]).collect(),
-            off,
-        }
-    }
-
-    /// Reverse Cuthill–McKee order (`order[new] = old`) of the pattern, deterministic.
-    fn rcm(&self) -> Vec<usize> {
-        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); self.n];
-        for &(i, j, v) in &self.off {
-            if v != 0.0 {
-                adj[i].push(j);
-                adj[j].push(i);
-            }
-        }
-        let degree: Vec<usize> = adj.iter().map(Vec::len).collect();
-        for list in &mut adj {
-            list.sort_by_key(|&k| (degree[k], k));
-        }
-        let mut by_degree: Vec<usize> = (0..self.n).collect();
-        by_degree.sort_by_key(|&k| (degree[k], k));
-        let mut seen = vec![false; self.n];
-        let mut order = Vec::with_capacity(self.n);
-        for &start in &by_degree {
-            if seen[start] {
-                continue;
-            }
-            seen[start] = true;
-            let mut head = order.len();
-            order.push(start);
-            while head < order.len() {
-                let v = order[head];
-                head += 1;
-                for &u in &adj[v] {
-                    if !seen[u] {
-                        seen[u] = true;
-                        order.push(u);
-                    }
-                }
-            }
-        }
-        order.reverse();
-        order
-    }
-
-    /// Cholesky factor of A + shift·I in RCM order; `None` if not positive definite.
-    pub(super) fn cholesky(&self, shift: f64) -> Option<Factor> {
-        let order = self.rcm();
-        let mut new_of = vec![0; self.n];
-        for (new, &old) in order.iter().enumerate() {
-            new_of[old] = new;
-        }
-        let mut coo = CooMatrix::new(self.n, self.n);
-        for (i, &d) in self.diag.iter().enumerate() {
-            coo.push(new_of[i], new_of[i], d + shift);
-        }
-        for &(i, j, v) in &self.off {
-            coo.push(new_of[i], new_of[j], v);
-            coo.push(new_of[j], new_of[i], v);
-        }
-        let chol = CscCholesky::factor(&CscMatrix::from(&coo)).ok()?;
-        Some(Factor { chol, order })
-    }
-}
-
-/// A sparse Cholesky factor with its ordering.
-pub(super) struct Factor {
-    chol: CscCholesky<f64>,
-    order: Vec<usize>,
-}
-
-impl Factor {
-    /// X = A⁻¹ B for the n×k matrix B.
-    fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
-        let permuted = DMatrix::from_fn(b.nrows(), b.ncols(), |r, c| b[(self.order[r], c)]);
-        let x = self.chol.solve(&permuted);
-        let mut out = DMatrix::zeros(b.nrows(), b.ncols());
-        for (new, &old) in self.order.iter().enumerate() {
-            for c in 0..b.ncols() {
-                out[(old, c)] = x[(new, c)];
-            }
-        }
-        out
-    }
-
-    pub(super) fn solve_vec(&self, b: &DVector<f64>) -> DVector<f64> {
-        let m = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
-        DVector::from_column_slice(self.solve(&m).as_slice())
-    }
-}
+pub(super) use super::symsparse::SymSparse;
 
 /// The first and last `SPECTRUM_FEW` of an ascending list (all of it if short).
 fn ends(values: &[f64]) -> (Vec<f64>, Vec<f64>) {
@@ -239,54 +104,20 @@ pub(super) fn evaluate(
         (Some(factor), values)
     };
 
-    // Schur complement S = Ω_ll − Ω_lf Ω_ff⁻¹ Ω_fl.
-    let l = leaders.len();
-    let mut at = vec![usize::MAX; n];
-    for (k, &i) in leaders.iter().enumerate() {
-        at[i] = k;
-    }
-    let mut at_f = vec![usize::MAX; n];
-    for (k, &i) in followers.iter().enumerate() {
-        at_f[i] = k;
-    }
-    let mut s = DMatrix::from_fn(
-        l,
-        l,
-        |a, b| {
-            if a == b {
-                omega.diag[leaders[a]]
-            } else {
-                0.0
-            }
-        },
-    );
-    let mut fl = DMatrix::zeros(nf, l);
-    for &(i, j, v) in &omega.off {
-        match (at[i], at[j]) {
-            (usize::MAX, usize::MAX) => {}
-            (a, usize::MAX) => fl[(at_f[j], a)] += v,
-            (usize::MAX, b) => fl[(at_f[i], b)] += v,
-            (a, b) => {
-                s[(a, b)] += v;
-                s[(b, a)] += v;
-            }
-        }
-    }
-    let x = match &factor {
-        Some(f) => f.solve(&fl),
-        None => DMatrix::zeros(0, l),
+    let rank = match schur::anchored_rank(omega, &leaders, range, tol).map_err(|e| match e {
+        StressError::NotPsd { min_eig } => not_psd(min_eig.min(lambda_min_est)),
+        other => other,
+    })? {
+        Some(rank) => rank,
+        None => schur::full_rank(
+            omega,
+            followers,
+            &leaders,
+            factor.as_ref(),
+            tol,
+            lambda_min_est,
+        )?,
     };
-    s -= fl.transpose() * &x;
-    let (s_values, s_vectors) = sdp::sym_eigen(&s).map_err(numerical)?;
-    if let Some(&min_s) = s_values.first() {
-        if min_s < -tol {
-            // y = eigenvector of S, x = [−Ω_ff⁻¹Ω_fl y; y]: xᵀΩx/‖x‖² = min_s/‖x‖² ≥ λ_min(Ω).
-            let y = s_vectors.column(0);
-            let bound = min_s / (1.0 + (&x * y).norm_squared());
-            return Err(not_psd(bound.min(lambda_min_est)));
-        }
-    }
-    let rank = nf + s_values.iter().filter(|&&v| v > tol).count();
     if rank != expected {
         return Err(StressError::WrongRank { rank, expected });
     }
