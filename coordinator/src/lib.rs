@@ -10,8 +10,9 @@
 //! `compare`, `monitor`, `web` (the live view), `foxglove` (the live view in the
 //! Foxglove app), `host` (the daemon), `figures`,
 //! `output` (what a run leaves on disk), `scenario` (a scenario made ready), and
-//! `process` (children and signals).
+//! `process` (children and signals), `chaos` (faults on purpose).
 
+pub mod chaos;
 pub mod cmd;
 pub mod compare;
 pub mod engine;

@@ -8,6 +8,7 @@
 //! (which builds its own runtime if it needs one); the line gives its name (the
 //! variant, kebab-cased by clap), its module and its one-line help.
 
+pub mod chaos;
 pub mod compare;
 pub mod design;
 pub mod export;
@@ -68,6 +69,7 @@ commands! {
     Host(host) "Run a host daemon: a router on this machine joined to the coordinator's, which starts the agents `run --hosts` places here",
     Replay(replay) "Serve the live view of a finished run from its trace.csv and report.json",
     Export(export) "Write a finished run as an MCAP recording (Foxglove, PlotJuggler) from its traces",
+    Chaos(chaos) "Run a real-time swarm with restarts under seeded faults (kill, stop, hang), write chaos.json and check that nothing was lost",
 }
 
 #[cfg(test)]

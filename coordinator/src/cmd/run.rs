@@ -176,6 +176,7 @@ impl Args {
             record: self.record.clone(),
             plant_cmd: self.plant_cmd.clone(),
             plants_timeout: Duration::from_millis(self.plants_timeout_ms),
+            observer: None,
         }
     }
 }

@@ -11,8 +11,10 @@
 mod control;
 mod failure;
 mod fleet;
+mod hang;
 mod inbox;
 mod lockstep;
+mod observe;
 mod options;
 mod plan;
 mod prepare;
@@ -32,6 +34,7 @@ use anyhow::Result;
 use report::Report;
 
 pub use failure::{id_list, RunFailure};
+pub use observe::{Observer, RunEvent};
 pub use options::RunOptions;
 pub(crate) use prepare::router_tls_complete;
 pub use prepare::{prepare, Prepared};

@@ -68,6 +68,8 @@ pub struct RunOptions {
     /// How long an agent waits for its external plant's measurement
     /// (`--plants-timeout-ms`).
     pub plants_timeout: Duration,
+    /// Told what the engine notices and does while a plan runs (`coordinator chaos`).
+    pub observer: Option<super::observe::Observer>,
 }
 
 impl Default for RunOptions {
@@ -99,6 +101,7 @@ impl Default for RunOptions {
             record: None,
             plant_cmd: None,
             plants_timeout: Duration::from_secs(10),
+            observer: None,
         }
     }
 }

@@ -154,6 +154,9 @@ pub async fn execute(
     setup::initialize(&mut run).await?;
     info.state = "running";
     write_run_json(out, info)?;
+    super::observe::emit(&opts.observer, || super::RunEvent::Running {
+        pids: run.fleet.pids(),
+    });
     let run_started = Instant::now();
     let run_started_ns = net::unix_ns();
     match opts.mode {

@@ -73,6 +73,12 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                     let from = (elapsed + 2).min(steps);
                     run.resume(id, Mode::Realtime, start_unix_ns, period_ns, from)
                         .await?;
+                    let pid = run.pid(id);
+                    super::observe::emit(&run.opts.observer, || super::RunEvent::Resumed {
+                        id,
+                        pid,
+                        from_instant: from,
+                    });
                 }
             }
             Some(Heard::Restarted(_)) | None => {}
@@ -83,12 +89,8 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                 && !run.restarts.is_pending(id)
                 && run.inbox.heard.silence(id, now) > hang
         }) {
-            return Err(RunFailure::Hung {
-                id,
-                pid: run.pid(id),
-                what: format!("no sample or heartbeat for {} ms", hang.as_millis()),
-            }
-            .into());
+            // Killed for a restart (`hang.rs`), or the run's failure.
+            run.on_silent(id, run.inbox.heard.silence(id, now))?;
         }
     }
     Ok(())

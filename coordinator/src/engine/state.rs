@@ -19,6 +19,7 @@ use super::control::ControlOut;
 use super::failure::RunFailure;
 use super::fleet::{Fleet, HostPlan};
 use super::inbox::{Event, Inbox};
+use super::observe::RunEvent;
 use super::slices::Bindings;
 use crate::process::children::describe;
 
@@ -53,6 +54,8 @@ pub struct Options {
     pub plant_cmd: Option<String>,
     /// How long an agent waits for its external plant's measurement.
     pub plants_timeout: Duration,
+    /// Told what the engine notices and does (see `observe.rs`).
+    pub observer: Option<super::observe::Observer>,
 }
 
 /// What the run logic hears from the swarm, failures aside.
@@ -122,7 +125,14 @@ impl PlanRun<'_> {
                 }
                 Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
                     if self.running && !self.finished[id - 1] && self.restarts.allowed(id) {
+                        let old_pid = self.pid(id);
                         self.restart(id, &describe(status))?;
+                        super::observe::emit(&self.opts.observer, || RunEvent::Restarted {
+                            id,
+                            old_pid,
+                            pid: self.pid(id),
+                            how: describe(status),
+                        });
                         return Ok(Some(Heard::Restarted(id)));
                     }
                     return Err(self.explain_loss(id).await);

@@ -1,0 +1,253 @@
+//! The injector: strikes the planned faults at their times on agents drawn from the
+//! seed, and files what the engine reports back (restarts, hangs, resumptions)
+//! against the fault that caused them — or as unplanned when none did.
+//!
+//! It is a plain state machine driven by `drive.rs` (an engine event, or its next
+//! wake-up time passed), so it never waits and never blocks the run.
+
+use std::collections::BTreeSet;
+use std::time::{Duration, Instant};
+
+use rand::Rng;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::os;
+use super::record::{FaultRecord, Unplanned};
+use super::schedule::Planned;
+use super::spec::FaultKind;
+use crate::engine::RunEvent;
+
+/// A hang not detected this long after the hang timeout is given up: the agent is
+/// continued and the fault recorded as undetected.
+pub const HANG_GIVE_UP: Duration = Duration::from_secs(5);
+
+pub struct Injector {
+    plan: Vec<Planned>,
+    next: usize,
+    rng: ChaCha8Rng,
+    hang: Duration,
+    /// When the instants started (the engine's `Running`).
+    t0: Option<Instant>,
+    /// The live pid of every agent (index id − 1).
+    pids: Vec<u32>,
+    /// Every agent pid the run ever had.
+    pub seen_pids: BTreeSet<u32>,
+    /// The fault each agent is in (index id − 1).
+    busy: Vec<Option<usize>>,
+    pub faults: Vec<FaultRecord>,
+    pub unplanned: Vec<Unplanned>,
+    pub rss_start_kib: Option<u64>,
+}
+
+impl Injector {
+    pub fn new(plan: Vec<Planned>, n: usize, hang: Duration, seed: u64) -> Injector {
+        let faults = plan
+            .iter()
+            .map(|p| {
+                FaultRecord::planned(
+                    p.kind,
+                    p.at.as_secs_f64(),
+                    p.stop_for.map(|d| d.as_secs_f64() * 1e3),
+                )
+            })
+            .collect();
+        Injector {
+            plan,
+            next: 0,
+            // Another stream than the schedule's.
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_c4a0_5000_0001),
+            hang,
+            t0: None,
+            pids: vec![0; n],
+            seen_pids: BTreeSet::new(),
+            busy: vec![None; n],
+            faults,
+            unplanned: Vec::new(),
+            rss_start_kib: None,
+        }
+    }
+
+    fn secs(&self, at: Instant) -> f64 {
+        self.t0
+            .map_or(0.0, |t0| at.saturating_duration_since(t0).as_secs_f64())
+    }
+
+    /// What the engine said, at `at`.
+    pub fn on_event(&mut self, ev: RunEvent, at: Instant) {
+        let s = self.secs(at);
+        match ev {
+            RunEvent::Running { pids } => {
+                self.t0 = Some(at);
+                self.rss_start_kib = os::rss_kib();
+                self.seen_pids.extend(pids.iter().copied());
+                self.pids = pids;
+            }
+            RunEvent::Restarted {
+                id,
+                old_pid,
+                pid,
+                how,
+            } => {
+                self.seen_pids.insert(pid);
+                if let Some(p) = self.pids.get_mut(id - 1) {
+                    *p = pid;
+                }
+                match self.busy[id - 1] {
+                    Some(f) => {
+                        let r = &mut self.faults[f];
+                        if r.detected_s.is_none() {
+                            r.detected_s = Some(s);
+                            r.detected_by = Some(format!("child exit: {how}"));
+                        }
+                        if r.kind == FaultKind::Stop {
+                            r.note = Some("a short stop ended in a restart".to_owned());
+                        }
+                        r.restarted_pid = Some(pid);
+                    }
+                    None => self.unplanned.push(Unplanned {
+                        at_s: s,
+                        agent: id,
+                        what: format!("pid {old_pid} {how}; restarted as pid {pid}"),
+                        back_s: None,
+                    }),
+                }
+            }
+            RunEvent::Hung { id, pid, silent } => {
+                let by = format!("hang timeout: silent {} ms", silent.as_millis());
+                match self.busy[id - 1] {
+                    Some(f) => {
+                        let r = &mut self.faults[f];
+                        if r.detected_s.is_none() {
+                            r.detected_s = Some(s);
+                            r.detected_by = Some(by);
+                        }
+                        if r.kind == FaultKind::Stop {
+                            r.note = Some("a short stop was taken for a hang".to_owned());
+                        }
+                    }
+                    None => self.unplanned.push(Unplanned {
+                        at_s: s,
+                        agent: id,
+                        what: format!("pid {pid} {by}; killed to be restarted"),
+                        back_s: None,
+                    }),
+                }
+            }
+            RunEvent::Resumed { id, .. } => match self.busy[id - 1].take() {
+                Some(f) => self.faults[f].back_s = Some(s),
+                None => {
+                    if let Some(u) = self
+                        .unplanned
+                        .iter_mut()
+                        .rev()
+                        .find(|u| u.agent == id && u.back_s.is_none())
+                    {
+                        u.back_s = Some(s);
+                    }
+                }
+            },
+        }
+    }
+
+    /// When the injector next has something to do.
+    pub fn next_wake(&self) -> Option<Instant> {
+        let t0 = self.t0?;
+        let planned = self.plan.get(self.next).map(|p| t0 + p.at);
+        let ongoing = self.busy.iter().flatten().filter_map(|&f| self.deadline(f));
+        planned.into_iter().chain(ongoing).min()
+    }
+
+    /// A stopped agent's next moment: a short stop's end, a hang's give-up.
+    fn deadline(&self, f: usize) -> Option<Instant> {
+        let r = &self.faults[f];
+        if r.continued_s.is_some() || r.detected_s.is_some() {
+            return None;
+        }
+        let injected = self.t0? + Duration::from_secs_f64(r.injected_s?);
+        match r.kind {
+            FaultKind::Stop => Some(injected + self.plan[f].stop_for?),
+            FaultKind::Hang => Some(injected + self.hang + HANG_GIVE_UP),
+            FaultKind::Kill => None,
+        }
+    }
+
+    /// Does what is due at `now`.
+    pub fn on_timer(&mut self, now: Instant) {
+        let Some(t0) = self.t0 else { return };
+        for id in 1..=self.busy.len() {
+            let Some(f) = self.busy[id - 1] else { continue };
+            if self.deadline(f).is_some_and(|d| d <= now) {
+                self.cont(f, id, now);
+            }
+        }
+        while self.plan.get(self.next).is_some_and(|p| t0 + p.at <= now) {
+            let f = self.next;
+            self.next += 1;
+            self.strike(f, now);
+        }
+    }
+
+    /// SIGCONT for fault `f` on agent `id` (a short stop's end, or a hang nobody
+    /// detected).
+    fn cont(&mut self, f: usize, id: usize, now: Instant) {
+        let s = self.secs(now);
+        let pid = self.faults[f].pid.unwrap_or(0);
+        let sent = os::signal(pid, libc::SIGCONT);
+        let r = &mut self.faults[f];
+        r.continued_s = Some(s);
+        if let Err(e) = sent {
+            r.note = Some(format!("SIGCONT to pid {pid}: {e}"));
+        }
+        if r.kind == FaultKind::Hang {
+            r.note = Some(format!(
+                "not detected within the hang timeout + {} s; continued",
+                HANG_GIVE_UP.as_secs()
+            ));
+        }
+        r.back_s = Some(s);
+        self.busy[id - 1] = None;
+    }
+
+    /// Strikes fault `f` on an agent not already in trouble.
+    fn strike(&mut self, f: usize, now: Instant) {
+        let s = self.secs(now);
+        let free: Vec<usize> = (1..=self.busy.len())
+            .filter(|&id| self.busy[id - 1].is_none())
+            .collect();
+        if free.is_empty() {
+            self.faults[f].note = Some("not injected: every agent was in a fault".to_owned());
+            return;
+        }
+        let id = free[self.rng.gen_range(0..free.len())];
+        let pid = self.pids[id - 1];
+        let sig = match self.faults[f].kind {
+            FaultKind::Kill => libc::SIGKILL,
+            FaultKind::Stop | FaultKind::Hang => libc::SIGSTOP,
+        };
+        let r = &mut self.faults[f];
+        r.agent = Some(id);
+        r.pid = Some(pid);
+        match os::signal(pid, sig) {
+            Ok(()) => {
+                r.injected_s = Some(s);
+                self.busy[id - 1] = Some(f);
+                tracing::info!("chaos: {} agent {id} (pid {pid}) at {s:.3} s", r.kind.name());
+            }
+            Err(e) => r.note = Some(format!("not injected: signal to pid {pid}: {e}")),
+        }
+    }
+
+    /// At the end: any agent still stopped is continued (so it can be reaped).
+    pub fn finish(&mut self, now: Instant) {
+        for id in 1..=self.busy.len() {
+            if let Some(f) = self.busy[id - 1] {
+                if self.faults[f].kind != FaultKind::Kill && self.faults[f].continued_s.is_none() {
+                    let pid = self.faults[f].pid.unwrap_or(0);
+                    let _ = os::signal(pid, libc::SIGCONT);
+                    self.faults[f].continued_s = Some(self.secs(now));
+                }
+            }
+        }
+    }
+}

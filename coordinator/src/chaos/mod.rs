@@ -1,0 +1,22 @@
+//! `coordinator chaos`: a real-time swarm under restarts, struck by seeded faults at
+//! random times — SIGKILL of an agent, SIGSTOP/SIGCONT shorter than the hang timeout,
+//! SIGSTOP longer than it — with every fault, its detection and the agent's return
+//! written to `chaos.json`, and end checks that nothing was lost.
+//!
+//! `spec.rs` parses `--faults`, `schedule.rs` plans them from the seed, `inject.rs`
+//! strikes them and files the engine's reactions (through `engine::Observer`),
+//! `checks.rs` judges the run, `record.rs` is `chaos.json`'s shape, `os.rs` the
+//! signals and `/proc`, `drive.rs` runs it all.
+
+mod checks;
+mod drive;
+mod inject;
+mod os;
+mod record;
+mod schedule;
+mod spec;
+
+pub use checks::{DETECT_SLACK, MEMORY_BASE_KIB, MEMORY_PER_SAMPLE_B};
+pub use drive::{plan_faults, run, ChaosOptions, Outcome, COOLDOWN, WARMUP};
+pub use record::{ChaosReport, Check, FaultRecord};
+pub use spec::{parse_faults, FaultKind, FaultRate, SpecError};

@@ -1,0 +1,91 @@
+//! The seeded plan of faults: when each fault strikes and, for a short stop, how long
+//! it lasts — decided before the run from `--seed`, so that two runs of the same seed
+//! aim the same faults at the same times (the victims are drawn from the same seed
+//! when each fault strikes, among the agents not already in trouble).
+//!
+//! Times are stratified: a kind at rate r over a window of w minutes gets
+//! max(1, round(r·w)) faults, one drawn uniformly in each of as many equal slots, so
+//! a short run still sees every kind it asks for and a long one sees the rate.
+
+use std::time::Duration;
+
+use rand::Rng;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::spec::{FaultKind, FaultRate};
+
+/// A short stop lasts this fraction of the hang timeout, drawn uniformly: even with a
+/// heartbeat a third of the hang timeout old when it strikes, the agent is back
+/// before the coordinator calls it hung.
+pub const SHORT_STOP: (f64, f64) = (0.15, 0.35);
+
+/// One fault of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    pub kind: FaultKind,
+    /// From the start of the run's instants.
+    pub at: Duration,
+    /// How long a short stop lasts (`None` for the other kinds).
+    pub stop_for: Option<Duration>,
+}
+
+/// The faults of a run with `rates` between `from` and `to` (since the start), in
+/// time order.
+pub fn plan(
+    rates: &[FaultRate],
+    from: Duration,
+    to: Duration,
+    hang: Duration,
+    seed: u64,
+) -> Vec<Planned> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let window = to.saturating_sub(from);
+    let mut out = Vec::new();
+    for r in rates {
+        let count = ((r.per_minute * window.as_secs_f64() / 60.0).round() as usize).max(1);
+        let slot = window.as_secs_f64() / count as f64;
+        for s in 0..count {
+            let at = from.as_secs_f64() + slot * (s as f64 + rng.gen::<f64>());
+            let stop_for = (r.kind == FaultKind::Stop)
+                .then(|| hang.mul_f64(rng.gen_range(SHORT_STOP.0..SHORT_STOP.1)));
+            out.push(Planned {
+                kind: r.kind,
+                at: Duration::from_secs_f64(at),
+                stop_for,
+            });
+        }
+    }
+    out.sort_by(|a, b| a.at.cmp(&b.at));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_at_least_once_inside_the_window_and_seeded() {
+        let rates = [
+            FaultRate {
+                kind: FaultKind::Kill,
+                per_minute: 4.0,
+            },
+            FaultRate {
+                kind: FaultKind::Stop,
+                per_minute: 0.1,
+            },
+        ];
+        let (from, to) = (Duration::from_secs(2), Duration::from_secs(32));
+        let hang = Duration::from_secs(2);
+        let p = plan(&rates, from, to, hang, 7);
+        assert_eq!(p.iter().filter(|f| f.kind == FaultKind::Kill).count(), 2);
+        assert_eq!(p.iter().filter(|f| f.kind == FaultKind::Stop).count(), 1);
+        assert!(p.iter().all(|f| f.at >= from && f.at <= to));
+        assert!(p.windows(2).all(|w| w[0].at <= w[1].at));
+        let stop = p.iter().find(|f| f.kind == FaultKind::Stop).unwrap();
+        assert!(stop.stop_for.unwrap() < hang / 2);
+        assert_eq!(p, plan(&rates, from, to, hang, 7));
+        assert_ne!(p, plan(&rates, from, to, hang, 8));
+    }
+}

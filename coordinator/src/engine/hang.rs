@@ -1,0 +1,52 @@
+//! A hung agent in real time: silent for longer than the hang timeout. Without
+//! `--restart`, or once its restart budget is spent, the run fails naming it; with
+//! restarts left, the coordinator kills it (SIGKILL: a stopped or wedged process
+//! cannot be asked to exit) and the restart machinery (`restart.rs`) starts a
+//! replacement when the child reaper reports the exit, as for any death.
+//!
+//! Why apart from `realtime.rs`: the choice between failing and restarting is the
+//! restart policy's, and `coordinator chaos` relies on it (a long SIGSTOP must be
+//! detected and survived).
+
+use std::time::Duration;
+
+use design::config::LOCAL_HOST;
+use tokio::time::Instant;
+
+use super::failure::RunFailure;
+use super::observe::{emit, RunEvent};
+use super::state::PlanRun;
+
+impl PlanRun<'_> {
+    /// Agent `id` has been silent for `silent` (longer than the hang timeout):
+    /// killed for a restart when one is allowed, else the run's failure.
+    pub fn on_silent(&mut self, id: usize, silent: Duration) -> Result<(), RunFailure> {
+        let pid = self.pid(id);
+        let what = format!("no sample or heartbeat for {} ms", self.opts.hang.as_millis());
+        let restartable = self.running
+            && self.restarts.allowed(id)
+            && self.fleet.host_of(id) == LOCAL_HOST
+            && pid != 0;
+        if !restartable {
+            return Err(RunFailure::Hung { id, pid, what });
+        }
+        if self.fleet.exit_status(id).is_none() {
+            // SAFETY: kill(2) on the pid of our own child, not yet reaped (its exit
+            // status is unknown), so the pid is still its own.
+            let rc = unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+            if rc != 0 {
+                tracing::warn!(
+                    "killing hung agent {id} (pid {pid}): {}",
+                    std::io::Error::last_os_error()
+                );
+            }
+        }
+        tracing::warn!("agent {id} (pid {pid}) hung: {what}; killed to be restarted");
+        // Not silent any more while it is replaced: its exit and the replacement's
+        // token follow (or the restart fails, naming it).
+        self.restarts.pending[id - 1] = Some(Instant::now());
+        self.ready[id - 1] = false;
+        emit(&self.opts.observer, || RunEvent::Hung { id, pid, silent });
+        Ok(())
+    }
+}

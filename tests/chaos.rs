@@ -1,0 +1,125 @@
+//! `coordinator chaos` (issue 22): a 30-second real-time run of Case 1 under seeded
+//! kills, short stops and long stops passes every one of its own end checks, and its
+//! `chaos.json` shows each kind injected and detected as it should be and the counts
+//! exact; a bad `--faults` entry is refused by name before anything runs.
+//!
+//! No timing is asserted beyond the run's own deadlines (the hang timeout is a
+//! generous 3 s for a loaded 2-core machine).
+
+mod runtime_support;
+
+use std::time::Duration;
+
+use runtime_support::*;
+use serde_json::Value;
+
+#[test]
+fn a_chaos_run_of_case1_loses_nothing() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("chaos");
+    let cfg = config("case1-state.toml");
+    let cfg = cfg.to_string_lossy();
+    let f = run_ok(
+        &[
+            "chaos",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--seconds",
+            "30",
+            "--seed",
+            "7",
+            "--faults",
+            "kill=6/min,stop=6/min,hang=3/min",
+            "--hang-timeout-ms",
+            "3000",
+            "--quiet",
+        ],
+        &out,
+        Duration::from_secs(240),
+    );
+    eprintln!("{}", f.stdout);
+    let text = read(&out.join("chaos.json"));
+    let chaos: Value = serde_json::from_str(&text).expect("chaos.json parses");
+    assert_eq!(chaos["passed"], true, "{text}");
+    for c in chaos["checks"].as_array().expect("checks") {
+        assert_eq!(c["ok"], true, "check {c}");
+    }
+    let faults = chaos["faults"].as_array().expect("faults");
+    for kind in ["kill", "stop", "hang"] {
+        let of_kind: Vec<&Value> = faults
+            .iter()
+            .filter(|f| f["kind"] == kind && !f["injected_s"].is_null())
+            .collect();
+        assert!(!of_kind.is_empty(), "no {kind} fault injected: {text}");
+        for f in of_kind {
+            if kind == "stop" {
+                // Survived: never detected, never restarted, continued.
+                assert!(f["detected_s"].is_null(), "{f}");
+                assert!(f["restarted_pid"].is_null(), "{f}");
+                assert!(!f["continued_s"].is_null(), "{f}");
+            } else {
+                assert!(!f["detected_s"].is_null(), "{f}");
+                assert!(!f["restarted_pid"].is_null(), "{f}");
+                assert!(!f["back_s"].is_null(), "rejoined: {f}");
+                let by = f["detected_by"].as_str().unwrap_or("");
+                let want = if kind == "kill" {
+                    "child exit"
+                } else {
+                    "hang timeout"
+                };
+                assert!(by.starts_with(want), "{kind} detected by {by:?}");
+            }
+        }
+    }
+    assert!(chaos["unplanned"].as_array().unwrap().is_empty(), "{text}");
+    let totals = &chaos["totals"];
+    assert_eq!(totals["events_counted"], totals["events_reported"]);
+    assert!(totals["events_counted"].as_u64().unwrap() > 0);
+    // The run's own report agrees, agent by agent, over all lives.
+    let r = report(&out, "nominal");
+    let restarted: u32 = r
+        .agents
+        .iter()
+        .map(|a| {
+            let w = a.wire.as_ref().expect("wire figures");
+            assert_eq!(w.events_counted, w.events_reported, "agent {}", a.id);
+            w.restarts
+        })
+        .sum();
+    let restarting = faults
+        .iter()
+        .filter(|f| !f["restarted_pid"].is_null())
+        .count();
+    assert_eq!(restarted as usize, restarting);
+}
+
+#[test]
+fn bad_faults_are_refused_by_name() {
+    let cfg = config("case1-state.toml");
+    for (spec, want) in [
+        ("kill=2/min,kil=1/min", "\"kil=1/min\""),
+        ("kill=fast", "\"kill=fast\""),
+        ("stop=0/min", "\"stop=0/min\""),
+        ("hang,hang", "given twice"),
+        ("loss=1/min", "not injected"),
+    ] {
+        let tmp = tempfile::tempdir().expect("tempdir");
+        let out = std::process::Command::new(bin())
+            .arg("chaos")
+            .arg(&cfg)
+            .args(["--faults", spec, "--out"])
+            .arg(tmp.path())
+            .output()
+            .expect("running coordinator chaos");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{spec} was accepted");
+        assert!(stderr.contains("--faults"), "{spec}: {stderr}");
+        assert!(stderr.contains(want), "{spec}: {stderr}");
+        assert!(
+            !tmp.path().join("chaos.json").exists(),
+            "{spec}: nothing runs"
+        );
+    }
+}
