@@ -123,3 +123,48 @@ fn bad_faults_are_refused_by_name() {
         );
     }
 }
+
+/// With no restarts allowed, the first hang ends the run: a clear report (the run's
+/// failure naming the agent, the fault detected by it), exit nonzero, nothing left.
+#[test]
+fn a_fault_the_run_cannot_survive_ends_it_with_a_report() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("chaos");
+    let cfg = config("case1-state.toml");
+    let mut c = Coordinator::start(
+        &[
+            "chaos",
+            &cfg.to_string_lossy(),
+            "--scenario",
+            "nominal",
+            "--seconds",
+            "20",
+            "--seed",
+            "3",
+            "--faults",
+            "hang=10/min",
+            "--max-restarts",
+            "0",
+            "--quiet",
+        ],
+        &out,
+    );
+    let f = c.wait(Duration::from_secs(120));
+    assert!(!f.status.success(), "{}", f.stdout);
+    assert!(f.stderr.contains("check(s) failed: run"), "{}", f.stderr);
+    let chaos: Value =
+        serde_json::from_str(&read(&out.join("chaos.json"))).expect("chaos.json parses");
+    assert_eq!(chaos["passed"], false);
+    let err = chaos["run_error"].as_str().expect("the run's failure");
+    assert!(err.contains("hung"), "{err}");
+    let hang = &chaos["faults"][0];
+    assert_eq!(hang["detected_by"], "the run's failure", "{hang}");
+    let orphans = chaos["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "orphans")
+        .expect("the orphans check");
+    assert_eq!(orphans["ok"], true, "{orphans}");
+}

@@ -222,6 +222,9 @@ async fn drive(
     while let Ok((at, ev)) = rx.try_recv() {
         inj.on_event(ev, at);
     }
+    if let Err(e) = &result {
+        inj.run_failed(&format!("{e:#}"), Instant::now());
+    }
     inj.finish(Instant::now());
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result

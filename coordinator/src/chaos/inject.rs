@@ -238,6 +238,22 @@ impl Injector {
         }
     }
 
+    /// The run ended early with `err`: a fault in progress on the agent it names was
+    /// detected by that failure (the run could not survive it).
+    pub fn run_failed(&mut self, err: &str, now: Instant) {
+        let s = self.secs(now);
+        for id in 1..=self.busy.len() {
+            let Some(f) = self.busy[id - 1] else { continue };
+            let r = &mut self.faults[f];
+            let named = format!("agent {id} (pid {})", r.pid.unwrap_or(0));
+            if r.detected_s.is_none() && err.contains(&named) {
+                r.detected_s = Some(s);
+                r.detected_by = Some("the run's failure".to_owned());
+                r.note = Some(format!("the run could not survive it: {err}"));
+            }
+        }
+    }
+
     /// At the end: any agent still stopped is continued (so it can be reaped).
     pub fn finish(&mut self, now: Instant) {
         for id in 1..=self.busy.len() {
