@@ -58,7 +58,12 @@ fn chaos(name: &str, config: &Path, scenario: Option<&str>, seconds: u64, out: &
     let t = Instant::now();
     let status = cmd
         .args(["--seconds", &seconds.to_string(), "--seed", "7"])
-        .args(["--faults", FAULTS, "--hang-timeout-ms", &HANG_MS.to_string()])
+        .args([
+            "--faults",
+            FAULTS,
+            "--hang-timeout-ms",
+            &HANG_MS.to_string(),
+        ])
         .args(["--quiet", "--out"])
         .arg(out)
         .stdout(std::process::Stdio::null())

@@ -62,7 +62,10 @@ fn check(name: &'static str, problems: Vec<String>, ok_detail: String) -> Check 
 pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
     let mut out = vec![check(
         "run",
-        x.run_error.map(|e| format!("ended early: {e}")).into_iter().collect(),
+        x.run_error
+            .map(|e| format!("ended early: {e}"))
+            .into_iter()
+            .collect(),
         "finished".to_owned(),
     )];
     let injected: Vec<&FaultRecord> = x.faults.iter().filter(|f| f.injected_s.is_some()).collect();
@@ -97,9 +100,9 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
                 "{who} at {:.1} s not detected",
                 f.injected_s.unwrap_or(0.0)
             )),
-            (_, Some(ms)) if ms > deadline_ms => {
-                late.push(format!("{who} detected after {ms:.0} ms > {deadline_ms:.0} ms"))
-            }
+            (_, Some(ms)) if ms > deadline_ms => late.push(format!(
+                "{who} detected after {ms:.0} ms > {deadline_ms:.0} ms"
+            )),
             _ => {}
         }
     }

@@ -232,7 +232,10 @@ impl Injector {
             Ok(()) => {
                 r.injected_s = Some(s);
                 self.busy[id - 1] = Some(f);
-                tracing::info!("chaos: {} agent {id} (pid {pid}) at {s:.3} s", r.kind.name());
+                tracing::info!(
+                    "chaos: {} agent {id} (pid {pid}) at {s:.3} s",
+                    r.kind.name()
+                );
             }
             Err(e) => r.note = Some(format!("not injected: signal to pid {pid}: {e}")),
         }

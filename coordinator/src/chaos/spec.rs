@@ -157,8 +157,13 @@ mod tests {
         assert_eq!(f.len(), 3);
         assert_eq!(f[1].per_minute, 60.0);
         assert_eq!(f[2].per_minute, 1.0);
-        let e = parse_faults("kill=2/min,kil=1/min").unwrap_err().to_string();
-        assert!(e.contains("\"kil=1/min\"") && e.contains("kill, stop, hang"), "{e}");
+        let e = parse_faults("kill=2/min,kil=1/min")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("\"kil=1/min\"") && e.contains("kill, stop, hang"),
+            "{e}"
+        );
         let e = parse_faults("kill=fast").unwrap_err().to_string();
         assert!(e.contains("\"kill=fast\""), "{e}");
         let e = parse_faults("kill=-1/min").unwrap_err().to_string();

@@ -25,7 +25,11 @@ pub struct Args {
     /// (SIGKILL, restarted), stop (SIGSTOP then SIGCONT within 15–35 % of the hang
     /// timeout: survived, no restart), hang (SIGSTOP until the hang timeout catches
     /// it: killed and restarted).
-    #[arg(long, default_value = "kill=2/min,stop=2/min,hang=1/min", value_name = "SPEC")]
+    #[arg(
+        long,
+        default_value = "kill=2/min,stop=2/min,hang=1/min",
+        value_name = "SPEC"
+    )]
     pub faults: String,
     /// Real time: wall-clock speed-up factor.
     #[arg(long, default_value_t = 1.0)]

@@ -4,6 +4,10 @@
 //! cannot be asked to exit) and the restart machinery (`restart.rs`) starts a
 //! replacement when the child reaper reports the exit, as for any death.
 //!
+//! When more than half the agents watched are silent at once, the coordinator or the
+//! machine is what fell behind: the run fails as without restarts, saying so,
+//! rather than killing the swarm one agent after the other.
+//!
 //! Why apart from `realtime.rs`: the choice between failing and restarting is the
 //! restart policy's, and `coordinator chaos` relies on it (a long SIGSTOP must be
 //! detected and survived).
@@ -22,13 +26,37 @@ impl PlanRun<'_> {
     /// killed for a restart when one is allowed, else the run's failure.
     pub fn on_silent(&mut self, id: usize, silent: Duration) -> Result<(), RunFailure> {
         let pid = self.pid(id);
-        let what = format!("no sample or heartbeat for {} ms", self.opts.hang.as_millis());
+        let what = format!(
+            "no sample or heartbeat for {} ms",
+            self.opts.hang.as_millis()
+        );
         let restartable = self.running
             && self.restarts.allowed(id)
             && self.fleet.host_of(id) == LOCAL_HOST
             && pid != 0;
         if !restartable {
             return Err(RunFailure::Hung { id, pid, what });
+        }
+        // Half the swarm silent at once is the machine or the router falling behind,
+        // not hung agents: killing them all would only make it worse.
+        let now = Instant::now();
+        let watched: Vec<usize> = (1..=self.swarm.n)
+            .filter(|&j| !self.finished[j - 1] && !self.restarts.is_pending(j))
+            .collect();
+        let all_silent = watched
+            .iter()
+            .filter(|&&j| self.inbox.heard.silence(j, now) > self.opts.hang)
+            .count();
+        if watched.len() > 1 && 2 * all_silent > watched.len() {
+            return Err(RunFailure::Hung {
+                id,
+                pid,
+                what: format!(
+                    "{what}, and so were {all_silent} of {} agents at once: the machine or the \
+                     router is overloaded, not one agent; nobody was restarted",
+                    watched.len()
+                ),
+            });
         }
         if self.fleet.exit_status(id).is_none() {
             // SAFETY: kill(2) on the pid of our own child, not yet reaped (its exit
