@@ -65,9 +65,14 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             Some(Heard::Ready) => {
                 // A replacement is up: it joins two ticks from now, the others
                 // having carried on meanwhile with the samples they hold.
-                let up: Vec<usize> = (1..=n)
+                let mut up: Vec<usize> = (1..=n)
                     .filter(|&id| run.restarts.is_pending(id) && run.ready[id - 1])
                     .collect();
+                // Resuming sends every agent's session (`Members`): with another
+                // replacement not up yet (so not bound), wait for it too.
+                if (1..=n).any(|id| run.restarts.is_pending(id) && !run.ready[id - 1]) {
+                    up.clear();
+                }
                 for id in up {
                     let elapsed = net::unix_ns().saturating_sub(start_unix_ns) / period_ns;
                     let from = (elapsed + 2).min(steps);
