@@ -65,14 +65,25 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             Some(Heard::Ready) => {
                 // A replacement is up: it joins two ticks from now, the others
                 // having carried on meanwhile with the samples they hold.
-                let up: Vec<usize> = (1..=n)
+                let mut up: Vec<usize> = (1..=n)
                     .filter(|&id| run.restarts.is_pending(id) && run.ready[id - 1])
                     .collect();
+                // Resuming sends every agent's session (`Members`): with another
+                // replacement not up yet (so not bound), wait for it too.
+                if (1..=n).any(|id| run.restarts.is_pending(id) && !run.ready[id - 1]) {
+                    up.clear();
+                }
                 for id in up {
                     let elapsed = net::unix_ns().saturating_sub(start_unix_ns) / period_ns;
                     let from = (elapsed + 2).min(steps);
                     run.resume(id, Mode::Realtime, start_unix_ns, period_ns, from)
                         .await?;
+                    let pid = run.pid(id);
+                    super::observe::emit(&run.opts.observer, || super::RunEvent::Resumed {
+                        id,
+                        pid,
+                        from_instant: from,
+                    });
                 }
             }
             Some(Heard::Restarted(_)) | None => {}
@@ -83,12 +94,8 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                 && !run.restarts.is_pending(id)
                 && run.inbox.heard.silence(id, now) > hang
         }) {
-            return Err(RunFailure::Hung {
-                id,
-                pid: run.pid(id),
-                what: format!("no sample or heartbeat for {} ms", hang.as_millis()),
-            }
-            .into());
+            // Killed for a restart (`hang.rs`), or the run's failure.
+            run.on_silent(id, run.inbox.heard.silence(id, now))?;
         }
     }
     Ok(())
