@@ -4,7 +4,10 @@
 //! every agent's events on the wire equal its own count, and the final errors are
 //! within 2× of an undisturbed run — in lockstep (the swarm waits for it) and in real
 //! time (the others carry on with the samples they hold). Without the flag the run
-//! fails fast (`failures.rs`).
+//! fails fast (`failures.rs`). While it runs, `run.json` names the replacement's pid
+//! and incarnation; after it, the victim's trace is whole again (its pieces
+//! stitched): `trace.csv` covers every instant of the run for every agent, and the
+//! figures are written as for an undisturbed run.
 
 mod runtime_support;
 
@@ -34,6 +37,97 @@ fn wait_mid_run(run_dir: &Path, id: usize, limit: Duration) {
     }
 }
 
+/// Polls `run.json` until agent `id`'s pid is no longer `old`; returns run.json then.
+fn wait_new_pid(out: &Path, id: usize, old: u32, limit: Duration) -> serde_json::Value {
+    let deadline = Instant::now() + limit;
+    loop {
+        // Written whole then renamed: every read parses.
+        if let Ok(text) = std::fs::read_to_string(out.join("run.json")) {
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("run.json half written? {e}: {text}"));
+            if agent_pids(&v)[id - 1] != old {
+                return v;
+            }
+        }
+        assert!(
+            Instant::now() < deadline,
+            "run.json still names pid {old} for agent {id} after {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// `pid`'s parent and its command line's arguments.
+fn parent_and_args(pid: u32) -> (u32, Vec<String>) {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("its stat");
+    let ppid = stat
+        .rsplit_once(')')
+        .and_then(|(_, rest)| rest.split_whitespace().nth(1))
+        .and_then(|p| p.parse().ok())
+        .expect("a parent pid");
+    let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).expect("its cmdline");
+    let args = cmdline
+        .split(|&b| b == 0)
+        .map(|a| String::from_utf8_lossy(a).into_owned())
+        .collect();
+    (ppid, args)
+}
+
+/// The value after `flag` in `args`.
+fn flag<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
+    let i = args.iter().position(|a| a == flag)?;
+    args.get(i + 1).map(String::as_str)
+}
+
+/// Every agent's stitched trace covers every instant 0..=steps (traced every
+/// instant), increasing; so does `trace.csv`.
+fn check_whole_traces(dir: &Path, n: usize, steps: u64) {
+    let instants = |path: &Path| -> Vec<u64> {
+        let text = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+        text.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .next()
+                    .and_then(|k| k.parse().ok())
+                    .unwrap_or_else(|| panic!("{}: a row without its instant: {l}", path.display()))
+            })
+            .collect()
+    };
+    let merged = dir.join("trace.csv");
+    assert!(merged.exists(), "no trace.csv after a restart");
+    let ks = instants(&merged);
+    let want: Vec<u64> = (0..=steps).collect();
+    assert_eq!(
+        ks, want,
+        "trace.csv: every instant of the run, once, in order"
+    );
+    for id in 1..=n {
+        let path = dir.join("trace").join(format!("agent-{id}.csv"));
+        assert_eq!(instants(&path), want, "{}", path.display());
+    }
+    let header = std::fs::read_to_string(&merged).expect("trace.csv");
+    let header = header.lines().next().expect("a header");
+    assert!(header.contains(&format!("a{n}.")), "{header}");
+}
+
+/// Every figure (and the summary) an undisturbed `simulate` of the plan wrote in
+/// `reference` is in `dir` too.
+fn check_figures(dir: &Path, reference: &Path) {
+    let mut n = 0;
+    for entry in std::fs::read_dir(reference).expect("the reference's directory") {
+        let path = entry.expect("an entry").path();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if ["png", "svg", "md"].contains(&ext) {
+            let name = path.file_name().expect("a name");
+            assert!(dir.join(name).is_file(), "no {name:?} after a restart");
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "the reference wrote only {n} figures");
+}
+
 fn killed_and_restarted(mode: &str, duration: f64, speedup: &str) {
     let _serial = serial();
     let tmp = tempfile::tempdir().expect("tempdir");
@@ -61,6 +155,30 @@ fn killed_and_restarted(mode: &str, duration: f64, speedup: &str) {
     let pids = agent_pids(&info);
     wait_mid_run(&run, victim, Duration::from_secs(30));
     send_signal(pids[victim - 1], libc::SIGKILL);
+    // run.json names the replacement as soon as it is spawned: a live child of the
+    // coordinator, agent `victim` of this run, its first restart.
+    let info = wait_new_pid(&run, victim, pids[victim - 1], Duration::from_secs(30));
+    let new_pid = agent_pids(&info)[victim - 1];
+    assert_eq!(info["agent_incarnations"][victim - 1], 1, "{info}");
+    assert_eq!(info["agent_incarnations"][0], 0, "{info}");
+    assert!(
+        alive(new_pid),
+        "the new pid {new_pid} is not a live process"
+    );
+    let (ppid, args) = parent_and_args(new_pid);
+    assert_eq!(
+        ppid,
+        c.pid(),
+        "pid {new_pid} is not the coordinator's child: {args:?}"
+    );
+    let victim_s = victim.to_string();
+    assert_eq!(flag(&args, "--id"), Some(victim_s.as_str()), "{args:?}");
+    assert_eq!(flag(&args, "--run"), info["run_id"].as_str(), "{args:?}");
+    assert!(run
+        .join("nominal")
+        .join("logs")
+        .join(format!("agent-{victim}.restart-1.log"))
+        .exists());
     let f = c.wait(Duration::from_secs(90));
     assert!(
         f.status.success(),
@@ -84,6 +202,7 @@ fn killed_and_restarted(mode: &str, duration: f64, speedup: &str) {
         );
         if a.id == victim {
             assert_ne!(w.pid, pids[victim - 1], "a new process");
+            assert_eq!(w.pid, new_pid, "the pid run.json named");
             assert!(
                 w.rejoin_ms[0] < 10_000.0,
                 "rejoined in {} ms",
@@ -110,7 +229,15 @@ fn killed_and_restarted(mode: &str, duration: f64, speedup: &str) {
     assert!(trace
         .join(format!("agent-{victim}.before-restart-1.csv"))
         .exists());
-    assert!(trace.join(format!("agent-{victim}.csv")).exists());
+    assert!(trace
+        .join(format!("agent-{victim}.after-restart-1.csv"))
+        .exists());
+    check_whole_traces(&run.join("nominal"), r.agents.len(), r.steps as u64);
+    check_figures(&run.join("nominal"), &sim.join("nominal"));
+    // Written at the end, run.json still names the replacement.
+    let end: serde_json::Value =
+        serde_json::from_str(&read(&run.join("run.json"))).expect("run.json");
+    assert_eq!(agent_pids(&end)[victim - 1], new_pid);
     // No process outlives the run, the replacement included.
     let mut all = pids.clone();
     all.extend(

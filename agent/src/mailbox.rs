@@ -292,9 +292,9 @@ mod tests {
         send(1, bad, 7);
         assert!(!mb.drain().unwrap());
         assert_eq!(mb.files.dropped, 3);
-        let rejected = mb.files.members.gate.rejected;
+        let rejected = mb.files.members.rejected();
         assert_eq!((rejected.foreign, rejected.stale), (2, 1));
-        assert_eq!(mb.files.members.foreign_controls, 1);
+        assert_eq!(mb.files.members.foreign_controls(), 1);
         let ok = mb
             .wait_samples(
                 &[(0, (0, false)), (1, (0, false)), (0, (3, true))],

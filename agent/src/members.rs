@@ -2,26 +2,22 @@
 //!
 //! A neighbour's sample passes only if the Zenoh session that published it (its
 //! source info) is the one the coordinator bound to that neighbour
-//! (`Control::Members`) and it is newer than the last one held from it
-//! (`wire::members::Gate`); a control message passes only if it comes from the
-//! coordinator's session, learnt from the source info of the slice reply, the answer
-//! this agent already trusts for its whole configuration. Rejections are counted
-//! apart, for the final status. `Members` itself is applied here and never reaches the
-//! protocol.
+//! (`Control::Members`) and it is newer than the last one held from it; a control
+//! message passes only if it comes from the coordinator's session, learnt from the
+//! source info of the slice reply, the answer this agent already trusts for its whole
+//! configuration. The rule itself is `wire::listener::MemberGate` (the live views
+//! apply the same one); this wrapper logs the rejections, which are counted apart for
+//! the final status. `Members` itself is applied there and never reaches the protocol.
 
-use wire::members::{Gate, SourceId};
+use wire::listener::{self, Refused};
+use wire::members::SourceId;
 use wire::{self, Control};
 
-/// The agent's view of who may speak.
+/// The agent's view of who may speak: the shared gate, over its neighbours (in
+/// neighbour order).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct MemberGate {
-    coordinator: SourceId,
-    /// 1-based ids of the neighbours, in neighbour order (the gate's indices).
-    ids: Vec<usize>,
-    /// Neighbours' samples, by neighbour position.
-    pub gate: Gate,
-    /// Control messages not from the coordinator's session.
-    pub foreign_controls: u64,
+    inner: listener::MemberGate,
 }
 
 /// Logs the first rejection of a kind as a warning, the rest at debug level: a
@@ -36,24 +32,32 @@ fn note(count: u64, what: std::fmt::Arguments<'_>) {
 
 impl MemberGate {
     pub fn new(coordinator: SourceId, ids: Vec<usize>) -> MemberGate {
-        let gate = Gate::new(ids.len());
         MemberGate {
-            coordinator,
-            ids,
-            gate,
-            foreign_controls: 0,
+            inner: listener::MemberGate::new(coordinator, ids),
         }
+    }
+
+    /// The samples rejected so far.
+    pub fn rejected(&self) -> wire::members::Rejections {
+        self.inner.gate.rejected
+    }
+
+    /// Control messages not from the coordinator's session.
+    pub fn foreign_controls(&self) -> u64 {
+        self.inner.foreign_controls
     }
 
     /// Whether neighbour `pos`'s sample key may carry a message from `from`
     /// (counted as foreign if not).
     pub fn sample_source(&mut self, pos: usize, from: Option<SourceId>) -> bool {
-        let ok = self.gate.check_source(pos, from);
+        let ok = self.inner.sample_source(pos, from);
         if !ok {
-            let id = self.ids.get(pos).copied().unwrap_or(0);
             note(
-                self.gate.rejected.foreign,
-                format_args!("rejected a sample on agent {id}'s key from another session"),
+                self.inner.gate.rejected.foreign,
+                format_args!(
+                    "rejected a sample on agent {}'s key from another session",
+                    self.inner.id_at(pos)
+                ),
             );
         }
         ok
@@ -62,10 +66,10 @@ impl MemberGate {
     /// Whether `msg` is newer than neighbour `pos`'s last sample (counted as stale if
     /// not).
     pub fn sample_fresh(&mut self, pos: usize, msg: &wire::SampleMsg) -> bool {
-        let ok = self.gate.fresh(pos, msg);
+        let ok = self.inner.sample_fresh(pos, msg);
         if !ok {
             note(
-                self.gate.rejected.stale,
+                self.inner.gate.rejected.stale,
                 format_args!(
                     "rejected agent {}'s sample of instant {} (events {}): not newer than the last one held",
                     msg.agent, msg.instant, msg.events
@@ -78,25 +82,16 @@ impl MemberGate {
     /// The control message in `bytes` from session `from`, if it is the coordinator's
     /// and well formed; `Members` is applied here and gives `None`.
     pub fn control(&mut self, from: Option<SourceId>, bytes: &[u8]) -> Option<Control> {
-        if from != Some(self.coordinator) {
-            self.foreign_controls += 1;
-            note(
-                self.foreign_controls,
-                format_args!("rejected a control message from another session"),
-            );
-            return None;
-        }
-        match wire::decode_control(bytes) {
-            Ok(Control::Members { sources }) => {
-                for (pos, &id) in self.ids.iter().enumerate() {
-                    if let Some(&s) = id.checked_sub(1).and_then(|i| sources.get(i)) {
-                        self.gate.set_source(pos, s);
-                    }
-                }
+        match self.inner.control(from, bytes) {
+            Ok(c) => c,
+            Err(Refused::Foreign) => {
+                note(
+                    self.inner.foreign_controls,
+                    format_args!("rejected a control message from another session"),
+                );
                 None
             }
-            Ok(c) => Some(c),
-            Err(e) => {
+            Err(Refused::Malformed(e)) => {
                 tracing::warn!("ignored a malformed control message: {e}");
                 None
             }
@@ -117,7 +112,7 @@ mod tests {
         let stop = encode(&Control::Stop);
         assert_eq!(a.control(None, &stop), None);
         assert_eq!(a.control(Some([1; 16]), &stop), None);
-        assert_eq!(a.foreign_controls, 2);
+        assert_eq!(a.foreign_controls(), 2);
         assert_eq!(a.control(Some(COORD), &stop), Some(Control::Stop));
         assert_eq!(a.control(Some(COORD), b"junk"), None);
         let mut sources = vec![[0u8; 16]; 7];
@@ -138,7 +133,7 @@ mod tests {
         };
         assert!(a.sample_fresh(1, &m));
         assert!(!a.sample_fresh(1, &m));
-        assert_eq!(a.gate.rejected.foreign, 1);
-        assert_eq!(a.gate.rejected.stale, 1);
+        assert_eq!(a.rejected().foreign, 1);
+        assert_eq!(a.rejected().stale, 1);
     }
 }

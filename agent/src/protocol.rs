@@ -92,9 +92,9 @@ async fn finish(
     let status = core.final_status(WireFigures {
         bytes_sent: out.bytes_sent,
         dropped_samples: mb.files.dropped,
-        foreign_samples: mb.files.members.gate.rejected.foreign,
-        stale_samples: mb.files.members.gate.rejected.stale,
-        foreign_controls: mb.files.members.foreign_controls,
+        foreign_samples: mb.files.members.rejected().foreign,
+        stale_samples: mb.files.members.rejected().stale,
+        foreign_controls: mb.files.members.foreign_controls(),
         tick_overruns: overruns,
         latency_p50_us: p50,
         latency_p99_us: p99,

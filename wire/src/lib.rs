@@ -2,7 +2,7 @@
 //!
 //! The messages of a run (`msg`) and of the host daemons (`host`) and their one codec
 //! (`codec`: bincode 2, a version byte, a size limit; `docs/wire.md` spells it out),
-//! every key expression (`keys`), an external plant's tiny codec (`plant`), who may speak (`members`), an agent's part of the
+//! every key expression (`keys`), an external plant's tiny codec (`plant`), who may speak (`members`, and a listener's whole gate in `listener`), an agent's part of the
 //! scenario (`slice`), the channel model as data (`link`) and the vocabulary they
 //! share (`vocab`). An agent process, an observer or a test links this crate without
 //! any numerics, scenario parsing or design code.
@@ -11,6 +11,7 @@ pub mod codec;
 pub mod host;
 pub mod keys;
 pub mod link;
+pub mod listener;
 pub mod members;
 pub mod msg;
 pub mod plant;

@@ -25,6 +25,7 @@ mod sequence;
 mod setup;
 mod slices;
 mod state;
+mod stitch;
 
 use std::future::Future;
 

@@ -21,7 +21,7 @@ use wire::{Control, Mode};
 use super::control::ControlOut;
 use super::fleet::Fleet;
 use super::inbox::Inbox;
-use super::router::{write_run_json, RunInfo};
+use super::router::{write_run_json, RunInfo, RunJson};
 use super::slices::{Bindings, SliceServer};
 use super::state::{Options, PlanRun};
 use super::{lockstep, realtime, results, setup};
@@ -130,6 +130,7 @@ pub async fn execute(
     };
     info.state = "spawned";
     info.agent_pids = fleet.pids();
+    info.agent_incarnations = vec![0; swarm.n];
     info.agent_hosts = (1..=swarm.n)
         .map(|id| fleet.host_of(id).to_owned())
         .collect();
@@ -147,13 +148,25 @@ pub async fn execute(
         finals: vec![None; swarm.n],
         running: false,
         restarts: super::state::Restarts::new(swarm.n, opts.max_restarts),
+        run_json: RunJson {
+            out: out.to_path_buf(),
+            info: info.clone(),
+        },
     };
     setup::wait_ready(&mut run).await?;
     let ready = spawned.elapsed();
     setup::send_targets(&mut run).await?;
+    // The members' sessions in run.json before `initialize` broadcasts them: a
+    // monitor that attaches after the broadcast finds them there.
+    run.run_json.info.agent_sources = run
+        .bindings
+        .all()
+        .map(|all| all.iter().map(wire::listener::source_hex).collect())
+        .unwrap_or_default();
+    run.run_json.write()?;
     setup::initialize(&mut run).await?;
-    info.state = "running";
-    write_run_json(out, info)?;
+    run.run_json.info.state = "running";
+    run.run_json.write()?;
     let run_started = Instant::now();
     let run_started_ns = net::unix_ns();
     match opts.mode {
@@ -161,10 +174,11 @@ pub async fn execute(
         Mode::Realtime => realtime::run(&mut run).await?,
     }
     let run_time = run_started.elapsed();
-    // Restarted agents have new pids.
-    info.agent_pids = run.fleet.pids();
-    info.state = "finished";
-    write_run_json(out, info)?;
+    // Restarted agents have new pids (already written at each restart).
+    run.run_json.info.agent_pids = run.fleet.pids();
+    run.run_json.info.state = "finished";
+    run.run_json.write()?;
+    *info = run.run_json.info.clone();
     run.control.broadcast(&Control::Stop).await?;
     if !run.fleet.wait_all(Duration::from_secs(2)).await {
         tracing::warn!("some agents did not exit within 2 s of Stop; killing them");
@@ -191,10 +205,13 @@ pub async fn execute(
         opts.tolerance,
         linear.as_deref(),
     )?;
-    let traced = !report
+    // Restarted agents' traces were stitched whole by `results::write` (figures
+    // written), or could not be (none).
+    let restarted = report
         .agents
         .iter()
         .any(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0));
+    let traced = !restarted || !figures.is_empty();
     drop(run);
     if let Some(recording) = recording {
         let path = recording.path().to_path_buf();

@@ -47,6 +47,15 @@ impl PlanRun<'_> {
             message: format!("{how}, and could not be restarted: {e:#}"),
         })?;
         self.restarts.count[id - 1] = n;
+        // run.json names the new process at once (written whole, then renamed).
+        let info = &mut self.run_json.info;
+        if let Some(p) = info.agent_pids.get_mut(id - 1) {
+            *p = pid;
+        }
+        if let Some(k) = info.agent_incarnations.get_mut(id - 1) {
+            *k = n;
+        }
+        self.run_json.write_or_warn();
         self.restarts.pending[id - 1] = Some(Instant::now());
         self.ready[id - 1] = false;
         tracing::warn!("agent {id} (pid {old_pid}) {how}; restarted as pid {pid}");
@@ -68,6 +77,8 @@ impl PlanRun<'_> {
         let sources = self.bindings.all().map_err(|missing| {
             anyhow::anyhow!("agent {missing} has no session bound while resuming agent {id}")
         })?;
+        self.run_json.info.agent_sources = sources.iter().map(wire::listener::source_hex).collect();
+        self.run_json.write_or_warn();
         self.control
             .broadcast(&Control::Members { sources })
             .await?;

@@ -1,7 +1,8 @@
 //! A plan's results, in the same shape as `simulate`'s: `report.json` built with
 //! `report::build_report` from the agents' final statuses plus what the
 //! coordinator counted on the wire, `events.csv` from the instants seen on the wire,
-//! and `trace.csv` merged from the agents' own trace files.
+//! and `trace.csv` merged from the agents' own trace files (a restarted agent's
+//! pieces stitched into one first, `stitch.rs`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -140,29 +141,14 @@ pub fn write(
             .map(std::io::BufReader::new)
             .with_context(|| format!("opening agent {}'s trace {}", i + 1, path.display()))
     };
-    let restarted: Vec<usize> = report
-        .agents
-        .iter()
-        .filter(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0))
-        .map(|a| a.id)
-        .collect();
-    report.formed = Some(formed(
-        swarm,
-        plan,
-        report,
-        tolerance,
-        restarted.is_empty(),
-        &open,
-    )?);
+    let whole = stitch_restarted(dir, swarm, report, trace_every);
+    report.formed = Some(formed(swarm, plan, report, tolerance, whole, &open)?);
     output::write_report(dir, report)?;
     output::write_events(dir, &wire.events, swarm.dt)?;
-    if !restarted.is_empty() {
-        // A restarted agent's trace is in pieces (`agent-<id>.before-restart-<n>.csv`
-        // up to its death, `agent-<id>.csv` from its resumption): no merged trace and
-        // no trace figures, rather than a stitched one with a gap.
+    if !whole {
         tracing::warn!(
-            "agents {restarted:?} were restarted: trace.csv and the trace figures are not \
-             written; see {}",
+            "a restarted agent's trace could not be stitched whole: trace.csv and the trace \
+             figures are not written; see {}",
             dir.join("trace").display()
         );
         return Ok(Vec::new());
@@ -186,6 +172,35 @@ pub fn write(
         traces.push(trace);
     }
     crate::figures::write_scenario_figures_with(dir, swarm, plan, report, &traces, linear)
+}
+
+/// Stitches the trace of every restarted agent of `report` into one whole
+/// `trace/agent-<id>.csv` (`stitch.rs`), saying what was held; whether every trace
+/// is whole now.
+pub fn stitch_restarted(dir: &Path, swarm: &Swarm, report: &Report, trace_every: u64) -> bool {
+    let trace_dir = dir.join("trace");
+    let mut whole = true;
+    for a in &report.agents {
+        let restarts = a.wire.as_ref().map_or(0, |w| w.restarts);
+        if restarts == 0 {
+            continue;
+        }
+        match super::stitch::stitch_agent(&trace_dir, a.id, restarts, trace_every, swarm.dt) {
+            Ok(st) if st.held.is_empty() => {}
+            Ok(st) => tracing::warn!(
+                "agent {}'s trace holds its last row over {} traced instants it had no row \
+                 for (down, or unwritten when it was killed): instants {:?}",
+                a.id,
+                st.held_rows(trace_every),
+                st.held
+            ),
+            Err(e) => {
+                tracing::warn!("{e:#}");
+                whole = false;
+            }
+        }
+    }
+    whole
 }
 
 /// Whether the run formed and since when: the largest error over the agents at every

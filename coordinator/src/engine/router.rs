@@ -99,8 +99,19 @@ pub struct RunInfo {
     pub dir: PathBuf,
     /// "starting", "spawned", "running", "finished".
     pub state: &'static str,
-    /// Pids of agents 1..=n once spawned (on their hosts).
+    /// Pids of agents 1..=n once spawned (on their hosts); a restarted agent's
+    /// entry is its new process's, rewritten as soon as it is spawned.
     pub agent_pids: Vec<u32>,
+    /// Per agent, which process of it runs now: 0 the first, k after its k-th
+    /// restart (its log is `logs/agent-<id>.restart-<k>.log`).
+    pub agent_incarnations: Vec<u32>,
+    /// The coordinator's Zenoh session (32 hex digits): the only session whose
+    /// control the agents and the live views take.
+    pub coordinator_source: String,
+    /// The Zenoh session bound to each agent (32 hex digits): the `Members` table,
+    /// written before each broadcast of it (the first before "running", one when a
+    /// restarted agent rejoins).
+    pub agent_sources: Vec<String>,
     /// The host each agent runs on (`local`: this machine), once spawned.
     pub agent_hosts: Vec<String>,
     /// The live view's URL (`--web`).
@@ -109,6 +120,28 @@ pub struct RunInfo {
     /// The Foxglove WebSocket server's URL (`--foxglove`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub foxglove: Option<String>,
+}
+
+/// `run.json` and where it goes, carried by a plan in progress so that a restart
+/// can rewrite it.
+#[derive(Debug, Clone)]
+pub struct RunJson {
+    pub out: PathBuf,
+    pub info: RunInfo,
+}
+
+impl RunJson {
+    /// Writes it (see [`write_run_json`]).
+    pub fn write(&self) -> Result<()> {
+        write_run_json(&self.out, &self.info)
+    }
+
+    /// Writes it, a failure only logged (mid-run: the run goes on).
+    pub fn write_or_warn(&self) {
+        if let Err(e) = self.write() {
+            tracing::warn!("{e:#}");
+        }
+    }
 }
 
 /// Writes `out/run.json` (write then rename: a reader never sees half a file).

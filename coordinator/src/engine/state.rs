@@ -19,6 +19,7 @@ use super::control::ControlOut;
 use super::failure::RunFailure;
 use super::fleet::{Fleet, HostPlan};
 use super::inbox::{Event, Inbox};
+use super::router::RunJson;
 use super::slices::Bindings;
 use crate::process::children::describe;
 
@@ -81,6 +82,8 @@ pub struct PlanRun<'a> {
     /// Whether the instants are running (restarts happen only then).
     pub running: bool,
     pub restarts: Restarts,
+    /// `run.json`, rewritten when an agent is restarted.
+    pub run_json: RunJson,
 }
 
 impl PlanRun<'_> {

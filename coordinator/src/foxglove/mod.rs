@@ -101,12 +101,18 @@ impl LiveFoxglove {
         let Some(addr) = flags.foxglove.as_deref() else {
             return Ok(None);
         };
-        let follow = Follow::of_run(prepared, config);
+        let follow = Follow::of_run(prepared, config, session);
         let fox = LiveFoxglove::start(addr, session, follow).await?;
         if !prepared.quiet {
             eprintln!("coordinator: foxglove at {}", fox.url);
         }
         Ok(Some(fox))
+    }
+
+    /// Reads whom to trust from `run.json` again, now that the view listens
+    /// (`monitor`; see `web::members`).
+    pub fn reseed(&self, run_json: &std::path::Path) {
+        lock(&self.live).reseed(run_json);
     }
 
     /// Whether the last plan has run and its coordinator is gone.

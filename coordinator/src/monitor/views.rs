@@ -17,12 +17,15 @@ use super::Attach;
 use crate::foxglove::{FoxgloveFlags, LiveFoxglove};
 use crate::web::layout;
 use crate::web::live::Follow;
+use crate::web::members::Trust;
 use crate::web::{LiveWeb, WebFlags};
 
 /// The run attached to: its plans as the views follow them, its router, and the
 /// coordinator's pid (0 if unknown).
 struct Attached {
     follow: Follow,
+    /// The run.json attached to.
+    run_json: PathBuf,
     endpoint: String,
     pid: u64,
 }
@@ -65,9 +68,17 @@ fn attached(attach: &Attach) -> Result<Attached> {
         mode: field("mode")?,
         config: config.display().to_string(),
         out: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        trust: Trust::of_run_json(&info).with_context(|| {
+            format!(
+                "{}: no valid \"coordinator_source\" (the coordinator's session, 32 hex digits): \
+                 the live view takes samples only from the members the coordinator names",
+                path.display()
+            )
+        })?,
     };
     Ok(Attached {
         follow,
+        run_json: path.clone(),
         endpoint,
         pid: info["pid"].as_u64().unwrap_or(0),
     })
@@ -80,6 +91,7 @@ pub async fn serve(attach: &Attach, web: &WebFlags, foxglove: &FoxgloveFlags) ->
     let fox = match foxglove.foxglove.as_deref() {
         Some(addr) => {
             let fox = LiveFoxglove::start(addr, &session, run.follow.clone()).await?;
+            fox.reseed(&run.run_json);
             println!("monitor: foxglove at {}", fox.url);
             Some(fox)
         }
@@ -87,7 +99,8 @@ pub async fn serve(attach: &Attach, web: &WebFlags, foxglove: &FoxgloveFlags) ->
     };
     let web = match web.web {
         Some(_) => {
-            let view = LiveWeb::start(web, &session, run.follow).await?;
+            let view = LiveWeb::start(web, &session, run.follow.clone()).await?;
+            view.reseed(&run.run_json);
             println!("monitor: live view at {}", view.url);
             Some(view)
         }

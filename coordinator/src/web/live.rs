@@ -5,8 +5,10 @@
 //! It only subscribes: it publishes nothing and declares no token, like `monitor`.
 //! A `run` command's plans have the run ids `<base>` (a single plan) or
 //! `<base>-<k>` (`run/sequence.rs`); the view follows them in order and starts
-//! afresh at each new plan. A [`Live`] can also log every event it hears
-//! ([`EventLog`], for `--foxglove`'s events channel), bounded between two reads.
+//! afresh at each new plan. A sample moves an agent only if it passes the agents'
+//! own gate (`members.rs`: from the agent's bound session, newer than the last one).
+//! A [`Live`] can also log every event it hears ([`EventLog`], for `--foxglove`'s
+//! events channel), bounded between two reads.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -19,6 +21,7 @@ use wire::Control;
 use zenoh::sample::SampleKind;
 
 use super::layout::{Layout, LayoutInfo};
+use super::members::{Trust, ViewGate};
 use super::server::{Published, Server};
 use super::state::WebState;
 
@@ -32,11 +35,18 @@ pub struct Follow {
     pub config: String,
     /// Where each plan's `report.json` appears (`<out>/<plan name>/`).
     pub out: PathBuf,
+    /// Whose control and samples the view takes.
+    pub trust: Trust,
 }
 
 impl Follow {
-    /// The plans of a prepared `run` command (scenario file `config`).
-    pub fn of_run(prepared: &crate::engine::Prepared, config: &std::path::Path) -> Follow {
+    /// The plans of a prepared `run` command (scenario file `config`), followed on
+    /// the coordinator's own `session`.
+    pub fn of_run(
+        prepared: &crate::engine::Prepared,
+        config: &std::path::Path,
+        session: &zenoh::Session,
+    ) -> Follow {
         Follow {
             swarm: Arc::new(prepared.swarm.clone()),
             plans: prepared.plans.clone(),
@@ -44,6 +54,7 @@ impl Follow {
             mode: prepared.mode_name().to_owned(),
             config: config.display().to_string(),
             out: prepared.out.clone(),
+            trust: Trust::coordinator(net::session_source(session)),
         }
     }
 
@@ -143,6 +154,8 @@ impl EventLog {
 /// The view's state and where it is in the run's plans.
 pub struct Live {
     pub state: WebState,
+    /// Who may move an agent on the page (the plan shown's members).
+    gate: ViewGate,
     /// Every event heard, when someone reads them (`Live::log_events`).
     pub events: Option<EventLog>,
     follow: Follow,
@@ -159,8 +172,10 @@ impl Live {
             follow.plans[0].clone(),
             follow.layout(0),
         );
+        let gate = ViewGate::new(follow.trust.clone(), &follow.run_id(0), follow.swarm.n);
         Live {
             state,
+            gate,
             follow,
             current: 0,
             started: Instant::now(),
@@ -189,12 +204,28 @@ impl Live {
                 let plan = self.follow.plans[i].clone();
                 let layout = self.follow.layout(i);
                 self.state.switch_plan(plan, layout);
+                self.gate
+                    .new_plan(&self.follow.run_id(i), self.follow.swarm.n);
                 if let Some(log) = &mut self.events {
                     log.last.clear();
                 }
                 true
             }
             _ => false,
+        }
+    }
+
+    /// Reads `run.json` at `path` again for whom to trust (see
+    /// [`ViewGate::reseed`]); an unreadable one changes nothing.
+    pub fn reseed(&mut self, path: &std::path::Path) {
+        let trust = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| Trust::of_run_json(&v));
+        if let Some(t) = trust {
+            let run = self.follow.run_id(self.current);
+            self.follow.trust = t.clone();
+            self.gate.reseed(t, &run);
         }
     }
 
@@ -259,13 +290,14 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
+            let source = net::source_of(&sample);
             let mut l = lock(&lv);
             if !l.accept(&run) {
                 return;
             }
             let now = l.now();
             match wire::decode_sample(&bytes, d, m) {
-                Ok(s) if s.agent as usize == id => {
+                Ok(s) if s.agent as usize == id && l.gate.admit(id, source, &s) => {
                     l.state
                         .on_sample(id, s.instant, s.initial, s.events, &s.state, now);
                     let known = id <= l.state.n();
@@ -313,13 +345,14 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
-            let Ok(c) = wire::decode_control(&bytes) else {
-                return;
-            };
+            let source = net::source_of(&sample);
             let mut l = lock(&lv);
             if !l.accept(&run) {
                 return;
             }
+            let Some(c) = l.gate.control(source, &bytes) else {
+                return;
+            };
             match c {
                 Control::Start {
                     start_unix_ns,
@@ -412,6 +445,7 @@ mod tests {
             mode: "lockstep".into(),
             config: path,
             out: PathBuf::from("/nonexistent"),
+            trust: Trust::default(),
         }
     }
 

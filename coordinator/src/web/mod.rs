@@ -11,6 +11,7 @@
 
 pub mod layout;
 pub mod live;
+pub mod members;
 pub mod replay;
 pub mod server;
 pub mod state;
@@ -101,13 +102,22 @@ impl LiveWeb {
         if flags.web.is_none() {
             return Ok(None);
         }
-        let follow = Follow::of_run(prepared, config);
+        let follow = Follow::of_run(prepared, config, session);
         let mut web = LiveWeb::start(flags, session, follow).await?;
         web.quiet = prepared.quiet;
         if !prepared.quiet {
             eprintln!("coordinator: live view at {}", web.url);
         }
         Ok(Some(web))
+    }
+
+    /// Reads whom to trust from `run.json` again, now that the view listens
+    /// (`monitor`; see `members.rs`).
+    pub fn reseed(&self, run_json: &Path) {
+        self.live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .reseed(run_json);
     }
 
     /// Whether the last plan has run and its coordinator is gone.
