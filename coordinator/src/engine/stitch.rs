@@ -39,8 +39,12 @@ impl Stitched {
     }
 }
 
-/// The complete rows of one piece: its header, then (instant, line) in file order.
-fn read_piece(path: &Path, dropped: &mut u64) -> Result<(Option<String>, Vec<(u64, String)>)> {
+/// One piece as read: its header (none if it has none), then (instant, line) of its
+/// complete rows in file order.
+type Piece = (Option<String>, Vec<(u64, String)>);
+
+/// The complete rows of one piece.
+fn read_piece(path: &Path, dropped: &mut u64) -> Result<Piece> {
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
         // A process killed before its first write left nothing.

@@ -20,6 +20,7 @@ use wire::keys;
 use wire::Control;
 use zenoh::sample::SampleKind;
 
+pub use super::events::{EventLog, EventSeen};
 use super::layout::{Layout, LayoutInfo};
 use super::members::{Trust, ViewGate};
 use super::server::{Published, Server};
@@ -101,56 +102,6 @@ impl Follow {
     }
 }
 
-/// One event heard: agent `agent` (1-based) published a sample at `instant`,
-/// carrying its running count `events`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct EventSeen {
-    pub agent: usize,
-    pub instant: u64,
-    pub events: u64,
-}
-
-/// The events heard since the last [`EventLog::take`], at most [`EventLog::CAP`]
-/// (beyond that they are counted in `missed`, not kept).
-#[derive(Debug, Default)]
-pub struct EventLog {
-    seen: Vec<EventSeen>,
-    /// Per agent, the highest count logged (a repeated or stale sample is no event).
-    last: Vec<u64>,
-    pub missed: u64,
-}
-
-impl EventLog {
-    pub const CAP: usize = 65_536;
-
-    fn push(&mut self, agent: usize, instant: u64, events: u64) {
-        if agent == 0 {
-            return;
-        }
-        if self.last.len() < agent {
-            self.last.resize(agent, 0);
-        }
-        if events <= self.last[agent - 1] {
-            return;
-        }
-        self.last[agent - 1] = events;
-        if self.seen.len() < Self::CAP {
-            self.seen.push(EventSeen {
-                agent,
-                instant,
-                events,
-            });
-        } else {
-            self.missed += 1;
-        }
-    }
-
-    /// The events logged since the last call, oldest first.
-    pub fn take(&mut self) -> Vec<EventSeen> {
-        std::mem::take(&mut self.seen)
-    }
-}
-
 /// The view's state and where it is in the run's plans.
 pub struct Live {
     pub state: WebState,
@@ -207,7 +158,7 @@ impl Live {
                 self.gate
                     .new_plan(&self.follow.run_id(i), self.follow.swarm.n);
                 if let Some(log) = &mut self.events {
-                    log.last.clear();
+                    log.new_plan();
                 }
                 true
             }
@@ -472,23 +423,6 @@ mod tests {
         assert!(!live.accept("77-ab-2"));
         assert!(!live.accept("other"));
         assert!(!live.all_done());
-    }
-
-    #[test]
-    fn the_event_log_keeps_each_event_once_and_is_bounded() {
-        let mut log = EventLog::default();
-        log.push(2, 5, 1);
-        log.push(2, 5, 1);
-        log.push(1, 6, 1);
-        log.push(2, 4, 0);
-        log.push(2, 9, 2);
-        let seen: Vec<(usize, u64)> = log.take().iter().map(|e| (e.agent, e.events)).collect();
-        assert_eq!(seen, [(2, 1), (1, 1), (2, 2)]);
-        assert!(log.take().is_empty());
-        for k in 0..(EventLog::CAP as u64 + 3) {
-            log.push(1, k, k + 2);
-        }
-        assert_eq!((log.take().len(), log.missed), (EventLog::CAP, 3));
     }
 
     #[test]
