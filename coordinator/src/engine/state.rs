@@ -20,6 +20,7 @@ use super::failure::RunFailure;
 use super::fleet::{Fleet, HostPlan};
 use super::inbox::{Event, Inbox};
 use super::observe::RunEvent;
+use super::router::RunJson;
 use super::slices::Bindings;
 use crate::process::children::describe;
 
@@ -84,6 +85,8 @@ pub struct PlanRun<'a> {
     /// Whether the instants are running (restarts happen only then).
     pub running: bool,
     pub restarts: Restarts,
+    /// `run.json`, rewritten when an agent is restarted.
+    pub run_json: RunJson,
 }
 
 impl PlanRun<'_> {

@@ -5,8 +5,10 @@
 //! It only subscribes: it publishes nothing and declares no token, like `monitor`.
 //! A `run` command's plans have the run ids `<base>` (a single plan) or
 //! `<base>-<k>` (`run/sequence.rs`); the view follows them in order and starts
-//! afresh at each new plan. A [`Live`] can also log every event it hears
-//! ([`EventLog`], for `--foxglove`'s events channel), bounded between two reads.
+//! afresh at each new plan. A sample moves an agent only if it passes the agents'
+//! own gate (`members.rs`: from the agent's bound session, newer than the last one).
+//! A [`Live`] can also log every event it hears ([`EventLog`], for `--foxglove`'s
+//! events channel), bounded between two reads.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -18,7 +20,9 @@ use wire::keys;
 use wire::Control;
 use zenoh::sample::SampleKind;
 
+pub use super::events::{EventLog, EventSeen};
 use super::layout::{Layout, LayoutInfo};
+use super::members::{Trust, ViewGate};
 use super::server::{Published, Server};
 use super::state::WebState;
 
@@ -32,11 +36,18 @@ pub struct Follow {
     pub config: String,
     /// Where each plan's `report.json` appears (`<out>/<plan name>/`).
     pub out: PathBuf,
+    /// Whose control and samples the view takes.
+    pub trust: Trust,
 }
 
 impl Follow {
-    /// The plans of a prepared `run` command (scenario file `config`).
-    pub fn of_run(prepared: &crate::engine::Prepared, config: &std::path::Path) -> Follow {
+    /// The plans of a prepared `run` command (scenario file `config`), followed on
+    /// the coordinator's own `session`.
+    pub fn of_run(
+        prepared: &crate::engine::Prepared,
+        config: &std::path::Path,
+        session: &zenoh::Session,
+    ) -> Follow {
         Follow {
             swarm: Arc::new(prepared.swarm.clone()),
             plans: prepared.plans.clone(),
@@ -44,6 +55,7 @@ impl Follow {
             mode: prepared.mode_name().to_owned(),
             config: config.display().to_string(),
             out: prepared.out.clone(),
+            trust: Trust::coordinator(net::session_source(session)),
         }
     }
 
@@ -90,59 +102,11 @@ impl Follow {
     }
 }
 
-/// One event heard: agent `agent` (1-based) published a sample at `instant`,
-/// carrying its running count `events`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct EventSeen {
-    pub agent: usize,
-    pub instant: u64,
-    pub events: u64,
-}
-
-/// The events heard since the last [`EventLog::take`], at most [`EventLog::CAP`]
-/// (beyond that they are counted in `missed`, not kept).
-#[derive(Debug, Default)]
-pub struct EventLog {
-    seen: Vec<EventSeen>,
-    /// Per agent, the highest count logged (a repeated or stale sample is no event).
-    last: Vec<u64>,
-    pub missed: u64,
-}
-
-impl EventLog {
-    pub const CAP: usize = 65_536;
-
-    fn push(&mut self, agent: usize, instant: u64, events: u64) {
-        if agent == 0 {
-            return;
-        }
-        if self.last.len() < agent {
-            self.last.resize(agent, 0);
-        }
-        if events <= self.last[agent - 1] {
-            return;
-        }
-        self.last[agent - 1] = events;
-        if self.seen.len() < Self::CAP {
-            self.seen.push(EventSeen {
-                agent,
-                instant,
-                events,
-            });
-        } else {
-            self.missed += 1;
-        }
-    }
-
-    /// The events logged since the last call, oldest first.
-    pub fn take(&mut self) -> Vec<EventSeen> {
-        std::mem::take(&mut self.seen)
-    }
-}
-
 /// The view's state and where it is in the run's plans.
 pub struct Live {
     pub state: WebState,
+    /// Who may move an agent on the page (the plan shown's members).
+    gate: ViewGate,
     /// Every event heard, when someone reads them (`Live::log_events`).
     pub events: Option<EventLog>,
     follow: Follow,
@@ -159,8 +123,10 @@ impl Live {
             follow.plans[0].clone(),
             follow.layout(0),
         );
+        let gate = ViewGate::new(follow.trust.clone(), &follow.run_id(0), follow.swarm.n);
         Live {
             state,
+            gate,
             follow,
             current: 0,
             started: Instant::now(),
@@ -189,12 +155,28 @@ impl Live {
                 let plan = self.follow.plans[i].clone();
                 let layout = self.follow.layout(i);
                 self.state.switch_plan(plan, layout);
+                self.gate
+                    .new_plan(&self.follow.run_id(i), self.follow.swarm.n);
                 if let Some(log) = &mut self.events {
-                    log.last.clear();
+                    log.new_plan();
                 }
                 true
             }
             _ => false,
+        }
+    }
+
+    /// Reads `run.json` at `path` again for whom to trust (see
+    /// [`ViewGate::reseed`]); an unreadable one changes nothing.
+    pub fn reseed(&mut self, path: &std::path::Path) {
+        let trust = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| Trust::of_run_json(&v));
+        if let Some(t) = trust {
+            let run = self.follow.run_id(self.current);
+            self.follow.trust = t.clone();
+            self.gate.reseed(t, &run);
         }
     }
 
@@ -259,13 +241,14 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
+            let source = net::source_of(&sample);
             let mut l = lock(&lv);
             if !l.accept(&run) {
                 return;
             }
             let now = l.now();
             match wire::decode_sample(&bytes, d, m) {
-                Ok(s) if s.agent as usize == id => {
+                Ok(s) if s.agent as usize == id && l.gate.admit(id, source, &s) => {
                     l.state
                         .on_sample(id, s.instant, s.initial, s.events, &s.state, now);
                     let known = id <= l.state.n();
@@ -313,13 +296,14 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
-            let Ok(c) = wire::decode_control(&bytes) else {
-                return;
-            };
+            let source = net::source_of(&sample);
             let mut l = lock(&lv);
             if !l.accept(&run) {
                 return;
             }
+            let Some(c) = l.gate.control(source, &bytes) else {
+                return;
+            };
             match c {
                 Control::Start {
                     start_unix_ns,
@@ -412,6 +396,7 @@ mod tests {
             mode: "lockstep".into(),
             config: path,
             out: PathBuf::from("/nonexistent"),
+            trust: Trust::default(),
         }
     }
 
@@ -438,23 +423,6 @@ mod tests {
         assert!(!live.accept("77-ab-2"));
         assert!(!live.accept("other"));
         assert!(!live.all_done());
-    }
-
-    #[test]
-    fn the_event_log_keeps_each_event_once_and_is_bounded() {
-        let mut log = EventLog::default();
-        log.push(2, 5, 1);
-        log.push(2, 5, 1);
-        log.push(1, 6, 1);
-        log.push(2, 4, 0);
-        log.push(2, 9, 2);
-        let seen: Vec<(usize, u64)> = log.take().iter().map(|e| (e.agent, e.events)).collect();
-        assert_eq!(seen, [(2, 1), (1, 1), (2, 2)]);
-        assert!(log.take().is_empty());
-        for k in 0..(EventLog::CAP as u64 + 3) {
-            log.push(1, k, k + 2);
-        }
-        assert_eq!((log.take().len(), log.missed), (EventLog::CAP, 3));
     }
 
     #[test]
