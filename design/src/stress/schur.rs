@@ -55,7 +55,7 @@ fn anchors(range: &DMatrix<f64>, leaders: &[usize]) -> Option<Vec<usize>> {
             .enumerate()
             .map(|(a, r)| (a, r.iter().map(|x| x * x).sum::<f64>().sqrt()))
             .fold((0, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
-        if !(norm > 1e-6 * scale) {
+        if norm.partial_cmp(&(1e-6 * scale)) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         let pivot: Vec<f64> = rows[best].iter().map(|x| x / norm).collect();
