@@ -50,7 +50,7 @@ pub enum PlantArg {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StressArg {
-    /// Write `stress_method = "local"`: the loader computes the stress.
+    /// Write `stress_method = "conditioned"`: the loader computes the stress.
     Local,
     /// Design the stress now and write it as an n×n matrix (at most 200 agents).
     Dense,
