@@ -97,21 +97,36 @@ fn trace_states(dir: &Path, n: usize, var: &str, last: bool) -> Vec<Vec<f64>> {
         .collect()
 }
 
-#[test]
-fn lockstep_on_python_plants_equals_simulate() {
-    let _serial = serial();
+/// `simulate` and a lockstep `run` of `name`'s nominal scenario, `seconds` long, on
+/// the plants of `cmd`: (the directory both live in, simulate's report, the run's).
+fn lockstep_beside_simulate(
+    name: &str,
+    seconds: f64,
+    cmd: &str,
+) -> (tempfile::TempDir, report::Report, report::Report) {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let cfg = with_duration("case1-state.toml", 3.0, tmp.path());
+    let cfg = with_duration(name, seconds, tmp.path());
     let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
     simulate(&cfg, "nominal", &sim);
     let cfg_s = cfg.to_string_lossy().into_owned();
-    let cmd = plant_cmd("");
     let f = run_ok(
-        &["run", &cfg_s, "--scenario", "nominal", "--plant-cmd", &cmd],
+        &["run", &cfg_s, "--scenario", "nominal", "--plant-cmd", cmd],
         &run,
         Duration::from_secs(180),
     );
+    eprintln!(
+        "{name} nominal, {seconds} s, lockstep on Python plants: {:?}",
+        f.elapsed
+    );
     let (a, b) = (report(&sim, "nominal"), report(&run, "nominal"));
+    (tmp, a, b)
+}
+
+#[test]
+fn lockstep_on_python_plants_equals_simulate() {
+    let _serial = serial();
+    let (tmp, a, b) = lockstep_beside_simulate("case1-state.toml", 3.0, &plant_cmd(""));
+    let sim = tmp.path().join("sim");
     same_as_simulate(&a, &b);
     let initial = trace_states(&sim.join("nominal"), a.agents.len(), "p", false);
     for (x, y) in a.agents.iter().zip(&b.agents) {
@@ -129,10 +144,6 @@ fn lockstep_on_python_plants_equals_simulate() {
         assert_eq!(vehicle(y, "measurements"), 301.0, "agent {}", x.id);
         no_refusals(y);
     }
-    eprintln!(
-        "case 1 nominal, 3 s, lockstep on Python plants: {:?}",
-        f.elapsed
-    );
 }
 
 #[test]
@@ -219,20 +230,10 @@ fn a_silent_plant_fails_the_run_naming_the_agent() {
 #[test]
 fn refused_measurements_are_counted_and_never_applied() {
     let _serial = serial();
-    let tmp = tempfile::tempdir().expect("tempdir");
-    let cfg = with_duration("case1-state.toml", 3.0, tmp.path());
-    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
-    simulate(&cfg, "nominal", &sim);
-    let cfg_s = cfg.to_string_lossy().into_owned();
     // Agent 3's plant misbehaves, and a second plant speaks for it.
     let faulty = repo().join("tests").join("plant_py").join("faulty.py");
     let cmd = script_cmd(&faulty, "3", "");
-    run_ok(
-        &["run", &cfg_s, "--scenario", "nominal", "--plant-cmd", &cmd],
-        &run,
-        Duration::from_secs(180),
-    );
-    let (a, b) = (report(&sim, "nominal"), report(&run, "nominal"));
+    let (_tmp, a, b) = lockstep_beside_simulate("case1-state.toml", 3.0, &cmd);
     // Nothing refused was applied: the very events and states of simulate.
     same_as_simulate(&a, &b);
     let n = 300.0;
@@ -255,18 +256,8 @@ fn refused_measurements_are_counted_and_never_applied() {
 #[test]
 fn output_based_lockstep_on_python_plants_equals_simulate() {
     let _serial = serial();
-    let tmp = tempfile::tempdir().expect("tempdir");
-    let cfg = with_duration("case2-output.toml", 2.0, tmp.path());
-    let (sim, run) = (tmp.path().join("sim"), tmp.path().join("run"));
-    simulate(&cfg, "nominal", &sim);
-    let cfg_s = cfg.to_string_lossy().into_owned();
-    let cmd = plant_cmd("");
-    run_ok(
-        &["run", &cfg_s, "--scenario", "nominal", "--plant-cmd", &cmd],
-        &run,
-        Duration::from_secs(180),
-    );
-    let (a, b) = (report(&sim, "nominal"), report(&run, "nominal"));
+    let (tmp, a, b) = lockstep_beside_simulate("case2-output.toml", 2.0, &plant_cmd(""));
+    let sim = tmp.path().join("sim");
     // An agent on an external plant knows its vehicle only through y = Cp: its final
     // state is its observer's estimate z, which simulate's trace holds beside p.
     let estimates = trace_states(&sim.join("nominal"), a.agents.len(), "z", true);
