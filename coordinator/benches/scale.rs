@@ -11,7 +11,9 @@
 //! real-time run (100 ticks/s up to 300 agents, 25 ticks/s above) with tick
 //! overruns, sample latency p50/p99, CPU per agent-tick against the floors' CPU, and
 //! each agent's memory (peak RSS from getrusage, private and proportional
-//! memory sampled mid-run from /proc). Prints medians and ratios; asserts nothing,
+//! memory sampled mid-run from /proc), each also as a ratio to N processes
+//! exchanging the same traffic over plain loopback UDP (`floor/udp.rs`, one wake per
+//! message). Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
 //!
 //! With `AFFINE_BASELINE=/path/to/an/older/coordinator`, each size also runs the
@@ -236,6 +238,24 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         bare.p99_us,
         bare.cpu_us,
     );
+    let udp = floor::udp::realtime(n, degree_n, period, steps as u64, every)?;
+    println!(
+        "  plain-socket floor, {n} processes over loopback UDP, same ticks and traffic (and an observer), \
+         one wake per message: overruns {:.2} %, latency p50 {:.0} µs, p99 {:.0} µs; {:.1} µs CPU per tick; \
+         {} of {} samples delivered",
+        100.0 * udp.overruns,
+        udp.p50_us,
+        udp.p99_us,
+        udp.cpu_us,
+        udp.received,
+        udp.sent * degree_n as u64,
+    );
+    println!(
+        "  bare Zenoh ÷ plain UDP: CPU per tick {:.1}×, latency p50 {:.1}×, p99 {:.1}×",
+        bare.cpu_us / udp.cpu_us,
+        bare.p50_us / udp.p50_us,
+        bare.p99_us / udp.p99_us
+    );
     // A generous hang timeout: an overloaded machine shows up as overruns and
     // latency in the figures instead of ending the run.
     let speedup_arg = speedup.to_string();
@@ -249,7 +269,7 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     ];
     let swarm = run_swarm(&config, &tmp.join(format!("rt-{n}")), &rt_args);
     match swarm {
-        Ok((r, rt, mem)) => print_realtime(n, &r, &rt, mem, period, &bare)?,
+        Ok((r, rt, mem)) => print_realtime(n, &r, &rt, mem, period, (&bare, &udp))?,
         Err(e) => println!("  real time: the run failed: {e}"),
     }
     if let Some(base) = baseline::binary() {
@@ -280,7 +300,7 @@ fn print_realtime(
     rt: &Value,
     (private, pss): (f64, f64),
     period: Duration,
-    bare: &floor::zenoh::Realtime,
+    (bare, udp): (&floor::zenoh::Realtime, &floor::udp::Udp),
 ) -> Result<(), String> {
     let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
     let ticks = (n * r.steps) as f64;
@@ -318,6 +338,14 @@ fn print_realtime(
         median(&mut p50) / bare.p50_us,
         median(&mut p99) / bare.p99_us,
         per / bare.cpu_us
+    );
+    println!(
+        "  real time ÷ plain UDP: latency p50 {:.1}×, p99 {:.1}×, CPU per tick {:.1}×; overruns {:.2} % against {:.2} %",
+        median(&mut p50) / udp.p50_us,
+        median(&mut p99) / udp.p99_us,
+        per / udp.cpu_us,
+        100.0 * overruns as f64 / ticks,
+        100.0 * udp.overruns
     );
     Ok(())
 }

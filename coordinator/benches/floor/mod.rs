@@ -1,14 +1,18 @@
 //! The floors the scale benchmark prints its figures beside, each started by the
 //! benchmark itself as child processes of its own executable (`--sleeper`, `--echo`,
-//! `--talker`, dispatched by [`child_role`]):
+//! `--talker`, `--udp`, dispatched by [`child_role`]):
 //!
 //! - bare sleepers: N processes that only wake at the same period (clock_nanosleep to
 //!   an absolute deadline, no work), the cost of waking N processes;
 //! - bare Zenoh clients ([`zenoh`]): N processes with the agents' Zenoh settings and
 //!   thread layout doing only the messaging of a run — the lockstep exchange (`Step`
 //!   broadcast, one reply each) or real-time publishing at the same period, rate and
-//!   degree — with no control law, trace or protocol: the cost of the messages alone.
+//!   degree — with no control law, trace or protocol: the cost of the messages alone;
+//! - plain loopback UDP ([`udp`]): N processes exchanging the same real-time traffic
+//!   with no middleware, one wake per message: the cost of the messages on this
+//!   kernel, the floor every real-time figure is divided by.
 
+pub mod udp;
 pub mod zenoh;
 
 use std::process::{Command, Stdio};
@@ -36,6 +40,10 @@ pub fn child_role(args: &[String]) -> bool {
             zenoh::echo_child(&args[2..]);
             true
         }
+        Some("--udp") => {
+            udp::node_child(&args[2..]);
+            true
+        }
         Some("--talker") => {
             zenoh::talker_child(&args[2..]);
             true
@@ -49,6 +57,26 @@ pub fn child_role(args: &[String]) -> bool {
                 Ok((rate, cpu)) => {
                     println!("{rate:.1} instants/s, {cpu:.1} µs CPU per client-instant")
                 }
+                Err(e) => eprintln!("{e}"),
+            }
+            true
+        }
+        // `--floor-udp N DEGREE PERIOD_MS STEPS EVERY`.
+        Some("--floor-udp") => {
+            let a = |i: usize| args[i].parse::<u64>().expect("a number");
+            let period = Duration::from_millis(a(4));
+            match udp::realtime(a(2) as usize, a(3) as usize, period, a(5), a(6)) {
+                Ok(r) => println!(
+                    "overruns {:.2} %, latency p50 {:.0} µs, p99 {:.0} µs, {:.1} µs CPU per tick; \
+                     {} sent, {} received by neighbours, {} by the observer",
+                    100.0 * r.overruns,
+                    r.p50_us,
+                    r.p99_us,
+                    r.cpu_us,
+                    r.sent,
+                    r.received,
+                    r.observed
+                ),
                 Err(e) => eprintln!("{e}"),
             }
             true

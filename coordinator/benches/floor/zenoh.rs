@@ -81,8 +81,11 @@ pub fn echo_child(args: &[String]) {
     let num = |i: usize| -> u64 { args[i].parse().expect("a number") };
     let endpoint = args[0].clone();
     let (id, n, degree, every) = (num(1), num(2) as usize, num(3) as usize, num(4).max(1));
-    runtime().block_on(async move {
-        let session = client(&endpoint).await;
+    // Opened on a runtime of its own: zenoh 1.10's open never completes from inside
+    // its own application runtime (it waits on work that runtime would run).
+    let rt = runtime();
+    let session = rt.block_on(client(&endpoint));
+    let talk = async move {
         let done = net::declare_publisher(&session, format!("floor/done/{id}"))
             .await
             .expect("a publisher");
@@ -129,12 +132,33 @@ pub fn echo_child(args: &[String]) {
         let _ = std::io::stdout().flush();
         drop(subs);
         let _ = session.close().await;
-    });
+    };
+    on_layout(&rt, talk);
+}
+
+/// Runs a talker's whole life on the thread layout `AFFINE_FLOOR_LAYOUT` names:
+/// `app` on zenoh's own application runtime (one thread runs the ticks, the rx and
+/// the tx; the calling thread only waits), otherwise on a runtime of its own with the
+/// loop in `block_on` (the ticks on this thread, zenoh's tasks on its `app-0`).
+fn on_layout(
+    rt: &tokio::runtime::Runtime,
+    talk: impl std::future::Future<Output = ()> + Send + 'static,
+) {
+    if std::env::var("AFFINE_FLOOR_LAYOUT").as_deref() == Ok("app") {
+        let (tx, rx) = std::sync::mpsc::channel();
+        zenoh_runtime::ZRuntime::Application.spawn(async move {
+            talk.await;
+            let _ = tx.send(());
+        });
+        let _ = rx.recv();
+    } else {
+        rt.block_on(talk);
+    }
 }
 
 /// The ring lattice's neighbours of `id` (1-based) among `n`: ±1 … ±degree/2, and
 /// the antipode when `degree` is odd and `n` even.
-fn ring(id: usize, n: usize, degree: usize) -> Vec<usize> {
+pub(super) fn ring(id: usize, n: usize, degree: usize) -> Vec<usize> {
     let at = |off: usize| (id - 1 + off) % n + 1;
     let mut nb: Vec<usize> = (1..=degree / 2)
         .flat_map(|h| [at(h), at(n - h % n)])
@@ -155,8 +179,11 @@ pub fn talker_child(args: &[String]) {
     let endpoint = args[0].clone();
     let (id, n, degree) = (num(1) as usize, num(2) as usize, num(3) as usize);
     let (period_ns, ticks, every) = (num(4), num(5), num(6).max(1));
-    runtime().block_on(async move {
-        let session = client(&endpoint).await;
+    // Opened on a runtime of its own: zenoh 1.10's open never completes from inside
+    // its own application runtime (it waits on work that runtime would run).
+    let rt = runtime();
+    let session = rt.block_on(client(&endpoint));
+    let talk = async move {
         let publisher = net::Sender::declare(&session, format!("floor/rt/{id}"), true)
             .await
             .expect("a key");
@@ -218,11 +245,12 @@ pub fn talker_child(args: &[String]) {
         let _ = std::io::stdout().flush();
         drop(subs);
         let _ = session.close().await;
-    });
+    };
+    on_layout(&rt, talk);
 }
 
 /// The children, killed and reaped if the floor ends early.
-struct Kids(Vec<Child>);
+pub(super) struct Kids(pub(super) Vec<Child>);
 
 impl Drop for Kids {
     fn drop(&mut self) {
@@ -235,7 +263,7 @@ impl Drop for Kids {
 
 impl Kids {
     /// Every child's stdout, once all have exited.
-    fn outputs(mut self) -> Result<Vec<String>, String> {
+    pub(super) fn outputs(mut self) -> Result<Vec<String>, String> {
         let kids = std::mem::take(&mut self.0);
         kids.into_iter()
             .map(|k| {
