@@ -1,6 +1,6 @@
 //! The channel model as data: what one directed link does to the samples crossing it
-//! (loss, delay, jitter), the network part of an agent's slice, and what each
-//! incoming link did over a run.
+//! (loss, delay, jitter), loss bursts over ranges of instants on every link, the
+//! network part of an agent's slice, and what each incoming link did over a run.
 //!
 //! Why this exists: the model travels in every slice and the counts in every final
 //! status, so its data lives with the messages; the fates it gives and the queues it
@@ -77,13 +77,57 @@ impl LinkModel {
     }
 }
 
-/// The network part of one agent's slice: the seed and the model of each incoming
-/// link, aligned with the agent's neighbours.
+/// A loss burst: every sample broadcast at an instant in `from_instant..to_instant`
+/// is, on every link, also lost with probability `loss` (on top of the link's own
+/// model, drawn from the same seed: see `control::channel::fate`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Burst {
+    pub from_instant: u64,
+    /// Exclusive.
+    pub to_instant: u64,
+    /// Probability in [0, 1].
+    pub loss: f64,
+}
+
+impl Burst {
+    /// Whether instant `k` is inside the burst.
+    pub fn contains(&self, k: u64) -> bool {
+        (self.from_instant..self.to_instant).contains(&k)
+    }
+
+    /// A probability in range and a range of at least one instant.
+    pub fn check(&self) -> Result<(), BurstError> {
+        if !(0.0..=1.0).contains(&self.loss) {
+            return Err(BurstError::Loss(self.loss));
+        }
+        if self.from_instant >= self.to_instant {
+            return Err(BurstError::Empty {
+                from: self.from_instant,
+                to: self.to_instant,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why a loss burst is not usable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BurstError {
+    #[error("loss must be in [0, 1], found {0}")]
+    Loss(f64),
+    #[error("from_instant {from} is not before to_instant {to}")]
+    Empty { from: u64, to: u64 },
+}
+
+/// The network part of one agent's slice: the seed, the model of each incoming
+/// link, aligned with the agent's neighbours, and the loss bursts (every link's).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct NetSlice {
     pub seed: u64,
     /// One model per neighbour, in neighbour order (the link neighbour → this agent).
     pub links: Vec<LinkModel>,
+    /// Loss bursts on every incoming link (wire version 7 on).
+    pub bursts: Vec<Burst>,
 }
 
 /// Why the network part of a slice is not usable.
@@ -97,6 +141,12 @@ pub enum NetSliceError {
         #[source]
         source: ModelError,
     },
+    #[error("loss burst #{pos}: {source}")]
+    Burst {
+        pos: usize,
+        #[source]
+        source: BurstError,
+    },
 }
 
 impl NetSlice {
@@ -105,6 +155,7 @@ impl NetSlice {
         NetSlice {
             seed: 0,
             links: vec![LinkModel::PERFECT; neighbours],
+            bursts: Vec::new(),
         }
     }
 
@@ -119,6 +170,10 @@ impl NetSlice {
         for (pos, l) in self.links.iter().enumerate() {
             l.check()
                 .map_err(|source| NetSliceError::Link { pos, source })?;
+        }
+        for (pos, b) in self.bursts.iter().enumerate() {
+            b.check()
+                .map_err(|source| NetSliceError::Burst { pos, source })?;
         }
         Ok(())
     }

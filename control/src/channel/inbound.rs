@@ -5,7 +5,7 @@
 //! delayed sample overtaken by a later one (jitter reorders) is superseded, not held,
 //! so the zero-order hold never steps back in time.
 
-use wire::link::{LinkModel, LinkStats, NetSlice};
+use wire::link::{Burst, LinkModel, LinkStats, NetSlice};
 
 use super::fate::{fate, Fate};
 use crate::law::Sample;
@@ -31,7 +31,10 @@ pub struct Inbound {
     /// 1-based id of the receiving agent.
     to: u32,
     links: Vec<Link>,
-    /// Whether every link is perfect (the fast path: hold at once, count only).
+    /// The run's loss bursts (every link's).
+    bursts: Vec<Burst>,
+    /// Whether every link is perfect and there is no burst (the fast path: hold at
+    /// once, count only).
     perfect: bool,
 }
 
@@ -55,8 +58,9 @@ impl Inbound {
         Inbound {
             seed: net.seed,
             to,
-            perfect: links.iter().all(|l| l.model.is_perfect()),
+            perfect: net.bursts.is_empty() && links.iter().all(|l| l.model.is_perfect()),
             links,
+            bursts: net.bursts.clone(),
         }
     }
 
@@ -83,7 +87,7 @@ impl Inbound {
         let (seed, to) = (self.seed, self.to);
         let l = self.links.get_mut(pos)?;
         let slot = (k, true);
-        let delay = match fate(&l.model, seed, to, l.stats.from, k) {
+        let delay = match fate(&l.model, &self.bursts, seed, to, l.stats.from, k) {
             Fate::Lost => {
                 l.stats.dropped += 1;
                 return None;

@@ -1,5 +1,6 @@
 //! The channel model against what it promises: reproducible fates, the loss rate and
-//! delay range asked for, newest-wins holding and exact counts.
+//! delay range asked for, loss bursts that change the fates inside them only,
+//! newest-wins holding and exact counts.
 
 use nalgebra::DVector;
 
@@ -22,23 +23,25 @@ fn sample(x: f64) -> Sample {
 }
 
 use crate::law::Sample;
-use wire::link::{LinkModel, ModelError, NetSlice, NetSliceError, MAX_DELAY_INSTANTS};
+use wire::link::{
+    Burst, BurstError, LinkModel, ModelError, NetSlice, NetSliceError, MAX_DELAY_INSTANTS,
+};
 
 #[test]
 fn fates_are_a_function_of_seed_link_and_instant() {
     let m = lossy(0.3, 2, 3);
     for k in 0..200 {
-        assert_eq!(fate(&m, 7, 2, 5, k), fate(&m, 7, 2, 5, k));
+        assert_eq!(fate(&m, &[], 7, 2, 5, k), fate(&m, &[], 7, 2, 5, k));
     }
     let differ = (0..200)
-        .filter(|&k| fate(&m, 7, 2, 5, k) != fate(&m, 8, 2, 5, k))
+        .filter(|&k| fate(&m, &[], 7, 2, 5, k) != fate(&m, &[], 8, 2, 5, k))
         .count();
     assert!(
         differ > 50,
         "another seed changes the fates ({differ} of 200)"
     );
     let reversed = (0..200)
-        .filter(|&k| fate(&m, 7, 2, 5, k) != fate(&m, 7, 5, 2, k))
+        .filter(|&k| fate(&m, &[], 7, 2, 5, k) != fate(&m, &[], 7, 5, 2, k))
         .count();
     assert!(
         reversed > 50,
@@ -53,7 +56,7 @@ fn loss_rate_and_delay_range_are_as_asked() {
     let mut lost = 0u64;
     let mut seen = [0u64; 4];
     for k in 0..n {
-        match fate(&m, 1, 1, 2, k) {
+        match fate(&m, &[], 1, 1, 2, k) {
             Fate::Lost => lost += 1,
             Fate::Delivered { instants, ns } => {
                 assert!((2..=5).contains(&instants), "{instants}");
@@ -76,7 +79,7 @@ fn loss_rate_and_delay_range_are_as_asked() {
         ..LinkModel::PERFECT
     };
     for k in 0..1000 {
-        let Fate::Delivered { ns, instants } = fate(&ms, 3, 1, 2, k) else {
+        let Fate::Delivered { ns, instants } = fate(&ms, &[], 3, 1, 2, k) else {
             panic!("nothing is lost at loss 0");
         };
         assert_eq!(instants, 0);
@@ -88,10 +91,10 @@ fn loss_rate_and_delay_range_are_as_asked() {
 fn a_perfect_link_delivers_at_once_and_loss_one_loses_everything() {
     for k in 0..100 {
         assert_eq!(
-            fate(&LinkModel::PERFECT, 1, 1, 2, k),
+            fate(&LinkModel::PERFECT, &[], 1, 1, 2, k),
             Fate::Delivered { instants: 0, ns: 0 }
         );
-        assert_eq!(fate(&lossy(1.0, 0, 0), 1, 1, 2, k), Fate::Lost);
+        assert_eq!(fate(&lossy(1.0, 0, 0), &[], 1, 1, 2, k), Fate::Lost);
     }
 }
 
@@ -122,6 +125,7 @@ fn delayed_samples_arrive_later_and_never_step_back() {
     let net = NetSlice {
         seed: 11,
         links: vec![lossy(0.0, 2, 3)],
+        bursts: Vec::new(),
     };
     let mut inb = Inbound::new(1, &[2], &net);
     inb.note_held(0, (0, false));
@@ -154,6 +158,7 @@ fn real_time_delays_count_in_ns() {
             delay_ms: 10.0,
             ..LinkModel::PERFECT
         }],
+        bursts: Vec::new(),
     };
     let mut inb = Inbound::new(1, &[2], &net);
     assert!(inb.offer(0, 1, sample(1.0), 1_000, true).is_none());
@@ -163,4 +168,87 @@ fn real_time_delays_count_in_ns() {
     inb.due(1_000 + 10_000_000, &mut out);
     assert_eq!(out.len(), 1);
     assert_eq!(inb.stats()[0].delivered, 1);
+}
+
+fn burst(from_instant: u64, to_instant: u64, loss: f64) -> Burst {
+    Burst {
+        from_instant,
+        to_instant,
+        loss,
+    }
+}
+
+#[test]
+fn a_burst_of_one_loses_every_sample_inside_and_changes_nothing_outside() {
+    let bursts = [burst(100, 150, 1.0)];
+    for m in [LinkModel::PERFECT, lossy(0.2, 2, 3)] {
+        for k in 0..300 {
+            let with = fate(&m, &bursts, 9, 3, 4, k);
+            if (100..150).contains(&k) {
+                assert_eq!(with, Fate::Lost, "instant {k} inside the burst");
+            } else {
+                assert_eq!(with, fate(&m, &[], 9, 3, 4, k), "instant {k} outside");
+            }
+        }
+    }
+}
+
+#[test]
+fn burst_fates_are_seeded_and_lose_the_share_asked_for() {
+    let bursts = [burst(0, 100_000, 0.4), burst(50_000, 60_000, 0.1)];
+    let m = lossy(0.1, 0, 0);
+    let mut lost = 0u64;
+    for k in 0..100_000u64 {
+        let f = fate(&m, &bursts, 5, 1, 2, k);
+        assert_eq!(f, fate(&m, &bursts, 5, 1, 2, k), "deterministic");
+        // A sample the link loses on its own stays lost in a burst.
+        if fate(&m, &[], 5, 1, 2, k) == Fate::Lost {
+            assert_eq!(f, Fate::Lost);
+        }
+        lost += (f == Fate::Lost) as u64;
+    }
+    // 1 − 0.9·0.6 = 0.46 (the overlapping burst of 0.1 is below 0.4: the larger
+    // applies); σ ≈ 0.0016, 5σ.
+    let rate = lost as f64 / 1e5;
+    assert!((rate - 0.46).abs() < 0.008, "loss rate {rate}");
+    let other_seed = (0..1000)
+        .filter(|&k| fate(&m, &bursts, 5, 1, 2, k) != fate(&m, &bursts, 6, 1, 2, k))
+        .count();
+    assert!(other_seed > 200, "another seed, other fates ({other_seed})");
+}
+
+#[test]
+fn bursts_reach_the_inbound_links_and_bad_ones_are_rejected() {
+    let net = NetSlice {
+        seed: 3,
+        links: vec![LinkModel::PERFECT],
+        bursts: vec![burst(10, 20, 1.0)],
+    };
+    assert!(net.check(1).is_ok());
+    let mut inb = Inbound::new(1, &[2], &net);
+    let held = (1..30u64)
+        .filter(|&k| inb.offer(0, k, sample(k as f64), k, false).is_some())
+        .count();
+    assert_eq!(held, 19);
+    let st = inb.stats()[0];
+    assert_eq!((st.delivered, st.dropped), (19, 10));
+    let bad = NetSlice {
+        bursts: vec![burst(0, 5, 0.5), burst(7, 7, 0.5)],
+        ..net.clone()
+    };
+    assert!(matches!(
+        bad.check(1),
+        Err(NetSliceError::Burst {
+            pos: 1,
+            source: BurstError::Empty { from: 7, to: 7 }
+        })
+    ));
+    let e = NetSlice {
+        bursts: vec![burst(0, 5, 1.5)],
+        ..net
+    }
+    .check(1)
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("burst #0") && e.contains("1.5"), "{e}");
 }

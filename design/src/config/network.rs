@@ -23,7 +23,7 @@ use serde::Deserialize;
 use control::law::Neighbour;
 
 use super::ConfigError;
-use wire::link::{LinkModel, NetSlice};
+use wire::link::{Burst, LinkModel, NetSlice};
 
 type Result<T> = std::result::Result<T, ConfigError>;
 
@@ -93,6 +93,9 @@ pub struct Network {
     /// The model of every link without an override.
     pub base: LinkModel,
     rules: Vec<LinkRule>,
+    /// Loss bursts on every link (set by `coordinator chaos --faults loss=…`, not
+    /// by the file), in time order.
+    pub bursts: Vec<Burst>,
 }
 
 fn instants(field: &str, x: Option<i64>) -> Result<Option<u32>> {
@@ -197,6 +200,7 @@ impl Network {
             seed: raw.seed.unwrap_or(0),
             base,
             rules,
+            bursts: Vec::new(),
         })
     }
 
@@ -229,9 +233,11 @@ impl Network {
         m
     }
 
-    /// Whether every link is perfect (a run as if there were no model).
+    /// Whether every link is perfect and no burst is planned (a run as if there were
+    /// no model).
     pub fn is_perfect(&self) -> bool {
-        self.base.is_perfect()
+        self.bursts.is_empty()
+            && self.base.is_perfect()
             && self.rules.iter().all(|r| {
                 let mut m = LinkModel::PERFECT;
                 apply(&mut m, r.loss, r.delay, r.jitter, r.delay_ms, r.jitter_ms);
@@ -247,6 +253,7 @@ impl Network {
                 .iter()
                 .map(|nb| self.model(nb.index, to))
                 .collect(),
+            bursts: self.bursts.clone(),
         }
     }
 }
