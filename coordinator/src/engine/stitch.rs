@@ -118,8 +118,25 @@ pub fn stitch_pieces(pieces: &[PathBuf], every: u64, dt: f64, out: &Path) -> Res
         bail!("no piece has a header");
     };
     let tmp = out.with_extension("csv.tmp");
-    let file =
-        std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    // A piece that cannot be stitched leaves no half-written file behind.
+    if let Err(e) = write_stitched(&parts, &header, every, dt, &tmp, &mut st) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
+    Ok(st)
+}
+
+/// Writes the stitched rows of `parts` under `header` into `tmp`.
+fn write_stitched(
+    parts: &[Vec<(u64, String)>],
+    header: &str,
+    every: u64,
+    dt: f64,
+    tmp: &Path,
+    st: &mut Stitched,
+) -> Result<()> {
+    let file = std::fs::File::create(tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(w, "{header}")?;
     let mut last: Option<(u64, String)> = None;
@@ -156,8 +173,7 @@ pub fn stitch_pieces(pieces: &[PathBuf], every: u64, dt: f64, out: &Path) -> Res
     w.flush()
         .with_context(|| format!("writing {}", tmp.display()))?;
     drop(w);
-    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
-    Ok(st)
+    Ok(())
 }
 
 /// Stitches agent `id`'s trace under `trace_dir` after `restarts` restarts: the last
@@ -269,5 +285,9 @@ mod tests {
         write(dir.path(), "agent-5.csv", &format!("{HEADER}3,0.3,2,1\n"));
         let e = stitch_agent(dir.path(), 5, 1, 1, 0.1).unwrap_err();
         assert!(format!("{e:#}").contains("not 0"), "{e:#}");
+        assert!(
+            !dir.path().join("agent-5.csv.tmp").exists(),
+            "a failed stitch leaves no temporary file"
+        );
     }
 }
