@@ -6,7 +6,9 @@
 //! Prints per swarm: faults per minute by kind; detection p50 / p99 of kills (the
 //! child reaper) and of hangs (with the hang timeout itself as their floor); rejoin
 //! p50 / p99 (death noticed → `Resume` sent); events counted on the wire vs reported
-//! by the agents (nothing lost: equal); the checks that failed, if any. Not a test:
+//! by the agents (nothing lost: equal); the memory series (the coordinator's, and
+//! the largest growth of an agent incarnation between its thirds' medians); the
+//! checks that failed, if any. Not a test:
 //! nothing is asserted (the run's own checks are reported).
 
 mod support;
@@ -143,6 +145,28 @@ fn chaos(name: &str, config: &Path, scenario: Option<&str>, seconds: u64, out: &
         },
         c["memory"]["rss_start_kib"],
         c["memory"]["rss_end_kib"]
+    );
+    let series = &c["memory"]["series"];
+    let co = &series["coordinator"];
+    // The largest growth of an agent incarnation between its thirds' medians.
+    let agent_growth = series["agents"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .flat_map(|a| a["lives"].as_array().cloned().unwrap_or_default())
+        .filter_map(|l| {
+            Some(l["last_third_median_kib"].as_i64()? - l["second_third_median_kib"].as_i64()?)
+        })
+        .max();
+    println!(
+        "  memory series: coordinator {} → {} KiB (peak {}), medians {} → {}; the most an \
+         agent incarnation grew between its thirds: {} KiB",
+        co["first_kib"],
+        co["last_kib"],
+        co["peak_kib"],
+        co["second_third_median_kib"],
+        co["last_third_median_kib"],
+        agent_growth.map_or("-".to_owned(), |g| g.to_string())
     );
     if failed.is_empty() {
         println!("  every check passed");

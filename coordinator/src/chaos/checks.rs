@@ -3,17 +3,26 @@
 //! - `run`: the run finished (no fault ended it);
 //! - `injected`: every planned fault struck an agent;
 //! - `detected`: every kill and every hang detected within its deadline (the hang
-//!   timeout + [`DETECT_SLACK`] after it struck), and no short stop detected at all;
+//!   timeout + [`DETECT_SLACK`] after it struck), and no short stop detected at all
+//!   (a loss burst is not detected: it is in the channel model, see `channel`);
 //! - `rejoined`: every restarted agent resumed within the ready timeout;
 //! - `unplanned`: the engine restarted nobody that no fault explains;
 //! - `counts`: for every agent, events counted on the wire = events it reported over
 //!   all its lives, its restarts = the faults that restarted it, and the instants on
 //!   the wire strictly increasing (no sample counted twice, none of a dead
 //!   incarnation counted after its successor's resume point);
-//! - `orphans`: no agent pid the run ever had still exists (alive or unreaped);
+//! - `channel`: every link's lost count is what the channel model (with its loss
+//!   bursts) says of the samples counted on the wire (`channel.rs`);
+//! - `orphans`: no agent pid the run ever had still exists (alive or unreaped), nor
+//!   any process in an agent's process group, nor another child of this process
+//!   started during the run;
+//! - `leftovers`: no `*.tmp` under the output directory, no unix socket (or its
+//!   lock file) of the router (`leftovers.rs`);
 //! - `memory`: the coordinator's resident memory grew by at most
 //!   [`MEMORY_BASE_KIB`] + [`MEMORY_PER_SAMPLE_B`] per counted sample (the engine
 //!   keeps every counted sample's instant and latency, 16 bytes, by design);
+//! - `memory-flat`: the coordinator's and every agent incarnation's VmRSS, sampled
+//!   through the run, did not keep growing (the criterion is `memory.rs`'s);
 //! - `converged`: final leader and follower errors within 2× of the undisturbed
 //!   reference's (with a floor of 1e-3).
 
@@ -21,6 +30,8 @@ use std::time::Duration;
 
 use report::Report;
 
+use super::memory::{MemorySeries, SeriesSummary};
+use super::os::Proc;
 use super::record::{Check, Errors, FaultRecord, Memory, Unplanned};
 use super::spec::FaultKind;
 
@@ -41,10 +52,19 @@ pub struct Inputs<'a> {
     /// The instants counted on the wire per agent (events.csv), if read.
     pub wire_events: Option<&'a [Vec<u64>]>,
     pub left_pids: &'a [u32],
-    pub memory: Memory,
+    /// Processes in an agent's process group, or children of this one, still there.
+    pub strays: &'a [Proc],
+    /// Temporary files and sockets of the run still there.
+    pub left_files: &'a [std::path::PathBuf],
+    pub memory: &'a Memory,
     pub errors: Errors,
     pub hang: Duration,
     pub ready_timeout: Duration,
+    /// The swarm as run (its channel model with the bursts), the plan's instants and
+    /// where each agent's last incarnation resumed (the `channel` check).
+    pub swarm: &'a design::config::Swarm,
+    pub steps: u64,
+    pub resumed_from: &'a [u64],
 }
 
 fn check(name: &'static str, problems: Vec<String>, ok_detail: String) -> Check {
@@ -90,6 +110,8 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
     for f in &injected {
         let who = format!("{} of agent {}", f.kind.name(), f.agent.unwrap_or(0));
         match (f.kind, f.detection_ms()) {
+            // A burst is in the model: nothing detects it (see `channel`).
+            (FaultKind::Loss, _) => {}
             (FaultKind::Stop, None) => {}
             (FaultKind::Stop, Some(_)) => late.push(format!(
                 "{who} at {:.1} s: {}",
@@ -137,15 +159,42 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
         "none".to_owned(),
     ));
     out.push(counts(x, &injected));
+    out.push(super::channel::check(
+        x.swarm,
+        x.steps,
+        x.report,
+        x.wire_events,
+        x.resumed_from,
+    ));
     out.push(check(
         "orphans",
         x.left_pids
             .iter()
             .map(|p| format!("pid {p} still exists"))
+            .chain(x.strays.iter().map(|p| {
+                if p.ppid == std::process::id() {
+                    format!("pid {} (a child of the coordinator) still exists", p.pid)
+                } else {
+                    format!(
+                        "pid {} in agent pid {}'s process group still exists",
+                        p.pid, p.pgid
+                    )
+                }
+            }))
             .collect(),
-        "every agent process reaped".to_owned(),
+        "every agent process reaped, nothing left in their process groups, no other child"
+            .to_owned(),
+    ));
+    out.push(check(
+        "leftovers",
+        x.left_files
+            .iter()
+            .map(|p| format!("{} left behind", p.display()))
+            .collect(),
+        "no temporary file or socket left (no network namespace made)".to_owned(),
     ));
     out.push(memory(x));
+    out.push(memory_flat(&x.memory.series));
     out.push(converged(&x.errors));
     out
 }
@@ -217,6 +266,52 @@ fn memory(x: &Inputs<'_>) -> Check {
             String::new(),
         ),
     }
+}
+
+/// Every series long enough to judge stayed flat (see `memory.rs`).
+fn memory_flat(m: &MemorySeries) -> Check {
+    let mut problems = Vec::new();
+    if m.coordinator.is_none() {
+        problems.push("the coordinator's VmRSS was never read".to_owned());
+    }
+    let all: Vec<(String, &SeriesSummary)> = m
+        .coordinator
+        .iter()
+        .map(|s| ("the coordinator".to_owned(), s))
+        .chain(
+            m.agents
+                .iter()
+                .flat_map(|a| a.lives.iter().map(move |s| (format!("agent {}", a.id), s))),
+        )
+        .collect();
+    for (who, s) in &all {
+        if let (Some(false), Some(a), Some(b), Some(allowed)) = (
+            s.flat,
+            s.second_third_median_kib,
+            s.last_third_median_kib,
+            s.allowed_growth_kib,
+        ) {
+            problems.push(format!(
+                "{who} (pid {}) grew from a median of {a} KiB in the second third to {b} \
+                 KiB in the last (+{} KiB > {allowed} KiB allowed)",
+                s.pid,
+                b - a
+            ));
+        }
+    }
+    let judged = all.iter().filter(|(_, s)| s.flat.is_some()).count();
+    check(
+        "memory-flat",
+        problems,
+        format!(
+            "{judged} of {} series long enough to judge, each flat (last third's median \
+             ≤ the second's + {:.0} % + {} MiB, the coordinator's + {} MiB)",
+            all.len(),
+            m.fraction * 100.0,
+            m.agent_slack_kib / 1024,
+            m.coordinator_slack_kib / 1024
+        ),
+    )
 }
 
 fn converged(e: &Errors) -> Check {

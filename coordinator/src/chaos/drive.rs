@@ -14,8 +14,11 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use tokio::sync::mpsc;
 
+use super::channel;
 use super::checks::{self, DETECT_SLACK, MEMORY_BASE_KIB, MEMORY_PER_SAMPLE_B};
 use super::inject::Injector;
+use super::leftovers;
+use super::memory::{Sampler, SAMPLE_EVERY};
 use super::os;
 use super::record::{ChaosReport, Errors, Memory, Spread, Totals};
 use super::schedule::{self, Planned};
@@ -103,24 +106,40 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
     prepared.plans[0].steps = steps.max(1);
     let plan = prepared.plans[0].clone();
     let n = prepared.swarm.n;
+    // The loss bursts go into the channel model before any slice is encoded: the
+    // agents and the reference below apply the same fates.
+    let period_s = dt / run_opts.speedup;
+    let bursts = channel::bursts(&planned, period_s);
+    prepared.swarm.network.bursts = bursts.clone();
     let mut inj = Injector::new(planned, n, hang, opts.seed);
+    channel::file_bursts(&mut inj.faults, &bursts, period_s);
 
-    let result = net::runtime(2)?.block_on(drive(&prepared, &mut inj, rx));
+    let children_before = leftovers::children();
+    let mut sampler = Sampler::new();
+    let result = net::runtime(2)?.block_on(drive(&prepared, &mut inj, &mut sampler, rx));
     let rss_end_kib = os::rss_kib();
-    // Every pid the run had, gone (the engine reaps its children on every path).
+    // Every pid the run had, gone (the engine reaps its children on every path), and
+    // nothing in their process groups nor any other child of this process.
     let deadline = Instant::now() + REAP_WAIT;
-    let left_pids = loop {
+    let (left_pids, strays) = loop {
         let left: Vec<u32> = inj
             .seen_pids
             .iter()
             .copied()
             .filter(|&p| os::exists(p))
             .collect();
-        if left.is_empty() || Instant::now() >= deadline {
-            break left;
+        let strays = leftovers::stray_processes(&inj.seen_pids, &children_before);
+        if (left.is_empty() && strays.is_empty()) || Instant::now() >= deadline {
+            break (left, strays);
         }
         std::thread::sleep(Duration::from_millis(20));
     };
+    let socket = run_opts
+        .listen
+        .as_deref()
+        .map(leftovers::socket_files)
+        .unwrap_or_default();
+    let left_files = leftovers::files(&prepared.out, &socket);
     let reference = crate::in_process::simulate_plan(&prepared.swarm, &plan)
         .context("the undisturbed reference (simulate)")?
         .report;
@@ -132,6 +151,9 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
     let wire_events = report
         .as_ref()
         .and_then(|_| read_events(&dir.join("events.csv"), n).ok());
+    if let Some(ev) = &wire_events {
+        channel::count_bursts(&mut inj.faults, &prepared.swarm, ev);
+    }
     let samples: u64 = report.as_ref().map_or(0, |r| {
         r.agents
             .iter()
@@ -142,6 +164,8 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
         rss_start_kib: inj.rss_start_kib,
         rss_end_kib,
         bound_kib: MEMORY_BASE_KIB + samples * MEMORY_PER_SAMPLE_B / 1024,
+        // The second and the last third's medians are a third of the run apart.
+        series: sampler.summary(samples * MEMORY_PER_SAMPLE_B / 1024 / 3),
     };
     let errors = Errors {
         leader: report.as_ref().map(|r| r.final_leader_error),
@@ -156,10 +180,15 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
         report: report.as_ref(),
         wire_events: wire_events.as_deref(),
         left_pids: &left_pids,
-        memory,
+        strays: &strays,
+        left_files: &left_files,
+        memory: &memory,
         errors,
         hang,
         ready_timeout: run_opts.ready_timeout,
+        swarm: &prepared.swarm,
+        steps: plan.steps as u64,
+        resumed_from: &inj.resumed_from,
     });
     let totals = totals(&inj, report.as_ref(), opts.seconds);
     let chaos = ChaosReport {
@@ -194,11 +223,13 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
     })
 }
 
-/// The engine's run with the injector on its events and timers, until the run ends
-/// (done, failed, or interrupted by SIGINT/SIGTERM).
+/// The engine's run with the injector on its events and timers and the memory
+/// sampler on its interval, until the run ends (done, failed, or interrupted by
+/// SIGINT/SIGTERM).
 async fn drive(
     prepared: &engine::Prepared,
     inj: &mut Injector,
+    sampler: &mut Sampler,
     mut rx: mpsc::UnboundedReceiver<(Instant, RunEvent)>,
 ) -> Result<Vec<report::Report>> {
     let (session, endpoint) = engine::open_session(prepared).await?;
@@ -206,6 +237,8 @@ async fn drive(
     let result = {
         let run = engine::run_on(prepared, &session, &endpoint, signals.recv());
         tokio::pin!(run);
+        let mut every = tokio::time::interval(SAMPLE_EVERY);
+        every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
             let wake = inj
                 .next_wake()
@@ -215,6 +248,10 @@ async fn drive(
                 biased;
                 Some((at, ev)) = rx.recv() => inj.on_event(ev, at),
                 _ = tokio::time::sleep_until(wake) => inj.on_timer(Instant::now()),
+                _ = every.tick() => {
+                    let (t0, pids) = inj.live();
+                    sampler.sample(t0, pids, Instant::now());
+                }
                 r = &mut run => break r,
             }
         }

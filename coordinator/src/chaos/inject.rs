@@ -38,6 +38,9 @@ pub struct Injector {
     pub faults: Vec<FaultRecord>,
     pub unplanned: Vec<Unplanned>,
     pub rss_start_kib: Option<u64>,
+    /// Where each agent's last incarnation resumed (index id − 1; 0: never
+    /// restarted).
+    pub resumed_from: Vec<u64>,
 }
 
 impl Injector {
@@ -65,7 +68,13 @@ impl Injector {
             faults,
             unplanned: Vec::new(),
             rss_start_kib: None,
+            resumed_from: vec![0; n],
         }
+    }
+
+    /// When the instants started, and every agent's live pid (index id − 1).
+    pub fn live(&self) -> (Option<Instant>, &[u32]) {
+        (self.t0, &self.pids)
     }
 
     fn secs(&self, at: Instant) -> f64 {
@@ -134,19 +143,26 @@ impl Injector {
                     }),
                 }
             }
-            RunEvent::Resumed { id, .. } => match self.busy[id - 1].take() {
-                Some(f) => self.faults[f].back_s = Some(s),
-                None => {
-                    if let Some(u) = self
-                        .unplanned
-                        .iter_mut()
-                        .rev()
-                        .find(|u| u.agent == id && u.back_s.is_none())
-                    {
-                        u.back_s = Some(s);
+            RunEvent::Resumed {
+                id, from_instant, ..
+            } => {
+                if let Some(r) = self.resumed_from.get_mut(id - 1) {
+                    *r = from_instant;
+                }
+                match self.busy[id - 1].take() {
+                    Some(f) => self.faults[f].back_s = Some(s),
+                    None => {
+                        if let Some(u) = self
+                            .unplanned
+                            .iter_mut()
+                            .rev()
+                            .find(|u| u.agent == id && u.back_s.is_none())
+                        {
+                            u.back_s = Some(s);
+                        }
                     }
                 }
-            },
+            }
         }
     }
 
@@ -168,7 +184,7 @@ impl Injector {
         match r.kind {
             FaultKind::Stop => Some(injected + self.plan[f].stop_for?),
             FaultKind::Hang => Some(injected + self.hang + HANG_GIVE_UP),
-            FaultKind::Kill => None,
+            FaultKind::Kill | FaultKind::Loss => None,
         }
     }
 
@@ -209,8 +225,12 @@ impl Injector {
         self.busy[id - 1] = None;
     }
 
-    /// Strikes fault `f` on an agent not already in trouble.
+    /// Strikes fault `f` on an agent not already in trouble (a loss burst is in the
+    /// channel model already: nothing to do).
     fn strike(&mut self, f: usize, now: Instant) {
+        if !self.faults[f].kind.strikes_a_process() {
+            return;
+        }
         let s = self.secs(now);
         let free: Vec<usize> = (1..=self.busy.len())
             .filter(|&id| self.busy[id - 1].is_none())
@@ -223,7 +243,7 @@ impl Injector {
         let pid = self.pids[id - 1];
         let sig = match self.faults[f].kind {
             FaultKind::Kill => libc::SIGKILL,
-            FaultKind::Stop | FaultKind::Hang => libc::SIGSTOP,
+            FaultKind::Stop | FaultKind::Hang | FaultKind::Loss => libc::SIGSTOP,
         };
         let r = &mut self.faults[f];
         r.agent = Some(id);
@@ -261,7 +281,8 @@ impl Injector {
     pub fn finish(&mut self, now: Instant) {
         for id in 1..=self.busy.len() {
             if let Some(f) = self.busy[id - 1] {
-                if self.faults[f].kind != FaultKind::Kill && self.faults[f].continued_s.is_none() {
+                let stopped = matches!(self.faults[f].kind, FaultKind::Stop | FaultKind::Hang);
+                if stopped && self.faults[f].continued_s.is_none() {
                     let pid = self.faults[f].pid.unwrap_or(0);
                     let _ = os::signal(pid, libc::SIGCONT);
                     self.faults[f].continued_s = Some(self.secs(now));

@@ -1,16 +1,22 @@
 //! `coordinator chaos`: a real-time swarm under restarts, struck by seeded faults at
 //! random times — SIGKILL of an agent, SIGSTOP/SIGCONT shorter than the hang timeout,
-//! SIGSTOP longer than it — with every fault, its detection and the agent's return
-//! written to `chaos.json`, and end checks that nothing was lost.
+//! SIGSTOP longer than it, loss bursts on the channel model — with every fault, its
+//! detection and the agent's return written to `chaos.json`, and end checks that
+//! nothing was lost and nothing left behind.
 //!
 //! `spec.rs` parses `--faults`, `schedule.rs` plans them from the seed, `inject.rs`
 //! strikes them and files the engine's reactions (through `engine::Observer`),
+//! `channel.rs` puts the loss bursts in the channel model and checks what the links
+//! lost, `memory.rs` samples every process's resident memory and judges it flat,
 //! `checks.rs` judges the run, `record.rs` is `chaos.json`'s shape, `os.rs` the
 //! signals and `/proc`, `drive.rs` runs it all.
 
+mod channel;
 mod checks;
 mod drive;
 mod inject;
+mod leftovers;
+mod memory;
 mod os;
 mod record;
 mod schedule;

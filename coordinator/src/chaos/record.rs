@@ -1,5 +1,6 @@
 //! What `chaos.json` holds: every fault with when it struck, when and by what it was
-//! detected and when the agent was back; anything the engine did that no fault
+//! detected and when the agent was back (a loss burst: its instants and what it
+//! lost); anything the engine did that no fault
 //! asked for; the totals; the end checks.
 //!
 //! Why this exists: the injector fills the records, the checks read them, the file
@@ -7,10 +8,12 @@
 
 use serde::Serialize;
 
+use super::memory::MemorySeries;
 use super::spec::{FaultKind, FaultRate};
 
 /// One planned fault and what became of it. Times are seconds since the run's
-/// instants started (the engine's `Running`).
+/// instants started (the engine's `Running`); a loss burst's are its instants ×
+/// the period (the first instant follows `Running` by the start's lead time).
 #[derive(Debug, Clone, Serialize)]
 pub struct FaultRecord {
     pub kind: FaultKind,
@@ -34,6 +37,23 @@ pub struct FaultRecord {
     pub back_s: Option<f64>,
     /// Anything unusual (not injected, not detected, …).
     pub note: Option<String>,
+    /// A loss burst's instants, probability and what it lost.
+    pub burst: Option<BurstRecord>,
+}
+
+/// A loss burst as planned into the channel model, and what it did to the samples
+/// counted on the wire (each event × each of its receivers).
+#[derive(Debug, Clone, Serialize)]
+pub struct BurstRecord {
+    pub from_instant: u64,
+    /// Exclusive.
+    pub to_instant: u64,
+    pub loss: f64,
+    /// Samples broadcast inside it (per receiver).
+    pub samples: Option<u64>,
+    /// Of those, lost: in all, and only because of the burst.
+    pub lost: Option<u64>,
+    pub lost_by_burst: Option<u64>,
 }
 
 impl FaultRecord {
@@ -51,6 +71,7 @@ impl FaultRecord {
             restarted_pid: None,
             back_s: None,
             note: None,
+            burst: None,
         }
     }
 
@@ -122,12 +143,14 @@ pub struct Totals {
     pub foreign_samples_rejected: u64,
 }
 
-/// The coordinator's resident memory at the start and the end of the run.
-#[derive(Debug, Clone, Copy, Serialize)]
+/// The coordinator's resident memory at the start and the end of the run, and the
+/// series sampled during it (the coordinator's and every agent incarnation's).
+#[derive(Debug, Clone, Serialize)]
 pub struct Memory {
     pub rss_start_kib: Option<u64>,
     pub rss_end_kib: Option<u64>,
     pub bound_kib: u64,
+    pub series: MemorySeries,
 }
 
 /// Final errors of the run and of the undisturbed reference (same seed, in process).

@@ -1,7 +1,8 @@
 //! The seeded plan of faults: when each fault strikes and, for a short stop, how long
-//! it lasts — decided before the run from `--seed`, so that two runs of the same seed
-//! aim the same faults at the same times (the victims are drawn from the same seed
-//! when each fault strikes, among the agents not already in trouble).
+//! it lasts, for a loss burst how long and how lossy — decided before the run from
+//! `--seed`, so that two runs of the same seed aim the same faults at the same times
+//! (the victims are drawn from the same seed when each fault strikes, among the
+//! agents not already in trouble; a burst has no victim, it is on every link).
 //!
 //! Times are stratified: a kind at rate r over a window of w minutes gets
 //! max(1, round(r·w)) faults, one drawn uniformly in each of as many equal slots, so
@@ -19,6 +20,10 @@ use super::spec::{FaultKind, FaultRate};
 /// heartbeat a third of the hang timeout old when it strikes, the agent is back
 /// before the coordinator calls it hung.
 pub const SHORT_STOP: (f64, f64) = (0.15, 0.35);
+/// A loss burst lasts this long, s, drawn uniformly.
+pub const BURST_SECONDS: (f64, f64) = (1.0, 3.0);
+/// A loss burst loses a sample with this probability, drawn uniformly.
+pub const BURST_LOSS: (f64, f64) = (0.5, 1.0);
 
 /// One fault of the plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +33,8 @@ pub struct Planned {
     pub at: Duration,
     /// How long a short stop lasts (`None` for the other kinds).
     pub stop_for: Option<Duration>,
+    /// A loss burst's length and probability (`None` for the other kinds).
+    pub burst: Option<(Duration, f64)>,
 }
 
 /// The faults of a run with `rates` between `from` and `to` (since the start), in
@@ -49,10 +56,18 @@ pub fn plan(
             let at = from.as_secs_f64() + slot * (s as f64 + rng.gen::<f64>());
             let stop_for = (r.kind == FaultKind::Stop)
                 .then(|| hang.mul_f64(rng.gen_range(SHORT_STOP.0..SHORT_STOP.1)));
+            let burst = (r.kind == FaultKind::Loss).then(|| {
+                let secs = rng.gen_range(BURST_SECONDS.0..BURST_SECONDS.1);
+                (
+                    Duration::from_secs_f64(secs),
+                    rng.gen_range(BURST_LOSS.0..BURST_LOSS.1),
+                )
+            });
             out.push(Planned {
                 kind: r.kind,
                 at: Duration::from_secs_f64(at),
                 stop_for,
+                burst,
             });
         }
     }
@@ -87,5 +102,28 @@ mod tests {
         assert!(stop.stop_for.unwrap() < hang / 2);
         assert_eq!(p, plan(&rates, from, to, hang, 7));
         assert_ne!(p, plan(&rates, from, to, hang, 8));
+        assert!(p.iter().all(|f| f.burst.is_none()));
+    }
+
+    #[test]
+    fn bursts_are_drawn_with_their_length_and_loss() {
+        let rates = [FaultRate {
+            kind: FaultKind::Loss,
+            per_minute: 6.0,
+        }];
+        let p = plan(
+            &rates,
+            Duration::from_secs(3),
+            Duration::from_secs(33),
+            Duration::from_secs(3),
+            7,
+        );
+        assert_eq!(p.len(), 3);
+        for f in &p {
+            let (len, loss) = f.burst.expect("a burst");
+            assert!((BURST_SECONDS.0..BURST_SECONDS.1).contains(&len.as_secs_f64()));
+            assert!((BURST_LOSS.0..BURST_LOSS.1).contains(&loss));
+            assert!(f.stop_for.is_none());
+        }
     }
 }

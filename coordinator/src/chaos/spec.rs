@@ -1,5 +1,5 @@
-//! `--faults kill=2/min,stop=1/min,hang=1/min`: which faults a chaos run injects and
-//! how often, parsed with errors naming the bad entry.
+//! `--faults kill=2/min,stop=1/min,hang=1/min,loss=1/min`: which faults a chaos run
+//! injects and how often, parsed with errors naming the bad entry.
 //!
 //! Why this exists: the kinds and their help texts are listed once, here, for the
 //! parser, the error messages, `chaos --help` and `chaos.json`.
@@ -17,16 +17,25 @@ pub enum FaultKind {
     /// SIGSTOP for longer than the hang timeout: detected as a hang, the agent is
     /// killed and restarted.
     Hang,
+    /// A loss burst on every link: drawn from the seed before the run and put in the
+    /// channel model of every agent's slice (and of the reference).
+    Loss,
 }
 
 impl FaultKind {
-    pub const ALL: [FaultKind; 3] = [FaultKind::Kill, FaultKind::Stop, FaultKind::Hang];
+    pub const ALL: [FaultKind; 4] = [
+        FaultKind::Kill,
+        FaultKind::Stop,
+        FaultKind::Hang,
+        FaultKind::Loss,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             FaultKind::Kill => "kill",
             FaultKind::Stop => "stop",
             FaultKind::Hang => "hang",
+            FaultKind::Loss => "loss",
         }
     }
 
@@ -34,16 +43,15 @@ impl FaultKind {
     pub fn restarts(self) -> bool {
         matches!(self, FaultKind::Kill | FaultKind::Hang)
     }
+
+    /// Whether it strikes one agent's process (a signal), not the channel model.
+    pub fn strikes_a_process(self) -> bool {
+        self != FaultKind::Loss
+    }
 }
 
 /// Kinds of the issue that this command does not inject, and why (said in the error).
 const NOT_INJECTED: &[(&str, &str)] = &[
-    (
-        "loss",
-        "the channel model is fixed in every agent's slice when the run starts, so a loss \
-         burst needs a time-varying link model on the wire; run with --loss P for a lossy \
-         channel throughout",
-    ),
     (
         "link",
         "links between network namespaces (host daemons) are not driven by chaos yet",
@@ -153,23 +161,28 @@ mod tests {
 
     #[test]
     fn parses_rates_and_names_bad_entries() {
-        let f = parse_faults("kill=2/min, stop=1/s,hang").unwrap();
-        assert_eq!(f.len(), 3);
+        let f = parse_faults("kill=2/min, stop=1/s,hang,loss=3/h").unwrap();
+        assert_eq!(f.len(), 4);
+        assert_eq!(f[3].kind, FaultKind::Loss);
+        assert!((f[3].per_minute - 0.05).abs() < 1e-12);
         assert_eq!(f[1].per_minute, 60.0);
         assert_eq!(f[2].per_minute, 1.0);
         let e = parse_faults("kill=2/min,kil=1/min")
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("\"kil=1/min\"") && e.contains("kill, stop, hang"),
+            e.contains("\"kil=1/min\"") && e.contains("kill, stop, hang, loss"),
             "{e}"
         );
         let e = parse_faults("kill=fast").unwrap_err().to_string();
         assert!(e.contains("\"kill=fast\""), "{e}");
         let e = parse_faults("kill=-1/min").unwrap_err().to_string();
         assert!(e.contains("\"-1/min\""), "{e}");
-        let e = parse_faults("loss=1/min").unwrap_err().to_string();
-        assert!(e.contains("not injected"), "{e}");
+        let e = parse_faults("link=1/min").unwrap_err().to_string();
+        assert!(
+            e.contains("not injected") && e.contains("\"link=1/min\""),
+            "{e}"
+        );
         assert!(parse_faults(" , ").is_err());
         assert!(parse_faults("kill,kill").is_err());
     }

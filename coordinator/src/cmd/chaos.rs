@@ -24,7 +24,8 @@ pub struct Args {
     /// Faults and their mean rates (N/s, N/min, N/h; a kind alone is 1/min): kill
     /// (SIGKILL, restarted), stop (SIGSTOP then SIGCONT within 15–35 % of the hang
     /// timeout: survived, no restart), hang (SIGSTOP until the hang timeout catches
-    /// it: killed and restarted).
+    /// it: killed and restarted), loss (a burst of 1–3 s losing 50–100 % of the
+    /// samples on every link, drawn before the run into the channel model).
     #[arg(
         long,
         default_value = "kill=2/min,stop=2/min,hang=1/min",
@@ -47,6 +48,10 @@ pub struct Args {
     /// Triggering rule replacing the file's.
     #[arg(long)]
     pub trigger: Option<String>,
+    /// Zenoh endpoint the router listens on [default: tcp/127.0.0.1:0]; a
+    /// `unixsock-stream/PATH` socket must be gone after the run (`leftovers`).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub listen: Option<String>,
     /// Output directory [default: out/<config name>].
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -73,6 +78,7 @@ pub fn run(args: Args) -> Result<()> {
             trigger: args.trigger.clone(),
             network: args.scenario.network.overrides(),
             out: args.out.clone(),
+            listen: args.listen.clone(),
             agent_bin: args.agent_bin.clone(),
             speedup: args.speedup,
             hang_timeout: Duration::from_millis(args.hang_timeout_ms),
