@@ -165,3 +165,64 @@ pub fn check(
         ),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+    use std::time::Duration;
+
+    use super::*;
+
+    /// Case 1 over 400 instants with a burst of p = 1 from 1 s to 2 s, in simulate:
+    /// the burst loses every sample inside it, simulate's own counts pass the check,
+    /// a link that lost more or fewer than the model says fails it.
+    #[test]
+    fn the_models_counts_pass_and_others_fail() {
+        let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/case1-state.toml");
+        let (mut swarm, plans) =
+            crate::scenario::load(&cfg, "nominal", None, &Default::default()).unwrap();
+        let mut plan = plans[0].clone();
+        plan.steps = 400;
+        let planned = [Planned {
+            kind: FaultKind::Loss,
+            at: Duration::from_secs(1),
+            stop_for: None,
+            burst: Some((Duration::from_secs(1), 1.0)),
+        }];
+        let b = bursts(&planned, swarm.dt);
+        let one = (1.0 / swarm.dt).round() as u64;
+        assert_eq!((b[0].from_instant, b[0].to_instant), (one, 2 * one));
+        swarm.network.bursts = b.clone();
+        let sim = crate::in_process::simulate_plan(&swarm, &plan).unwrap();
+        let mut faults = vec![FaultRecord::planned(FaultKind::Loss, 1.0, None)];
+        file_bursts(&mut faults, &b, swarm.dt);
+        count_bursts(&mut faults, &swarm, &sim.events);
+        let r = faults[0].burst.as_ref().unwrap();
+        assert!(r.samples.unwrap() > 0);
+        assert_eq!(r.lost, r.samples, "p = 1 loses every sample");
+        assert_eq!(
+            r.lost_by_burst, r.lost,
+            "a perfect channel loses nothing else"
+        );
+        let fresh = vec![0; swarm.n];
+        let steps = plan.steps as u64;
+        let c = check(&swarm, steps, Some(&sim.report), Some(&sim.events), &fresh);
+        assert!(c.ok, "{}", c.detail);
+        for wrong in [0, 10_000] {
+            let mut rep = sim.report.clone();
+            let a = rep
+                .agents
+                .iter_mut()
+                .find(|a| a.network.as_ref().is_some_and(|n| n.dropped > 0))
+                .unwrap();
+            a.network
+                .as_mut()
+                .unwrap()
+                .links
+                .iter_mut()
+                .for_each(|l| l.dropped = wrong);
+            let c = check(&swarm, steps, Some(&rep), Some(&sim.events), &fresh);
+            assert!(!c.ok && c.detail.contains("the model"), "{}", c.detail);
+        }
+    }
+}

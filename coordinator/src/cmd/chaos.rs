@@ -18,7 +18,7 @@ pub struct Args {
     /// Wall-clock length of the run, s (the plan is stretched or cut to it).
     #[arg(long, default_value_t = 60.0)]
     pub seconds: f64,
-    /// Seed of the faults' times, victims and stop lengths.
+    /// Seed of the faults' times, victims, stop lengths and loss bursts.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Faults and their mean rates (N/s, N/min, N/h; a kind alone is 1/min): kill

@@ -69,7 +69,7 @@ commands! {
     Host(host) "Run a host daemon: a router on this machine joined to the coordinator's, which starts the agents `run --hosts` places here",
     Replay(replay) "Serve the live view of a finished run from its trace.csv and report.json",
     Export(export) "Write a finished run as an MCAP recording (Foxglove, PlotJuggler) from its traces",
-    Chaos(chaos) "Run a real-time swarm with restarts under seeded faults (kill, stop, hang), write chaos.json and check that nothing was lost",
+    Chaos(chaos) "Run a real-time swarm with restarts under seeded faults (kill, stop, hang, loss bursts), write chaos.json and check that nothing was lost or left behind",
 }
 
 #[cfg(test)]
