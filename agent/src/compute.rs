@@ -267,7 +267,10 @@ impl Core {
 
     fn record(&mut self, k: u64, event: bool, last: bool) {
         if let Some(t) = &mut self.trace {
-            if let Err(e) = t.csv.record(k, self.node.agent(), event, last) {
+            // Flushed at once (a no-op when no row was written): a killed agent's
+            // trace keeps every row up to its death, for the stitched trace.
+            let r = t.csv.record(k, self.node.agent(), event, last);
+            if let Err(e) = r.and_then(|()| t.csv.flush()) {
                 self.trace_error.get_or_insert(AgentError::Trace {
                     path: t.path.display().to_string(),
                     message: e.to_string(),

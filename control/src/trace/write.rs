@@ -139,6 +139,12 @@ impl<W: Write> AgentCsv<W> {
         Ok(())
     }
 
+    /// Hands the rows written so far to the writer's sink (an agent's trace then
+    /// survives a SIGKILL up to its last row).
+    pub fn flush(&mut self) -> Result<(), TraceError> {
+        self.wr.flush()
+    }
+
     pub fn finish(mut self) -> Result<(), TraceError> {
         self.wr.flush()
     }
