@@ -120,6 +120,11 @@ fn a_chaos_run_of_case1_loses_nothing() {
         "{judged} series judged: {series}"
     );
     eprintln!("memory: {series}");
+    // The killed agents' trace pieces kept their rows: the whole trace is stitched.
+    assert!(
+        out.join("nominal").join("trace.csv").exists(),
+        "no stitched trace.csv"
+    );
     let totals = &chaos["totals"];
     assert_eq!(totals["events_counted"], totals["events_reported"]);
     assert!(totals["events_counted"].as_u64().unwrap() > 0);
