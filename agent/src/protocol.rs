@@ -107,8 +107,18 @@ async fn finish(
             .unwrap_or_default(),
     });
     out.status(&Status::Final(Box::new(status))).await?;
-    if ended == Ended::Completed {
-        wait_for_stop(mb, idle).await?;
+    match ended {
+        Ended::Completed => wait_for_stop(mb, idle).await?,
+        // Stopped mid-run in real time (an overload): the coordinator sends `Stop`
+        // again once it has every final status. Waiting for it keeps this one from
+        // being lost with a process that exits at once.
+        Ended::Stopped if realtime => match wait_for_stop(mb, idle).await {
+            Err(AgentError::Deadline { .. }) => {
+                tracing::warn!("no second Stop after a real-time run stopped mid-run")
+            }
+            r => r?,
+        },
+        Ended::Stopped => {}
     }
     Ok(Summary {
         events: core.events().len(),

@@ -7,6 +7,10 @@
 //! for a third of the coordinator's hang timeout (a sample proves it alive too), so
 //! a quiet swarm costs the router a few messages per agent per second, not ten.
 //!
+//! A `Stop` mid-run (the coordinator's overload watch stopping a swarm that cannot
+//! keep the rate) ends the ticks at once; the agent then reports the instants it ran
+//! in its final status, as at the end (`protocol.rs`).
+//!
 //! With an external plant (`docs/plant.md`), each tick applies the newest measurement
 //! received (zero-order hold: a tick that finds none newer keeps the last, counted as
 //! stale) and sends the tick's input after the step; a plant silent for longer than
@@ -36,10 +40,14 @@ fn instant_of(unix_ns: u64) -> Instant {
 }
 
 /// Sleeps until `due` on the runtime's timer (millisecond granularity; no thread is
-/// ever blocked, so the zenoh tasks sharing the worker keep running).
+/// ever blocked, so the zenoh tasks sharing the worker keep running). A tick already
+/// due (the agent is behind) still yields once: catching up back to back must not
+/// starve the other tasks of the worker.
 async fn sleep_until(due: Instant) {
     if due > Instant::now() {
         tokio::time::sleep_until(due).await;
+    } else {
+        tokio::task::yield_now().await;
     }
 }
 

@@ -101,6 +101,7 @@ pub fn build_report(
         control,
         network: lossy.then(|| network_summary(swarm)),
         latency_by_host_pair: Vec::new(),
+        pace: None,
         wall_s,
     }
 }

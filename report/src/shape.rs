@@ -13,6 +13,7 @@ use wire::{Adaptive, Role};
 
 use crate::formed::Formed;
 use crate::hosts::HostPairLatency;
+use crate::pace::Pace;
 
 /// Formation errors at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -240,6 +241,9 @@ pub struct Report {
     /// Real time over several hosts (`run --hosts`): sample latency per host pair.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub latency_by_host_pair: Vec<HostPairLatency>,
+    /// Real time: whether the swarm kept the rate asked, window by window (`pace.rs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pace: Option<Pace>,
     /// Wall-clock seconds the run took.
     pub wall_s: f64,
 }

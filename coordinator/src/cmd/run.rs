@@ -72,6 +72,14 @@ pub struct Args {
     /// An agent silent this long is hung (lockstep: no StepDone; real time: no heartbeat).
     #[arg(long, default_value_t = 1000)]
     pub hang_timeout_ms: u64,
+    /// Real time: carry on when the machine cannot keep the rate, and report the lag
+    /// (report.json's `pace`, the summary). Without it, a swarm that keeps under 90 %
+    /// of the rate asked with its messages late, for two 2-s windows in a row, is
+    /// stopped and the run fails naming the rate it reached. While it is behind, an
+    /// agent is hung only after 10 s of silence, or --hang-timeout-ms plus the swarm's
+    /// recent p99 lag if longer.
+    #[arg(long)]
+    pub allow_overload: bool,
     /// How long to wait for every agent's liveliness token after spawning.
     #[arg(long, default_value_t = 60_000)]
     pub ready_timeout_ms: u64,
@@ -176,6 +184,7 @@ impl Args {
             record: self.record.clone(),
             plant_cmd: self.plant_cmd.clone(),
             plants_timeout: Duration::from_millis(self.plants_timeout_ms),
+            allow_overload: self.allow_overload,
             observer: None,
         }
     }

@@ -6,7 +6,10 @@
 //!
 //! When more than half the agents watched are silent at once, the coordinator or the
 //! machine is what fell behind: the run fails as without restarts, saying so,
-//! rather than killing the swarm one agent after the other.
+//! rather than killing the swarm one agent after the other. (A silence while the
+//! overload watch, `pace.rs`, sees the swarm behind never gets here: `realtime.rs`
+//! stops the run as the overload, with the watch's figures; this is the case the
+//! watch could not judge yet.)
 //!
 //! Why apart from `realtime.rs`: the choice between failing and restarting is the
 //! restart policy's, and `coordinator chaos` relies on it (a long SIGSTOP must be
@@ -28,7 +31,7 @@ impl PlanRun<'_> {
         let pid = self.pid(id);
         let what = format!(
             "no sample or heartbeat for {} ms",
-            self.opts.hang.as_millis()
+            silent.max(self.opts.hang).as_millis()
         );
         let restartable = self.running
             && self.restarts.allowed(id)
@@ -53,8 +56,14 @@ impl PlanRun<'_> {
                 pid,
                 what: format!(
                     "{what}, and so were {all_silent} of {} agents at once: the machine or the \
-                     router is overloaded, not one agent; nobody was restarted",
-                    watched.len()
+                     router is overloaded, not one agent; nobody was restarted{}",
+                    watched.len(),
+                    self.inbox
+                        .pace
+                        .as_ref()
+                        .and_then(|p| p.last_window_line())
+                        .map(|l| format!(" ({l})"))
+                        .unwrap_or_default()
                 ),
             });
         }

@@ -7,7 +7,8 @@
 //! (`wire::members`): a sample counts only if it comes from the session bound to
 //! its agent id ([`super::slices::Bindings`]) and is newer than the last one counted
 //! from it; foreign and stale samples are counted apart, as are malformed ones, and
-//! a status from another session is ignored and counted.
+//! a status from another session is ignored and counted. In real time the samples
+//! and heartbeats counted also feed the overload watch (`pace.rs`).
 
 use std::process::ExitStatus;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -23,6 +24,7 @@ use wire::{self, SampleMsg, Status};
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
 
+use super::pace::PaceWatch;
 use super::slices::Bindings;
 use crate::recording::live::Tap;
 
@@ -168,6 +170,8 @@ pub struct Inbox {
     pub last: Vec<Option<SampleMsg>>,
     /// `--record`: every sample counted, as received.
     pub tap: Option<Tap>,
+    /// Real time: the overload watch, fed every counted sample and heartbeat.
+    pub pace: Option<PaceWatch>,
 }
 
 impl Inbox {
@@ -256,6 +260,7 @@ impl Inbox {
             heard,
             last: vec![None; n],
             tap: None,
+            pace: None,
         })
     }
 
@@ -322,10 +327,12 @@ impl Inbox {
             self.wire.initial[i] = true;
         } else {
             // Latency of the run's samples only (see `latencies_ns`).
-            self.wire
-                .latencies_ns
-                .push(recv_ns.saturating_sub(msg.sent_unix_ns));
+            let latency = recv_ns.saturating_sub(msg.sent_unix_ns);
+            self.wire.latencies_ns.push(latency);
             self.wire.events[i].push(msg.instant);
+            if let Some(pace) = &mut self.pace {
+                pace.observe(id, msg.instant, recv_ns, Some(latency));
+            }
         }
         if let Some(tap) = &self.tap {
             tap.sample(id, bytes, &msg, recv_ns);
@@ -356,7 +363,7 @@ impl Inbox {
                     sample: false,
                     bytes,
                     source,
-                    ..
+                    recv_ns,
                 } => {
                     if !self.is_owner(id, source) {
                         self.wire.foreign_status += 1;
@@ -368,7 +375,13 @@ impl Inbox {
                     self.wire.status_received += 1;
                     self.wire.status_bytes += bytes.len() as u64;
                     match wire::decode_status(&bytes) {
-                        Ok(status) if id <= self.n => return Some(Event::Status { id, status }),
+                        Ok(status) if id <= self.n => {
+                            if let (Status::Heartbeat { k }, Some(pace)) = (&status, &mut self.pace)
+                            {
+                                pace.observe(id, *k, recv_ns, None);
+                            }
+                            return Some(Event::Status { id, status });
+                        }
                         Ok(_) => {
                             tracing::warn!("status on the key of agent {id}, which does not exist")
                         }

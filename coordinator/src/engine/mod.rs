@@ -16,6 +16,7 @@ mod inbox;
 mod lockstep;
 mod observe;
 mod options;
+mod pace;
 mod plan;
 mod prepare;
 mod realtime;

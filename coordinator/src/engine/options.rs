@@ -68,6 +68,9 @@ pub struct RunOptions {
     /// How long an agent waits for its external plant's measurement
     /// (`--plants-timeout-ms`).
     pub plants_timeout: Duration,
+    /// Real time: when the swarm cannot keep the rate (`engine/pace.rs`), carry on
+    /// and report the lag (`--allow-overload`) instead of stopping the run.
+    pub allow_overload: bool,
     /// Told what the engine notices and does while a plan runs (`coordinator chaos`).
     pub observer: Option<super::observe::Observer>,
 }
@@ -101,6 +104,7 @@ impl Default for RunOptions {
             record: None,
             plant_cmd: None,
             plants_timeout: Duration::from_secs(10),
+            allow_overload: false,
             observer: None,
         }
     }

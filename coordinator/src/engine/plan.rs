@@ -152,6 +152,8 @@ pub async fn execute(
             out: out.to_path_buf(),
             info: info.clone(),
         },
+        stopping: false,
+        stopped_for: None,
     };
     setup::wait_ready(&mut run).await?;
     let ready = spawned.elapsed();
@@ -197,6 +199,16 @@ pub async fn execute(
     let latency_us = control::stats::p50_p99_us(&mut run.inbox.wire.latencies_ns);
     let wall = started.elapsed();
     let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
+    report.pace = run.inbox.pace.take().map(|watch| {
+        let done = run.finals.iter().flatten().map(|f| f.steps_done);
+        let instants = done.clone().min().zip(done.max());
+        watch.finish(
+            net::unix_ns(),
+            opts.allow_overload,
+            run.stopped_for.is_some(),
+            instants,
+        )
+    });
     let linear = crate::in_process::linear_comparison(swarm, run.plan, &mut report)?;
     let figures = results::write(
         dir,
@@ -214,7 +226,8 @@ pub async fn execute(
         .agents
         .iter()
         .any(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0));
-    let traced = !restarted || !figures.is_empty();
+    let traced = (!restarted || !figures.is_empty()) && run.stopped_for.is_none();
+    let stopped_for = run.stopped_for.take();
     drop(run);
     if let Some(recording) = recording {
         let path = recording.path().to_path_buf();
@@ -237,6 +250,13 @@ pub async fn execute(
                 stats.bytes as f64 / 1e6
             );
         }
+    }
+    if let Some(message) = stopped_for {
+        // The results are written; the run still fails, saying why.
+        anyhow::bail!(
+            "{message} (results of the instants run in {})",
+            dir.display()
+        );
     }
     Ok((
         report,

@@ -166,6 +166,7 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
             record: args.record.clone(),
             plant_cmd: args.plant_cmd.clone(),
             plants_timeout: args.plants_timeout,
+            allow_overload: args.allow_overload,
             observer: args.observer.clone(),
         },
         hosts_timeout: args.hosts_timeout,

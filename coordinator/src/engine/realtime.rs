@@ -3,6 +3,12 @@
 //! The coordinator only watches: samples and heartbeats (an agent silent for the hang
 //! timeout is hung; it sends a heartbeat only when it has published nothing for a
 //! third of it), exits, and the final statuses once the duration is over.
+//!
+//! The overload watch (`pace.rs`) judges what it hears: when the swarm cannot keep
+//! the rate, the run is stopped (`Stop` to every agent, their final statuses
+//! collected, so the counts stay exact) and fails naming the rate reached, unless
+//! `--allow-overload` lets it carry on. An agent silent while the swarm is behind is
+//! said as the overload it is.
 
 use std::time::Duration;
 
@@ -11,7 +17,13 @@ use tokio::time::Instant;
 use wire::{Control, Mode, Status};
 
 use super::failure::RunFailure;
+use super::pace::{Overload, PaceWatch};
 use super::state::{Heard, PlanRun};
+
+/// With `--allow-overload`, while the swarm is behind, an agent is hung only after
+/// this long a silence, or the hang timeout plus the swarm's recent lag if longer
+/// (its messages arrive that late anyway).
+pub const OVERLOAD_HANG: Duration = Duration::from_secs(10);
 
 /// Lead time between `Start` and the first tick, so every agent has it in time.
 fn lead(n: usize) -> Duration {
@@ -34,11 +46,21 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         })
         .await?;
     let duration = Duration::from_nanos(period_ns.saturating_mul(steps));
-    // Past this the run is late as a whole.
-    let end = start + duration + Duration::from_secs(5) + duration / 4;
+    // Past this the run is late as a whole (with --allow-overload, stretched by the
+    // slowest rate the watch has seen).
+    let end_at = |fraction: f64| {
+        start
+            + duration.mul_f64(1.0 / fraction.clamp(0.02, 1.0))
+            + Duration::from_secs(5)
+            + duration / 4
+    };
+    let mut end = end_at(1.0);
     let hang = run.opts.hang;
+    let allowed = run.opts.allow_overload;
+    let mut warned = false;
     // Nobody is late before the first tick.
     run.inbox.heard.reset(start);
+    run.inbox.pace = Some(PaceWatch::new(n, start_unix_ns, period_ns, steps));
     let tick = Duration::from_millis(50);
     let bar = crate::progress::bar(steps, &run.plan.name, run.opts.quiet);
     run.running = true;
@@ -88,15 +110,66 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             }
             Some(Heard::Restarted(_)) | None => {}
         }
+        let now_ns = net::unix_ns();
+        let Some(pace) = run.inbox.pace.as_mut() else {
+            continue;
+        };
+        pace.tick(now_ns);
+        if let Some(o) = pace.overload().cloned() {
+            if !allowed {
+                return stop_overloaded(run, &o).await;
+            }
+            if !warned {
+                warned = true;
+                eprintln!("coordinator: warning: {}", o.message(true));
+            }
+        }
+        if allowed {
+            end = end_at(pace.slowest_fraction());
+        }
         let now = Instant::now();
-        if let Some(id) = (1..=n).find(|&id| {
-            !run.finished[id - 1]
-                && !run.restarts.is_pending(id)
-                && run.inbox.heard.silence(id, now) > hang
-        }) {
-            // Killed for a restart (`hang.rs`), or the run's failure.
-            run.on_silent(id, run.inbox.heard.silence(id, now))?;
+        let lagging = || run.inbox.pace.as_ref().and_then(|p| p.lagging(now_ns));
+        let silent = |limit: Duration| {
+            (1..=n).find(|&id| {
+                !run.finished[id - 1]
+                    && !run.restarts.is_pending(id)
+                    && run.inbox.heard.silence(id, now) > limit
+            })
+        };
+        if silent(hang).is_some() {
+            // Silence while the swarm is behind is the overload, not a hung agent.
+            if let Some(o) = lagging() {
+                if !allowed {
+                    return stop_overloaded(run, &o).await;
+                }
+                let lag = run
+                    .inbox
+                    .pace
+                    .as_ref()
+                    .map_or(Duration::ZERO, |p| p.recent_lag());
+                match silent(OVERLOAD_HANG.max(hang + lag)) {
+                    Some(id) => run.on_silent(id, run.inbox.heard.silence(id, now))?,
+                    None => continue,
+                }
+            } else if let Some(id) = silent(hang) {
+                // Killed for a restart (`hang.rs`), or the run's failure.
+                run.on_silent(id, run.inbox.heard.silence(id, now))?;
+            }
         }
     }
+    Ok(())
+}
+
+/// Stops the swarm for the overload `o`: `Stop` to every agent, then their final
+/// statuses (each one's count of the instants it ran, so that the counts stay
+/// exact); the run's failure follows once the results are written (`plan.rs`).
+async fn stop_overloaded(run: &mut PlanRun<'_>, o: &Overload) -> Result<()> {
+    let message = o.message(false);
+    eprintln!("coordinator: {message}; stopping every agent");
+    run.stopping = true;
+    run.stopped_for = Some(message);
+    run.control.broadcast(&Control::Stop).await?;
+    let wait = Duration::from_secs(15) + run.opts.hang;
+    run.collect_finals(wait).await?;
     Ok(())
 }

@@ -142,9 +142,21 @@ pub fn write(
             .with_context(|| format!("opening agent {}'s trace {}", i + 1, path.display()))
     };
     let whole = stitch_restarted(dir, swarm, report, trace_every);
-    report.formed = Some(formed(swarm, plan, report, tolerance, whole, &open)?);
+    // Stopped for an overload, the agents stopped at instants of their own: their
+    // traces end apart, and only the final states can judge.
+    let stopped = report.pace.as_ref().is_some_and(|p| p.stopped);
+    let traced = whole && !stopped;
+    report.formed = Some(formed(swarm, plan, report, tolerance, traced, &open)?);
     output::write_report(dir, report)?;
     output::write_events(dir, &wire.events, swarm.dt)?;
+    if stopped {
+        tracing::warn!(
+            "the run was stopped for an overload, its agents at different instants: trace.csv \
+             and the trace figures are not written; each agent's own trace is in {}",
+            dir.join("trace").display()
+        );
+        return Ok(Vec::new());
+    }
     if !whole {
         tracing::warn!(
             "a restarted agent's trace could not be stitched whole: trace.csv and the trace \

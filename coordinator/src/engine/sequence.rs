@@ -60,6 +60,9 @@ pub async fn run_plans(
         if !prepared.quiet {
             println!("{}", event_table(&report));
             println!("{}", summary(&report, &t));
+            if let Some(pace) = &report.pace {
+                println!("{}", report::pace_line(pace));
+            }
             for p in &report.latency_by_host_pair {
                 println!(
                     "sample latency {} → {}: p50 {:.0} µs, p99 {:.0} µs ({} samples)",

@@ -55,6 +55,9 @@ pub struct Options {
     pub plant_cmd: Option<String>,
     /// How long an agent waits for its external plant's measurement.
     pub plants_timeout: Duration,
+    /// Real time: carry on through an overload and report it (`pace.rs`), instead
+    /// of stopping the run.
+    pub allow_overload: bool,
     /// Told what the engine notices and does (see `observe.rs`).
     pub observer: Option<super::observe::Observer>,
 }
@@ -87,6 +90,11 @@ pub struct PlanRun<'a> {
     pub restarts: Restarts,
     /// `run.json`, rewritten when an agent is restarted.
     pub run_json: RunJson,
+    /// `Stop` went out mid-run (an overload): an agent that exits cleanly or drops
+    /// its token now is on its way out, its final status expected, not lost.
+    pub stopping: bool,
+    /// Why the run was stopped early (the overload's message), if it was.
+    pub stopped_for: Option<String>,
 }
 
 impl PlanRun<'_> {
@@ -118,6 +126,9 @@ impl PlanRun<'_> {
                     return Ok(Some(Heard::Ready));
                 }
                 Event::Alive { id, up: false } if !self.finished[id - 1] => {
+                    if self.stopping {
+                        continue;
+                    }
                     if self.running && self.restarts.max > 0 {
                         // The process's exit follows (then it is restarted), or the
                         // hang timeout catches a live process without a session.
@@ -125,6 +136,9 @@ impl PlanRun<'_> {
                         continue;
                     }
                     return Err(self.explain_loss(id).await);
+                }
+                Event::Exited { id, status } if self.stopping && status.success() => {
+                    tracing::debug!("agent {id} exited after Stop; its final status is expected");
                 }
                 Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
                     if self.running && !self.finished[id - 1] && self.restarts.allowed(id) {

@@ -1,0 +1,207 @@
+//! Overload that says so (issue 21, item 3), with real agent processes over Zenoh on
+//! loopback: a real-time run this 2-core machine cannot keep (a generated swarm of
+//! 100 agents asked for 2000 ticks/s each) stops within a bounded time, exits
+//! nonzero with a message naming the rate it sustained, and still writes
+//! `report.json` with its `pace` and exact counts (every event seen on the wire is
+//! one the agent reports, for the instants it ran), leaving no agent process
+//! behind; with `--allow-overload` an overloaded run carries on to its end and
+//! reports the lag; and a run the machine keeps is never flagged.
+
+mod runtime_support;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use report::Report;
+use runtime_support::*;
+
+/// `coordinator generate --agents n --duration secs` into `dir`.
+fn generate(dir: &Path, n: usize, secs: f64) -> PathBuf {
+    let path = dir.join(format!("swarm-{n}.toml"));
+    let out = std::process::Command::new(bin())
+        .args(["generate", "--agents", &n.to_string(), "--seed", "5"])
+        .args(["--duration", &secs.to_string(), "--force", "-o"])
+        .arg(&path)
+        .output()
+        .expect("running coordinator generate");
+    assert!(
+        out.status.success(),
+        "generate failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    path
+}
+
+/// Every event counted on the wire is one the agent reports, and back.
+fn assert_counts_exact(r: &Report) {
+    for a in &r.agents {
+        let w = a.wire.as_ref().expect("wire figures");
+        assert_eq!(
+            w.events_counted, w.events_reported,
+            "agent {}: events on the wire vs reported",
+            a.id
+        );
+        assert_eq!(a.events, w.events_reported, "agent {}", a.id);
+    }
+}
+
+/// The agents of the finished run in `out` are all gone.
+fn assert_no_orphans(out: &Path) {
+    let run: serde_json::Value =
+        serde_json::from_str(&read(&out.join("run.json"))).expect("run.json");
+    let pids = agent_pids(&run);
+    assert!(!pids.is_empty());
+    wait_gone(&pids, Duration::from_secs(5));
+}
+
+/// The ticks per second named in "the swarm kept X ticks/s of the Y asked".
+fn rate_named(stderr: &str) -> Option<(f64, f64)> {
+    let rest = stderr.split("the swarm kept ").nth(1)?;
+    let (kept, rest) = rest.split_once(" ticks/s of the ")?;
+    let asked = rest.split_once(" asked")?.0;
+    Some((kept.parse().ok()?, asked.parse().ok()?))
+}
+
+#[test]
+fn an_overloaded_run_stops_early_naming_the_rate_it_kept() {
+    let _guard = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    // 100 agents, 12,000 instants at 2000 ticks/s each: 6 s of wall time asked.
+    let config = generate(tmp.path(), 100, 120.0);
+    let out = tmp.path().join("run");
+    let cfg = config.to_string_lossy().into_owned();
+    let mut c = Coordinator::start(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "20",
+            "--trace-every",
+            "100",
+        ],
+        &out,
+    );
+    let running = c.wait_state("running", Duration::from_secs(60));
+    drop(running);
+    let started = std::time::Instant::now();
+    let f = c.wait(Duration::from_secs(60));
+    let after_start = started.elapsed();
+    assert!(
+        !f.status.success(),
+        "an overloaded run succeeded:\n{}",
+        f.stdout
+    );
+    let (kept, asked) = rate_named(&f.stderr)
+        .unwrap_or_else(|| panic!("no rate named in the error:\n{}", f.stderr));
+    assert_eq!(asked, 2000.0, "{}", f.stderr);
+    assert!(kept > 0.0 && kept < 0.9 * asked, "{}", f.stderr);
+    assert!(f.stderr.contains("--allow-overload"), "{}", f.stderr);
+    assert!(!f.stderr.contains(" hung"), "said as a hang:\n{}", f.stderr);
+    // Stopped early: well before the 6 s asked would have run at the rate kept.
+    assert!(
+        after_start < Duration::from_secs(25),
+        "stopped {after_start:?} after the start"
+    );
+    let r = report(&out, "nominal");
+    let pace = r.pace.as_ref().expect("report.json has a pace");
+    assert!(pace.overloaded && pace.stopped && !pace.allowed, "{pace:?}");
+    assert!(pace.windows.len() >= 2 && pace.windows.iter().any(|w| w.overloaded));
+    let (lo, hi) = pace.instants_run.expect("instants run");
+    assert!(hi < r.steps as u64, "stopped at {lo}–{hi} of {}", r.steps);
+    assert_counts_exact(&r);
+    assert!(!out.join("nominal").join("trace.csv").exists());
+    assert_no_orphans(&out);
+    eprintln!(
+        "overloaded run: stopped {after_start:?} after running, kept {kept} of {asked} ticks/s, \
+         instants {lo}–{hi} of {}",
+        r.steps
+    );
+}
+
+#[test]
+fn allow_overload_carries_on_and_reports_the_lag() {
+    let _guard = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    // 100 agents, 2000 instants at 1000 ticks/s each: 2 s asked.
+    let config = generate(tmp.path(), 100, 20.0);
+    let out = tmp.path().join("run");
+    let cfg = config.to_string_lossy().into_owned();
+    let f = run_ok(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "10",
+            "--trace-every",
+            "100",
+            "--allow-overload",
+        ],
+        &out,
+        Duration::from_secs(120),
+    );
+    let r = report(&out, "nominal");
+    let pace = r.pace.as_ref().expect("report.json has a pace");
+    assert!(pace.allowed && !pace.stopped, "{pace:?}");
+    let worst = pace.worst_window().expect("a worst window");
+    assert!(
+        worst.rate_fraction < 0.9 && worst.overloaded,
+        "not behind? {pace:?}"
+    );
+    assert_eq!(pace.instants_run, Some((r.steps as u64, r.steps as u64)));
+    assert!(
+        f.stdout.contains("pace: 1000 ticks/s asked"),
+        "{}",
+        f.stdout
+    );
+    assert!(f.stdout.contains("worst window"), "{}", f.stdout);
+    assert_counts_exact(&r);
+    assert!(out.join("nominal").join("trace.csv").exists());
+    assert_no_orphans(&out);
+    eprintln!(
+        "allowed overload: {:?}, worst window {:.1} ticks/s, p99 lag {:.0} ms",
+        f.elapsed, worst.rate, worst.lag_p99_ms
+    );
+}
+
+#[test]
+fn a_run_the_machine_keeps_is_not_flagged() {
+    let _guard = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    // Case 1 at 400 ticks/s for 6 s: three windows.
+    let config = with_duration("case1-state.toml", 24.0, tmp.path());
+    let out = tmp.path().join("run");
+    let cfg = config.to_string_lossy().into_owned();
+    let f = run_ok(
+        &[
+            "run",
+            &cfg,
+            "--scenario",
+            "nominal",
+            "--mode",
+            "realtime",
+            "--speedup",
+            "4",
+        ],
+        &out,
+        Duration::from_secs(60),
+    );
+    let r = report(&out, "nominal");
+    let pace = r.pace.as_ref().expect("report.json has a pace");
+    assert!(!pace.overloaded && !pace.stopped && pace.message.is_none());
+    assert!(pace.windows.len() >= 2, "{pace:?}");
+    for w in &pace.windows {
+        assert!(!w.overloaded, "{w:?}");
+        assert!(w.rate_fraction > 0.95, "{w:?}");
+    }
+    assert!(!f.stderr.contains("overloaded"), "{}", f.stderr);
+    assert_counts_exact(&r);
+    assert_no_orphans(&out);
+}
