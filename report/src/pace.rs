@@ -54,13 +54,14 @@ pub struct Pace {
     /// Index in `windows` of the window with the lowest rate fraction.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub worst: Option<usize>,
-    /// Whether the overload was sustained (`sustain` overloaded windows in a row).
+    /// Whether there was an overload: `sustain` overloaded windows in a row, or
+    /// agents silent for the hang timeout while the swarm was behind.
     pub overloaded: bool,
     /// `--allow-overload`: the run carried on through an overload.
     pub allowed: bool,
     /// The run was stopped early for an overload.
     pub stopped: bool,
-    /// The rate reached over the sustained overload's windows, ticks/s.
+    /// The rate reached over the overload's windows, ticks/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sustained_rate: Option<f64>,
     /// The fewest and most instants an agent ran (below `steps` when stopped).
@@ -81,7 +82,12 @@ impl Pace {
 /// One line for the run's summary: the rate asked, the worst window, and the
 /// overload if there was one.
 pub fn pace_line(p: &Pace) -> String {
-    let mut s = format!("pace: {:.1} ticks/s asked", p.target_rate);
+    let asked = if p.target_rate.fract() == 0.0 {
+        format!("{:.0}", p.target_rate)
+    } else {
+        format!("{:.1}", p.target_rate)
+    };
+    let mut s = format!("pace: {asked} ticks/s asked");
     if p.windows.is_empty() {
         s.push_str(", no whole window judged (the run was shorter)");
     } else {

@@ -275,6 +275,14 @@ impl PaceWatch {
         }
     }
 
+    /// Takes `o` (the hang check's view, [`PaceWatch::lagging`]) as the overload,
+    /// unless there is one already.
+    pub fn declare(&mut self, o: &Overload) {
+        if self.overload.is_none() {
+            self.overload = Some(o.clone());
+        }
+    }
+
     /// The sustained overload, once there is one.
     pub fn overload(&self) -> Option<&Overload> {
         self.overload.as_ref()

@@ -165,6 +165,9 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
 /// exact); the run's failure follows once the results are written (`plan.rs`).
 async fn stop_overloaded(run: &mut PlanRun<'_>, o: &Overload) -> Result<()> {
     let message = o.message(false);
+    if let Some(pace) = run.inbox.pace.as_mut() {
+        pace.declare(o);
+    }
     eprintln!("coordinator: {message}; stopping every agent");
     run.stopping = true;
     run.stopped_for = Some(message);
