@@ -74,8 +74,9 @@ pub struct Args {
     pub hang_timeout_ms: u64,
     /// Real time: carry on when the machine cannot keep the rate, and report the lag
     /// (report.json's `pace`, the summary). Without it, a swarm that keeps under 90 %
-    /// of the rate asked with its messages late, for two 2-s windows in a row, is
-    /// stopped and the run fails naming the rate it reached. While it is behind, an
+    /// of the rate asked with its messages late, for two 2-s windows in a row (or
+    /// while an agent is silent for the hang timeout), is stopped and the run fails
+    /// naming the rate it reached. While it is behind, an
     /// agent is hung only after 10 s of silence, or --hang-timeout-ms plus the swarm's
     /// recent p99 lag if longer.
     #[arg(long)]
