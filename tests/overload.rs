@@ -109,7 +109,11 @@ fn an_overloaded_run_stops_early_naming_the_rate_it_kept() {
     let r = report(&out, "nominal");
     let pace = r.pace.as_ref().expect("report.json has a pace");
     assert!(pace.overloaded && pace.stopped && !pace.allowed, "{pace:?}");
-    assert!(pace.windows.len() >= 2 && pace.windows.iter().any(|w| w.overloaded));
+    // Stopped from the first window's probe, the report may hold that window only.
+    assert!(
+        !pace.windows.is_empty() && pace.windows.iter().any(|w| w.overloaded),
+        "{pace:?}"
+    );
     let (lo, hi) = pace.instants_run.expect("instants run");
     assert!(hi < r.steps as u64, "stopped at {lo}–{hi} of {}", r.steps);
     assert_counts_exact(&r);
@@ -143,6 +147,11 @@ fn allow_overload_carries_on_and_reports_the_lag() {
             "--trace-every",
             "100",
             "--allow-overload",
+            // One agent starved at the very start can be silent past 1 s before the
+            // watch has heard enough of the others to call it the overload (seen
+            // once in four runs); this test is about the report of the lag.
+            "--hang-timeout-ms",
+            "3000",
         ],
         &out,
         Duration::from_secs(120),

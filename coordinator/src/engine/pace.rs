@@ -289,8 +289,9 @@ impl PaceWatch {
     }
 
     /// Whether the swarm is behind now: the last window judged was overloaded, or
-    /// the one being filled (at least half of it gone by `now_ns`) would be. For the
-    /// hang check, so that silence in an overloaded run is said as an overload.
+    /// the one being filled (at least half of it gone by `now_ns`) would be, or its
+    /// messages are late beyond the lag limit whatever the rate. For the hang check,
+    /// so that silence in an overloaded run is said as an overload.
     pub fn lagging(&self, now_ns: u64) -> Option<Overload> {
         if let Some(o) = &self.overload {
             return Some(o.clone());
@@ -298,11 +299,15 @@ impl PaceWatch {
         if now_ns >= self.from_ns + self.window_ns / 2 {
             let mut probe = self.clone();
             if let Some(mut w) = probe.judge(self.from_ns, now_ns) {
+                let limit = self.lag_limit_ns as f64;
+                // The others' messages late beyond the limit: the silence is the
+                // backlog they wait in too (a hung agent delays nobody else).
+                let others_late = w.lag_p99_ms * 1e6 > limit;
                 // Nothing heard since a message is as late as the silence.
                 let silent = now_ns.saturating_sub(self.newest_arrival());
                 w.lag_p99_ms = w.lag_p99_ms.max(silent as f64 / 1e6);
                 w.overloaded |=
-                    w.rate_fraction < MIN_FRACTION && w.lag_p99_ms * 1e6 > self.lag_limit_ns as f64;
+                    others_late || (w.rate_fraction < MIN_FRACTION && w.lag_p99_ms * 1e6 > limit);
                 if w.overloaded {
                     return Some(self.summarize(&[w]));
                 }
@@ -312,6 +317,14 @@ impl PaceWatch {
             .last()
             .filter(|w| w.overloaded)
             .map(|w| self.summarize(std::slice::from_ref(w)))
+    }
+
+    /// Too early to tell: no window judged yet and less than half of the first one
+    /// gone by `now_ns`. The hang check waits for the watch meanwhile, so that an
+    /// agent silent in a run overloaded from its first tick is said as the overload
+    /// (the hang timeout and half a window are both about a second: a race).
+    pub fn undecided(&self, now_ns: u64) -> bool {
+        self.windows.is_empty() && now_ns < self.from_ns + self.window_ns / 2
     }
 
     fn newest_arrival(&self) -> u64 {

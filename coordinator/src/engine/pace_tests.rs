@@ -110,3 +110,27 @@ fn windows_past_the_end_close_only_with_messages() {
     assert!(p.windows.len() <= 1, "{p:?}");
     assert!(!p.overloaded);
 }
+
+#[test]
+fn the_watch_is_undecided_only_for_the_first_half_window() {
+    let mut w = PaceWatch::new(4, START, 10 * MS, 1000);
+    assert!(w.undecided(START));
+    assert!(w.undecided(START + 999 * MS));
+    assert!(!w.undecided(START + 1000 * MS));
+    // Once a window is judged it never is again, whatever the clock says.
+    feed(&mut w, 4, 100, (0, 3), |_, t| t / 10);
+    w.tick(START + 3000 * MS);
+    assert!(!w.undecided(START));
+}
+
+#[test]
+fn messages_late_beyond_the_limit_read_as_lagging_at_full_rate() {
+    // 100 ticks/s kept, but every message 600 ms behind its tick (a backlog).
+    let mut w = PaceWatch::new(4, START, 10 * MS, 100_000);
+    feed(&mut w, 4, 50, (0, 2), |_, t| t.saturating_sub(600) / 10);
+    assert!(w.lagging(START + 1_900 * MS).is_some());
+    // 5 ms behind is on time.
+    let mut fine = PaceWatch::new(4, START, 10 * MS, 100_000);
+    feed(&mut fine, 4, 50, (0, 2), |_, t| t.saturating_sub(5) / 10);
+    assert!(fine.lagging(START + 1_900 * MS).is_none());
+}

@@ -151,6 +151,9 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                     Some(id) => run.on_silent(id, run.inbox.heard.silence(id, now))?,
                     None => continue,
                 }
+            } else if run.inbox.pace.as_ref().is_some_and(|p| p.undecided(now_ns)) {
+                // Half a window at most: then the watch says overload or not.
+                continue;
             } else if let Some(id) = silent(hang) {
                 // Killed for a restart (`hang.rs`), or the run's failure.
                 run.on_silent(id, run.inbox.heard.silence(id, now))?;
