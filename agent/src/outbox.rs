@@ -22,10 +22,9 @@ pub(crate) struct Outbox {
     /// The same key, not express: a lockstep sample rides in one write with the
     /// `StepDone` (express, same priority) that always follows it at once.
     sample_batched: Sender,
-    /// On a declared key too, not a publisher: a publisher's interest in the
-    /// subscribers of its key is matched by the router against every subscriber any
-    /// agent declares, n² times over at start-up (BENCHMARKS.md, "Start-up").
-    status: Sender,
+    /// A declared publisher: the router caches its route (no subscriber has this
+    /// exact key, so an undeclared key is routed afresh at every put).
+    status: Publisher<'static>,
     /// The input to an external plant (`plant/<id>/input`), if the plant is one.
     plant_input: Option<Publisher<'static>>,
     /// Payload bytes published on the sample key.
@@ -52,7 +51,7 @@ impl Outbox {
         Ok(Outbox {
             sample_batched: sample.with_express(false),
             sample,
-            status: Sender::declare(session, keys.status(id), true).await?,
+            status: net::declare_publisher(session, keys.status(id)).await?,
             plant_input,
             bytes_sent: 0,
             sn: 0,
@@ -106,7 +105,9 @@ impl Outbox {
 
     pub fn status_now(&self, s: &Status) -> Result<(), AgentError> {
         self.status
-            .put_now(wire::encode(s), 0)
+            .put(wire::encode(s))
+            .source_info(net::source_info(&self.status, 0))
+            .wait()
             .map_err(|e| AgentError::zenoh("publishing a status", e))
     }
 
