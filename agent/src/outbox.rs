@@ -23,7 +23,9 @@ pub(crate) struct Outbox {
     /// `StepDone` (express, same priority) that always follows it at once.
     sample_batched: Sender,
     /// A declared publisher: the router caches its route (no subscriber has this
-    /// exact key, so an undeclared key is routed afresh at every put).
+    /// exact key, so an undeclared key is routed afresh at every put). On a
+    /// `Sender` the 1000-agent start-up was 12 s against 17, and the 100-agent
+    /// lockstep 92–96 instants/s against 121–127 (BENCHMARKS.md, "Start-up").
     status: Publisher<'static>,
     /// The input to an external plant (`plant/<id>/input`), if the plant is one.
     plant_input: Option<Publisher<'static>>,
