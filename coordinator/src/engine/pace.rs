@@ -289,8 +289,8 @@ impl PaceWatch {
     }
 
     /// Whether the swarm is behind now: the last window judged was overloaded, or
-    /// the one being filled (at least half of it gone by `now_ns`) would be, or its
-    /// messages are late beyond the lag limit whatever the rate. For the hang check,
+    /// the one being filled (at least half of it gone by `now_ns`) would be, or most
+    /// of its messages are late beyond the lag limit whatever the rate. For the hang check,
     /// so that silence in an overloaded run is said as an overload.
     pub fn lagging(&self, now_ns: u64) -> Option<Overload> {
         if let Some(o) = &self.overload {
@@ -300,9 +300,10 @@ impl PaceWatch {
             let mut probe = self.clone();
             if let Some(mut w) = probe.judge(self.from_ns, now_ns) {
                 let limit = self.lag_limit_ns as f64;
-                // The others' messages late beyond the limit: the silence is the
-                // backlog they wait in too (a hung agent delays nobody else).
-                let others_late = w.lag_p99_ms * 1e6 > limit;
+                // Most messages late, beyond the limit: the silence is the backlog
+                // they wait in too. A hung agent delays nobody else, and one that
+                // catches up after a stop makes a few late messages, not most.
+                let others_late = w.late_share > 0.5 && w.lag_p99_ms * 1e6 > limit;
                 // Nothing heard since a message is as late as the silence.
                 let silent = now_ns.saturating_sub(self.newest_arrival());
                 w.lag_p99_ms = w.lag_p99_ms.max(silent as f64 / 1e6);

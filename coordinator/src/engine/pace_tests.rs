@@ -129,6 +129,13 @@ fn messages_late_beyond_the_limit_read_as_lagging_at_full_rate() {
     let mut w = PaceWatch::new(4, START, 10 * MS, 100_000);
     feed(&mut w, 4, 50, (0, 2), |_, t| t.saturating_sub(600) / 10);
     assert!(w.lagging(START + 1_900 * MS).is_some());
+    // One agent of ten catching up a second late after a stop is not.
+    let mut one = PaceWatch::new(10, START, 10 * MS, 100_000);
+    feed(&mut one, 10, 50, (0, 2), |id, t| {
+        let behind = if id == 3 { 1000 } else { 2 };
+        t.saturating_sub(behind) / 10
+    });
+    assert!(one.lagging(START + 1_900 * MS).is_none());
     // 5 ms behind is on time.
     let mut fine = PaceWatch::new(4, START, 10 * MS, 100_000);
     feed(&mut fine, 4, 50, (0, 2), |_, t| t.saturating_sub(5) / 10);
