@@ -16,23 +16,6 @@ use std::time::Duration;
 use runtime_support::*;
 
 /// `coordinator generate --agents n --seed 3 --duration D` with the defaults (a tenth
-/// of the agents as leaders, spread; the conditioned stress at the automatic scale).
-fn generate(dir: &Path, n: usize, duration: f64) -> PathBuf {
-    let path = dir.join(format!("generated-{n}.toml"));
-    let out = Command::new(bin())
-        .args(["generate", "--agents", &n.to_string(), "--seed", "3"])
-        .args(["--duration", &duration.to_string(), "--force", "-o"])
-        .arg(&path)
-        .output()
-        .expect("running coordinator generate");
-    assert!(
-        out.status.success(),
-        "generate failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    path
-}
-
 /// The formation formed within the target: converged at 1e-2 of the diameter, t_ε
 /// within the run, no NaN anywhere in the report.
 fn assert_formed(r: &report::Report, within_s: f64) {
@@ -59,7 +42,7 @@ fn assert_formed(r: &report::Report, within_s: f64) {
 #[test]
 fn a_generated_hundred_agents_form_within_a_minute_in_process() {
     let tmp = tempfile::tempdir().unwrap();
-    let config = generate(tmp.path(), 100, 60.0);
+    let config = generate(tmp.path(), 100, 3, 60.0);
     let out = tmp.path().join("sim");
     simulate_with(&config, "nominal", &out, &["--trace-every", "10"]);
     let r = report(&out, "nominal");
@@ -81,7 +64,7 @@ fn a_generated_hundred_agents_form_within_a_minute_in_process() {
 fn a_generated_fifty_agents_form_in_lockstep_equal_to_simulate() {
     let _guard = serial();
     let tmp = tempfile::tempdir().unwrap();
-    let config = generate(tmp.path(), 50, 30.0);
+    let config = generate(tmp.path(), 50, 3, 30.0);
     let sim = tmp.path().join("sim");
     simulate_with(&config, "nominal", &sim, &["--trace-every", "10"]);
     let run = tmp.path().join("run");

@@ -9,28 +9,11 @@
 
 mod runtime_support;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 use report::Report;
 use runtime_support::*;
-
-/// `coordinator generate --agents n --duration secs` into `dir`.
-fn generate(dir: &Path, n: usize, secs: f64) -> PathBuf {
-    let path = dir.join(format!("swarm-{n}.toml"));
-    let out = std::process::Command::new(bin())
-        .args(["generate", "--agents", &n.to_string(), "--seed", "5"])
-        .args(["--duration", &secs.to_string(), "--force", "-o"])
-        .arg(&path)
-        .output()
-        .expect("running coordinator generate");
-    assert!(
-        out.status.success(),
-        "generate failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    path
-}
 
 /// Every event counted on the wire is one the agent reports, and back.
 fn assert_counts_exact(r: &Report) {
@@ -67,7 +50,7 @@ fn an_overloaded_run_stops_early_naming_the_rate_it_kept() {
     let _guard = serial();
     let tmp = tempfile::tempdir().unwrap();
     // 100 agents, 12,000 instants at 2000 ticks/s each: 6 s of wall time asked.
-    let config = generate(tmp.path(), 100, 120.0);
+    let config = generate(tmp.path(), 100, 5, 120.0);
     let out = tmp.path().join("run");
     let cfg = config.to_string_lossy().into_owned();
     let mut c = Coordinator::start(
@@ -131,7 +114,7 @@ fn allow_overload_carries_on_and_reports_the_lag() {
     let _guard = serial();
     let tmp = tempfile::tempdir().unwrap();
     // 100 agents, 2000 instants at 1000 ticks/s each: 2 s asked.
-    let config = generate(tmp.path(), 100, 20.0);
+    let config = generate(tmp.path(), 100, 5, 20.0);
     let out = tmp.path().join("run");
     let cfg = config.to_string_lossy().into_owned();
     let f = run_ok(

@@ -13,29 +13,12 @@
 
 mod runtime_support;
 
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use report::Report;
 use runtime_support::*;
 
 const N: usize = 200;
-
-fn generate(dir: &Path) -> PathBuf {
-    let path = dir.join("swarm-200.toml");
-    let out = std::process::Command::new(bin())
-        .args(["generate", "--agents", &N.to_string(), "--seed", "3"])
-        .args(["--duration", "1.5", "--force", "-o"])
-        .arg(&path)
-        .output()
-        .expect("running coordinator generate");
-    assert!(
-        out.status.success(),
-        "generate failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    path
-}
 
 fn assert_counts_exact(r: &Report) {
     assert_eq!(r.agents.len(), N);
@@ -57,7 +40,7 @@ fn assert_counts_exact(r: &Report) {
 fn two_hundred_agents_in_lockstep_equal_simulate() {
     let _guard = serial();
     let tmp = tempfile::tempdir().unwrap();
-    let config = generate(tmp.path());
+    let config = generate(tmp.path(), N, 3, 1.5);
     let sim = tmp.path().join("sim");
     simulate(&config, "nominal", &sim);
     let run = tmp.path().join("run");
@@ -97,7 +80,7 @@ fn two_hundred_agents_in_lockstep_equal_simulate() {
 fn two_hundred_agents_in_real_time() {
     let _guard = serial();
     let tmp = tempfile::tempdir().unwrap();
-    let config = generate(tmp.path());
+    let config = generate(tmp.path(), N, 3, 1.5);
     let run = tmp.path().join("run");
     run_ok(
         &[

@@ -196,6 +196,30 @@ impl Coordinator {
 }
 
 /// `&str`s of owned arguments.
+/// `coordinator generate --agents n --seed seed --duration secs` into `dir`
+/// (`generated-<n>.toml`); the test fails naming generate's error.
+pub fn generate(dir: &Path, n: usize, seed: u64, secs: f64) -> PathBuf {
+    let path = dir.join(format!("generated-{n}.toml"));
+    let out = Command::new(bin())
+        .args([
+            "generate",
+            "--agents",
+            &n.to_string(),
+            "--seed",
+            &seed.to_string(),
+        ])
+        .args(["--duration", &secs.to_string(), "--force", "-o"])
+        .arg(&path)
+        .output()
+        .expect("running coordinator generate");
+    assert!(
+        out.status.success(),
+        "generate failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    path
+}
+
 pub fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
