@@ -1,7 +1,12 @@
-//! `cargo bench -p coordinator --bench chaos`: long chaos runs (issue 22, item 2) —
+//! `cargo bench --workspace --bench chaos`: long chaos runs (issue 22, item 2) —
 //! 10 minutes each (`CHAOS_SECONDS` to change it) of Case 1 nominal and of a
 //! 100-agent generated swarm, under `kill=2/min,stop=2/min,hang=1/min` (seed 7,
-//! hang timeout 3 s), in real time with restarts.
+//! hang timeout 3 s), in real time with restarts: Case 1 at 1×, the 100-agent swarm
+//! at 0.25× (25 ticks/s). At its steady state that formation triggers on about 30 %
+//! of its agents' ticks (`simulate`: ~2970 events/s at 1×, each delivered to ~11
+//! neighbours and the coordinator), which two cores cannot carry at 1× or 0.5×
+//! (the coordinator's message lag grows past a second within 20 s, faults or not);
+//! at 0.25× it is ~750 samples/s, what the scale bench's swarms carry.
 //!
 //! Prints per swarm: faults per minute by kind; detection p50 / p99 of kills (the
 //! child reaper) and of hangs (with the hang timeout itself as their floor); rejoin
@@ -51,9 +56,16 @@ fn ms_between(f: &Value, from: &str, to: &str) -> Option<f64> {
     Some((f[to].as_f64()? - f[from].as_f64()?) * 1e3)
 }
 
-fn chaos(name: &str, config: &Path, scenario: Option<&str>, seconds: u64, out: &Path) {
+fn chaos(
+    name: &str,
+    config: &Path,
+    scenario: Option<&str>,
+    (seconds, speedup): (u64, f64),
+    out: &Path,
+) {
     let mut cmd = Command::new(bin());
     cmd.arg("chaos").arg(config);
+    cmd.args(["--speedup", &speedup.to_string()]);
     if let Some(s) = scenario {
         cmd.args(["--scenario", s]);
     }
@@ -119,8 +131,8 @@ fn chaos(name: &str, config: &Path, scenario: Option<&str>, seconds: u64, out: &
         .map(|k| format!("{}: {}", k["name"], k["detail"]))
         .collect();
     println!(
-        "{name} ({} agents, {seconds} s, wall {wall:.0} s): {:.1} faults/min (kill {:.1}, \
-         stop {:.1}, hang {:.1}); {} restarts",
+        "{name} ({} agents, {seconds} s at {speedup}×, wall {wall:.0} s): {:.1} faults/min \
+         (kill {:.1}, stop {:.1}, hang {:.1}); {} restarts",
         c["agents"],
         t["faults_per_minute"].as_f64().unwrap_or(0.0),
         rate("kill"),
@@ -186,7 +198,7 @@ fn main() {
         "Case 1",
         &case1,
         Some("nominal"),
-        seconds,
+        (seconds, 1.0),
         &tmp.path().join("case1"),
     );
     let generated = tmp.path().join("gen100.toml");
@@ -195,7 +207,7 @@ fn main() {
             "generated",
             &generated,
             None,
-            seconds,
+            (seconds, 0.25),
             &tmp.path().join("gen100"),
         ),
         Err(e) => println!("generated: {e}"),

@@ -5,8 +5,12 @@
 //! It only subscribes: it publishes nothing and declares no token, like `monitor`.
 //! A `run` command's plans have the run ids `<base>` (a single plan) or
 //! `<base>-<k>` (`run/sequence.rs`); the view follows them in order and starts
-//! afresh at each new plan. A sample moves an agent only if it passes the agents'
-//! own gate (`members.rs`: from the agent's bound session, newer than the last one).
+//! afresh at each new plan, moving on only at the coordinator's word (its `Members`
+//! for the plan, from its session, or `run.json` naming it): a sample or token anyone
+//! puts on a later plan's run id never switches the page (`ahead.rs` keeps the
+//! tokens until the plan is shown). A sample moves an agent only if it passes the
+//! agents' own gate (`members.rs`: from the agent's bound session, newer than the
+//! last one).
 //! A [`Live`] can also log every event it hears ([`EventLog`], for `--foxglove`'s
 //! events channel), bounded between two reads.
 
@@ -17,9 +21,11 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use design::config::{Plan, Swarm};
 use wire::keys;
+use wire::members::SourceId;
 use wire::Control;
 use zenoh::sample::SampleKind;
 
+use super::ahead::Ahead;
 pub use super::events::{EventLog, EventSeen};
 use super::layout::{Layout, LayoutInfo};
 use super::members::{Trust, ViewGate};
@@ -102,6 +108,16 @@ impl Follow {
     }
 }
 
+/// Where a run id's traffic stands against the plan a view shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Whose {
+    Shown,
+    /// A later plan of the command (its index).
+    Later(usize),
+    /// An earlier plan, or no plan of ours.
+    Not,
+}
+
 /// The view's state and where it is in the run's plans.
 pub struct Live {
     pub state: WebState,
@@ -111,24 +127,35 @@ pub struct Live {
     pub events: Option<EventLog>,
     follow: Follow,
     current: usize,
+    /// Liveliness of later plans, heard before their coordinator began them.
+    ahead: Ahead,
     started: Instant,
     /// A plan's `report.json` to read once its coordinator is gone, until this deadline.
     pending_report: Option<(PathBuf, Instant)>,
 }
 
 impl Live {
+    /// The view of `follow`'s plans, from the first (or from the plan `run.json`'s
+    /// members table is of, for a `monitor` attaching mid-sequence).
     pub fn new(follow: Follow) -> Live {
+        let first = follow
+            .trust
+            .seed
+            .as_ref()
+            .and_then(|(run, _)| follow.index_of(run))
+            .unwrap_or(0);
         let state = WebState::new(
             Arc::clone(&follow.swarm),
-            follow.plans[0].clone(),
-            follow.layout(0),
+            follow.plans[first].clone(),
+            follow.layout(first),
         );
-        let gate = ViewGate::new(follow.trust.clone(), &follow.run_id(0), follow.swarm.n);
+        let gate = ViewGate::new(follow.trust.clone(), &follow.run_id(first), follow.swarm.n);
         Live {
             state,
             gate,
             follow,
-            current: 0,
+            current: first,
+            ahead: Ahead::default(),
             started: Instant::now(),
             pending_report: None,
             events: None,
@@ -145,24 +172,117 @@ impl Live {
         self.started.elapsed().as_secs_f64()
     }
 
-    /// Whether traffic of `run` is for the plan shown, switching to a later plan.
-    fn accept(&mut self, run: &str) -> bool {
+    /// Where traffic of run id `run` stands against the plan shown.
+    fn whose(&self, run: &str) -> Whose {
         match self.follow.index_of(run) {
-            Some(i) if i == self.current => true,
-            Some(i) if i > self.current => {
-                self.current = i;
-                self.pending_report = None;
-                let plan = self.follow.plans[i].clone();
-                let layout = self.follow.layout(i);
-                self.state.switch_plan(plan, layout);
-                self.gate
-                    .new_plan(&self.follow.run_id(i), self.follow.swarm.n);
-                if let Some(log) = &mut self.events {
-                    log.new_plan();
+            Some(i) if i == self.current => Whose::Shown,
+            Some(i) if i > self.current => Whose::Later(i),
+            _ => Whose::Not,
+        }
+    }
+
+    /// Shows later plan `i` from now on, with `gate` (its members so far), and what
+    /// was heard of its liveliness while it was ahead.
+    fn switch_to(&mut self, i: usize, gate: ViewGate) {
+        self.current = i;
+        self.pending_report = None;
+        let plan = self.follow.plans[i].clone();
+        let layout = self.follow.layout(i);
+        self.state.switch_plan(plan, layout);
+        self.gate = gate;
+        if let Some(log) = &mut self.events {
+            log.new_plan();
+        }
+        let heard = self.ahead.take(i);
+        match heard.coordinator {
+            Some(true) => self.state.on_coordinator_alive(true),
+            Some(false) => self.on_coordinator_gone(),
+            None => {}
+        }
+        for (id, up) in heard.agents {
+            self.state.on_agent_alive(id, up);
+        }
+    }
+
+    /// A sample on agent `id`'s key of run `run`, from session `source`: it moves
+    /// the agent only if it is of the plan shown and passes the members' gate.
+    pub fn on_sample(&mut self, run: &str, id: usize, source: Option<SourceId>, bytes: &[u8]) {
+        if self.whose(run) != Whose::Shown {
+            return;
+        }
+        let now = self.now();
+        let (d, m) = (
+            self.follow.swarm.system.dim(),
+            self.follow.swarm.system.inputs(),
+        );
+        match wire::decode_sample(bytes, d, m) {
+            Ok(s) if s.agent as usize == id && self.gate.admit(id, source, &s) => {
+                self.state
+                    .on_sample(id, s.instant, s.initial, s.events, &s.state, now);
+                let known = id <= self.state.n();
+                if let (false, true, Some(log)) = (s.initial, known, &mut self.events) {
+                    log.push(id, s.instant, s.events);
                 }
-                true
             }
-            _ => false,
+            _ => self.state.on_rejected(),
+        }
+    }
+
+    /// A liveliness token `key` went up or down: the plan shown's are applied, a
+    /// later plan's kept until it is shown.
+    pub fn on_alive(&mut self, key: &str, up: bool) {
+        let Some(run) = keys::parse_run(key) else {
+            return;
+        };
+        let whose = self.whose(run);
+        let n = self.follow.swarm.n;
+        if keys::is_alive_coordinator(key) {
+            match whose {
+                Whose::Shown if up => self.state.on_coordinator_alive(true),
+                Whose::Shown => self.on_coordinator_gone(),
+                Whose::Later(i) => self.ahead.coordinator(i, up),
+                Whose::Not => {}
+            }
+        } else if let Some(id) = keys::parse_alive_agent(key) {
+            match whose {
+                Whose::Shown => self.state.on_agent_alive(id, up),
+                Whose::Later(i) => self.ahead.agent(i, id, n, up),
+                Whose::Not => {}
+            }
+        }
+    }
+
+    /// A broadcast control message on run `run`'s key from session `source`. Only
+    /// the coordinator's counts; the first of a later plan (its `Members`) moves the
+    /// view on to that plan.
+    pub fn on_control(&mut self, run: &str, source: Option<SourceId>, bytes: &[u8]) {
+        let c = match self.whose(run) {
+            Whose::Shown => self.gate.control(source, bytes).ok().flatten(),
+            Whose::Later(i) => {
+                let mut gate = ViewGate::new(self.follow.trust.clone(), run, self.follow.swarm.n);
+                match gate.control(source, bytes) {
+                    Ok(c) => {
+                        self.switch_to(i, gate);
+                        c
+                    }
+                    // Not the coordinator's: the plan shown stays.
+                    Err(_) => return,
+                }
+            }
+            Whose::Not => return,
+        };
+        match c {
+            Some(Control::Start {
+                start_unix_ns,
+                period_ns,
+                mode,
+                ..
+            }) => {
+                let period = (mode == wire::Mode::Realtime).then_some(period_ns);
+                self.state.on_start(start_unix_ns, period.unwrap_or(0));
+            }
+            Some(Control::Step { k, .. }) => self.state.on_step(k + 1),
+            _ => {}
         }
     }
 
@@ -173,9 +293,15 @@ impl Live {
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
             .and_then(|v| Trust::of_run_json(&v));
-        if let Some(t) = trust {
+        let Some(t) = trust else { return };
+        self.follow.trust = t.clone();
+        // run.json names a later plan: the coordinator began it (the file is
+        // written before each plan's `Members`).
+        if let Some(Whose::Later(i)) = t.seed.as_ref().map(|(run, _)| self.whose(run)) {
+            let gate = ViewGate::new(t, &self.follow.run_id(i), self.follow.swarm.n);
+            self.switch_to(i, gate);
+        } else {
             let run = self.follow.run_id(self.current);
-            self.follow.trust = t.clone();
             self.gate.reseed(t, &run);
         }
     }
@@ -228,36 +354,15 @@ fn lock(live: &Mutex<Live>) -> std::sync::MutexGuard<'_, Live> {
 /// Subscribes `live` to every run's samples, liveliness and broadcast control on
 /// `session` (filtered by run id in the callbacks).
 pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result<Listeners> {
-    let (d, m) = {
-        let l = lock(live);
-        (l.follow.swarm.system.dim(), l.follow.swarm.system.inputs())
-    };
     let lv = Arc::clone(live);
     let samples = session
         .declare_subscriber(keys::any_run_samples())
         .callback(move |sample| {
-            let key = sample.key_expr().as_str();
-            let Some((run, id, _)) = keys::parse_agent_key(key) else {
+            let Some((run, id, _)) = keys::parse_agent_key(sample.key_expr().as_str()) else {
                 return;
             };
             let bytes = sample.payload().to_bytes();
-            let source = net::source_of(&sample);
-            let mut l = lock(&lv);
-            if !l.accept(&run) {
-                return;
-            }
-            let now = l.now();
-            match wire::decode_sample(&bytes, d, m) {
-                Ok(s) if s.agent as usize == id && l.gate.admit(id, source, &s) => {
-                    l.state
-                        .on_sample(id, s.instant, s.initial, s.events, &s.state, now);
-                    let known = id <= l.state.n();
-                    if let (false, true, Some(log)) = (s.initial, known, &mut l.events) {
-                        log.push(id, s.instant, s.events);
-                    }
-                }
-                _ => l.state.on_rejected(),
-            }
+            lock(&lv).on_sample(&run, id, net::source_of(&sample), &bytes);
         })
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to samples: {e}"))?;
@@ -267,24 +372,8 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
         .declare_subscriber(keys::any_run_alive())
         .history(true)
         .callback(move |sample| {
-            let key = sample.key_expr().as_str();
             let up = sample.kind() == SampleKind::Put;
-            let Some(run) = keys::parse_run(key) else {
-                return;
-            };
-            let mut l = lock(&lv);
-            if !l.accept(run) {
-                return;
-            }
-            if keys::is_alive_coordinator(key) {
-                if up {
-                    l.state.on_coordinator_alive(true);
-                } else {
-                    l.on_coordinator_gone();
-                }
-            } else if let Some(id) = keys::parse_alive_agent(key) {
-                l.state.on_agent_alive(id, up);
-            }
+            lock(&lv).on_alive(sample.key_expr().as_str(), up);
         })
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to liveliness: {e}"))?;
@@ -296,27 +385,7 @@ pub async fn listen(session: &zenoh::Session, live: &Arc<Mutex<Live>>) -> Result
                 return;
             };
             let bytes = sample.payload().to_bytes();
-            let source = net::source_of(&sample);
-            let mut l = lock(&lv);
-            if !l.accept(&run) {
-                return;
-            }
-            let Some(c) = l.gate.control(source, &bytes) else {
-                return;
-            };
-            match c {
-                Control::Start {
-                    start_unix_ns,
-                    period_ns,
-                    mode,
-                    ..
-                } => {
-                    let period = (mode == wire::Mode::Realtime).then_some(period_ns);
-                    l.state.on_start(start_unix_ns, period.unwrap_or(0));
-                }
-                Control::Step { k, .. } => l.state.on_step(k + 1),
-                _ => {}
-            }
+            lock(&lv).on_control(&run, net::source_of(&sample), &bytes);
         })
         .await
         .map_err(|e| anyhow::anyhow!("subscribing to control: {e}"))?;
@@ -382,56 +451,5 @@ pub async fn refresh_loop(live: Arc<Mutex<Live>>, server: Arc<Server>) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn follow(selector: &str) -> Follow {
-        let path = format!("{}/../configs/case1-state.toml", env!("CARGO_MANIFEST_DIR"));
-        let swarm = Swarm::load(std::path::Path::new(&path)).unwrap();
-        let plans = swarm.plans(selector).unwrap();
-        Follow {
-            swarm: Arc::new(swarm),
-            plans,
-            base_run_id: "77-ab".into(),
-            mode: "lockstep".into(),
-            config: path,
-            out: PathBuf::from("/nonexistent"),
-            trust: Trust::default(),
-        }
-    }
-
-    #[test]
-    fn run_ids_map_to_plans() {
-        let one = follow("nominal");
-        assert_eq!(one.index_of("77-ab"), Some(0));
-        assert_eq!(one.index_of("77-ab-1"), None);
-        let all = follow("all");
-        assert_eq!(all.index_of("77-ab"), None);
-        assert_eq!(all.index_of("77-ab-1"), Some(0));
-        assert_eq!(all.index_of("77-ab-6"), Some(5));
-        assert_eq!(all.index_of("77-ab-7"), None);
-        assert_eq!(all.index_of("77-abc-1"), None);
-        assert_eq!(all.run_id(2), "77-ab-3");
-    }
-
-    #[test]
-    fn a_later_plan_takes_over_and_earlier_traffic_is_ignored() {
-        let mut live = Live::new(follow("all"));
-        assert!(live.accept("77-ab-1"));
-        assert!(live.accept("77-ab-3"));
-        assert_eq!(live.state.layout.scenario, "scale-up");
-        assert!(!live.accept("77-ab-2"));
-        assert!(!live.accept("other"));
-        assert!(!live.all_done());
-    }
-
-    #[test]
-    fn periods() {
-        assert_eq!(period_for(10, Duration::ZERO), Duration::from_millis(100));
-        assert_eq!(period_for(1000, Duration::ZERO), Duration::from_millis(333));
-        assert_eq!(
-            period_for(10, Duration::from_millis(30)),
-            Duration::from_millis(300)
-        );
-    }
-}
+#[path = "live_tests.rs"]
+mod tests;

@@ -94,20 +94,25 @@ impl ViewGate {
         self.trust = trust;
     }
 
-    /// A broadcast control message from session `from`: `Members` is applied here;
-    /// what else the coordinator sent is returned, anyone else's is `None`.
-    pub fn control(&mut self, from: Option<SourceId>, bytes: &[u8]) -> Option<Control> {
-        match self.gate.control(from, bytes) {
-            Ok(c) => c,
+    /// A broadcast control message from session `from`: `Members` is applied here
+    /// (`Ok(None)`), what else the coordinator sent is returned, anyone else's or a
+    /// malformed one is refused.
+    pub fn control(
+        &mut self,
+        from: Option<SourceId>,
+        bytes: &[u8],
+    ) -> Result<Option<Control>, Refused> {
+        let r = self.gate.control(from, bytes);
+        match &r {
             Err(Refused::Foreign) => {
-                tracing::debug!("live view: ignored a control message from another session");
-                None
+                tracing::debug!("live view: ignored a control message from another session")
             }
             Err(Refused::Malformed(e)) => {
-                tracing::debug!("live view: ignored a malformed control message: {e}");
-                None
+                tracing::debug!("live view: ignored a malformed control message: {e}")
             }
+            Ok(_) => {}
         }
+        r
     }
 
     /// Whether agent `id`'s (1-based) sample `msg` from session `from` may move it.
@@ -156,9 +161,9 @@ mod tests {
         let members = encode(&Control::Members {
             sources: vec![a, b],
         });
-        assert_eq!(g.control(Some(a), &members), None);
+        assert!(g.control(Some(a), &members).is_err());
         assert!(!g.admit(1, Some(a), &sample(1, true, 0, 0)));
-        assert_eq!(g.control(Some(COORD), &members), None);
+        assert!(matches!(g.control(Some(COORD), &members), Ok(None)));
         assert!(g.admit(1, Some(a), &sample(1, true, 0, 0)));
         assert!(
             !g.admit(1, Some(b), &sample(1, false, 1, 3)),
@@ -168,10 +173,10 @@ mod tests {
         assert!(!g.admit(0, Some(a), &sample(1, true, 0, 0)));
         assert!(!g.admit(3, Some(a), &sample(3, true, 0, 0)));
         assert_eq!(g.rejected(), (4, 1));
-        assert_eq!(
+        assert!(matches!(
             g.control(Some(COORD), &encode(&Control::Stop)),
-            Some(Control::Stop)
-        );
+            Ok(Some(Control::Stop))
+        ));
         // A newer table from run.json, keeping what was taken.
         let c = [3; 16];
         let newer = Trust {

@@ -9,6 +9,7 @@
 //! `monitor --web` attaches through `monitor::views`; `--foxglove` (`crate::foxglove`)
 //! publishes the same state to the Foxglove app.
 
+mod ahead;
 pub mod events;
 pub mod layout;
 pub mod live;
