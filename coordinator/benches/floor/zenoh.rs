@@ -280,9 +280,14 @@ async fn start(
     n: usize,
     args: impl Fn(&str, usize) -> Vec<String>,
 ) -> Result<(zenoh::Session, Kids), String> {
+    // `AFFINE_FLOOR_LISTEN=unixsock-stream//tmp/floor.sock`: the router (and so
+    // every client) on another link, for experiments on the floor alone.
+    let defaults = net::RouterOptions::default();
+    let listen = std::env::var("AFFINE_FLOOR_LISTEN").unwrap_or(defaults.listen.clone());
     let mut config = net::router_config(&net::RouterOptions {
         max_sessions: n,
-        ..net::RouterOptions::default()
+        listen,
+        ..defaults
     })
     .map_err(|e| e.to_string())?;
     tweak(&mut config);
