@@ -173,9 +173,13 @@ async fn stop_overloaded(run: &mut PlanRun<'_>, o: &Overload) -> Result<()> {
     }
     eprintln!("coordinator: {message}; stopping every agent");
     run.stopping = true;
-    run.stopped_for = Some(message);
+    run.stopped_for = Some(message.clone());
     run.control.broadcast(&Control::Stop).await?;
     let wait = Duration::from_secs(15) + run.opts.hang;
-    run.collect_finals(wait).await?;
+    // A failure meanwhile (an agent dead before its final status) is said after the
+    // overload that stopped the run.
+    run.collect_finals(wait).await.map_err(|e| {
+        anyhow::anyhow!("{message}; then, while collecting the final statuses: {e}")
+    })?;
     Ok(())
 }

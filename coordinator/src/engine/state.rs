@@ -140,8 +140,19 @@ impl PlanRun<'_> {
                 Event::Exited { id, status } if self.stopping && status.success() => {
                     tracing::debug!("agent {id} exited after Stop; its final status is expected");
                 }
-                Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
-                    if self.running && !self.finished[id - 1] && self.restarts.allowed(id) {
+                Event::Exited { id, status } if self.finished[id - 1] && !status.success() => {
+                    // Its final status is in: nothing of the run is lost with it.
+                    tracing::warn!(
+                        "agent {id} (pid {}) {} after its final status",
+                        self.pid(id),
+                        describe(status)
+                    );
+                }
+                Event::Exited { id, status } if !self.finished[id - 1] => {
+                    // Stopping (an overload), a death loses the agent's final status:
+                    // a replacement would wait for a `Resume` that never comes.
+                    let restartable = self.running && !self.stopping && self.restarts.allowed(id);
+                    if restartable {
                         let old_pid = self.pid(id);
                         self.restart(id, &describe(status))?;
                         super::observe::emit(&self.opts.observer, || RunEvent::Restarted {
