@@ -137,8 +137,26 @@ fn valid_messages() -> &'static Vec<Vec<u8>> {
             wire::encode(&wire::HostEvent::Exited {
                 run_id: "r1".into(),
                 id: 3,
+                incarnation: 1,
                 wait_status: 9,
             }),
+            wire::encode(&wire::HostRequest::Restart(wire::RestartOrder {
+                order: wire::SpawnOrder {
+                    run_id: "r1".into(),
+                    ids: vec![2, 4],
+                    trace_every: 10,
+                    hang_timeout_ms: 3000,
+                    connect_timeout_ms: 5000,
+                    plant_timeout_ms: 10_000,
+                },
+                incarnations: vec![1, 2],
+            })),
+            wire::encode(&wire::HostRequest::Kill {
+                run_id: "r1".into(),
+                id: 4,
+                incarnation: 2,
+            }),
+            wire::encode(&wire::HostReply::Killed { running: true }),
         ]
     })
 }
@@ -185,6 +203,13 @@ fn decode_all(bytes: &[u8]) {
         Ok(wire::HostRequest::Fetch { file, .. }) => {
             assert!(!file.contains("..") && !file.starts_with('/'));
         }
+        Ok(wire::HostRequest::Restart(r)) => {
+            let ids = &r.order.ids;
+            assert!(!ids.is_empty() && ids.windows(2).all(|w| w[0] < w[1]));
+            assert_eq!(r.incarnations.len(), ids.len());
+            assert!(r.incarnations.iter().all(|&n| n > 0));
+        }
+        Ok(wire::HostRequest::Kill { id, .. }) => assert!(id > 0),
         _ => {}
     }
     let _ = wire::decode_host_reply(bytes);

@@ -35,7 +35,7 @@ import sys
 import time
 
 # docs/wire.md, "Envelope and version".
-WIRE_VERSION = 7
+WIRE_VERSION = 8
 # docs/wire.md, "The size limit": what the decoder may claim, in in-memory bytes.
 LIMIT = 1 << 20
 

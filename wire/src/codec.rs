@@ -10,7 +10,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// Version of the wire format; bumped on any incompatible change.
-pub const VERSION: u8 = 7;
+pub const VERSION: u8 = 8;
 
 /// Largest message accepted (1 MiB): bounds allocation on hostile input.
 const LIMIT: usize = 1 << 20;

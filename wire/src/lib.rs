@@ -21,7 +21,7 @@ pub mod vocab;
 pub use codec::{encode, WireError, VERSION};
 pub use host::{
     check_file_name, decode_host_event, decode_host_reply, decode_host_request, HostEvent,
-    HostReply, HostRequest, SpawnOrder,
+    HostReply, HostRequest, RestartOrder, SpawnOrder,
 };
 pub use msg::{
     decode_control, decode_sample, decode_sample_any, decode_slice, decode_status, Control,
