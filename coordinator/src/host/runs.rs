@@ -1,8 +1,14 @@
 //! What a host daemon does for the runs placed on it: the answers to the
 //! coordinator's orders on its `ctl` key (spawn a run's agents as its own children,
-//! hand out one of their files, stop the run), the exits it reports on its `events`
-//! key, and the watch on each run's coordinator token that ends the run's agents when
-//! the coordinator goes away.
+//! start replacements for some of them, kill a hung one, hand out one of their
+//! files, stop the run), the exits it reports on its `events` key (with the
+//! incarnation that exited), and the watch on each run's coordinator token that ends
+//! the run's agents when the coordinator goes away.
+//!
+//! Order matters after an outage: a coordinator's token that went away is acted on
+//! (the run's agents killed) before any order that arrived after it, so a restart
+//! order sent once the link is back never finds its replacements killed by the
+//! stale news (`next` polls its inputs in that order).
 
 use std::collections::BTreeMap;
 use std::os::unix::process::ExitStatusExt;
@@ -13,7 +19,7 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use tokio::sync::mpsc;
 use wire::keys::{HostKeys, RunKeys};
-use wire::{self, HostEvent, HostReply, HostRequest, SpawnOrder};
+use wire::{self, HostEvent, HostReply, HostRequest, RestartOrder, SpawnOrder};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::{Query, Queryable};
@@ -39,16 +45,19 @@ pub struct Runs<'a> {
     endpoint: String,
     queryable: Queryable<FifoChannelHandler<Query>>,
     events: Publisher<'static>,
-    exits_tx: mpsc::UnboundedSender<(String, usize, ExitStatus)>,
-    exits_rx: mpsc::UnboundedReceiver<(String, usize, ExitStatus)>,
+    exits_tx: mpsc::UnboundedSender<Exit>,
+    exits_rx: mpsc::UnboundedReceiver<Exit>,
     gone_tx: mpsc::UnboundedSender<String>,
     gone_rx: mpsc::UnboundedReceiver<String>,
     runs: BTreeMap<String, Hosted>,
 }
 
+/// An agent process's exit: run, id, incarnation, status.
+type Exit = (String, usize, u32, ExitStatus);
+
 enum Input {
     Query(Query),
-    Exit(String, usize, ExitStatus),
+    Exit(Exit),
     CoordinatorGone(String),
 }
 
@@ -84,19 +93,24 @@ impl<'a> Runs<'a> {
     /// Handles the next order, exit or vanished coordinator.
     pub async fn next(&mut self) -> Result<()> {
         let input = tokio::select! {
+            biased;
+            Some(run) = self.gone_rx.recv() => Input::CoordinatorGone(run),
+            Some(exit) = self.exits_rx.recv() => Input::Exit(exit),
             q = self.queryable.recv_async() => {
                 Input::Query(q.map_err(|e| anyhow!("the control queryable closed: {e}"))?)
             }
-            Some((run, id, status)) = self.exits_rx.recv() => Input::Exit(run, id, status),
-            Some(run) = self.gone_rx.recv() => Input::CoordinatorGone(run),
         };
         match input {
             Input::Query(q) => self.answer(q).await,
-            Input::Exit(run_id, id, status) => {
-                tracing::info!("run {run_id}: agent {id} {}", describe(status));
+            Input::Exit((run_id, id, incarnation, status)) => {
+                tracing::info!(
+                    "run {run_id}: agent {id} (incarnation {incarnation}) {}",
+                    describe(status)
+                );
                 let event = HostEvent::Exited {
                     run_id,
                     id: id as u32,
+                    incarnation,
                     wait_status: status.into_raw(),
                 };
                 if let Err(e) = self.events.put(wire::encode(&event)).await {
@@ -129,10 +143,31 @@ impl<'a> Runs<'a> {
             .ok_or_else(|| "an order without a payload".to_owned())
             .and_then(|b| wire::decode_host_request(&b).map_err(|e| e.to_string()));
         let result: Result<Vec<u8>, String> = match request {
-            Ok(HostRequest::Spawn(order)) => match self.spawn(order).await {
+            Ok(HostRequest::Spawn(order)) => match self.spawn(order, None).await {
                 Ok(pids) => Ok(wire::encode(&HostReply::Spawned { pids })),
                 Err(e) => Err(format!("{e:#}")),
             },
+            Ok(HostRequest::Restart(order)) => match self.restart(order).await {
+                Ok(pids) => Ok(wire::encode(&HostReply::Spawned { pids })),
+                Err(e) => Err(format!("{e:#}")),
+            },
+            Ok(HostRequest::Kill {
+                run_id,
+                id,
+                incarnation,
+            }) => {
+                let running = self
+                    .runs
+                    .get(&run_id)
+                    .is_some_and(|h| h.children.kill_incarnation(id as usize, incarnation));
+                eprintln!(
+                    "coordinator host {}: run {run_id}: kill agent {id} (incarnation \
+                     {incarnation}): {}",
+                    self.opts.name,
+                    if running { "killed" } else { "not running" }
+                );
+                Ok(wire::encode(&HostReply::Killed { running }))
+            }
             Ok(HostRequest::Stop { run_id }) => {
                 self.runs.remove(&run_id);
                 Ok(wire::encode(&HostReply::Stopped))
@@ -152,8 +187,42 @@ impl<'a> Runs<'a> {
         }
     }
 
-    /// Starts a run's agents; their pids in the order of `order.ids`.
-    async fn spawn(&mut self, order: SpawnOrder) -> Result<Vec<u32>> {
+    /// Starts replacements (see [`RestartOrder`]): in the run this host holds, or in
+    /// the run taken up again; their pids in the order of the ids.
+    async fn restart(&mut self, r: RestartOrder) -> Result<Vec<u32>> {
+        let RestartOrder {
+            order,
+            incarnations,
+        } = r;
+        let ids: Vec<usize> = order.ids.iter().map(|&i| i as usize).collect();
+        let Some(hosted) = self.runs.get_mut(&order.run_id) else {
+            let dir = self.opts.dir.join(&order.run_id);
+            for (&id, &n) in ids.iter().zip(&incarnations) {
+                keep_trace(&dir, id, n);
+            }
+            return self.spawn(order, Some(incarnations.as_slice())).await;
+        };
+        let mut pids = Vec::with_capacity(ids.len());
+        for (&id, &n) in ids.iter().zip(&incarnations) {
+            if !hosted.children.has(id) {
+                anyhow::bail!("agent {id} of run {} is not on this host", order.run_id);
+            }
+            keep_trace(&hosted.dir, id, n);
+            pids.push(hosted.children.respawn(id, n)?);
+        }
+        eprintln!(
+            "coordinator host {}: run {}: restarted agents {}",
+            self.opts.name,
+            order.run_id,
+            crate::engine::id_list(&ids, 20)
+        );
+        Ok(pids)
+    }
+
+    /// Starts a run's agents (as incarnations `incarnations`, when taking a run up
+    /// again; else the first, and any old trace of the run is removed); their pids in
+    /// the order of `order.ids`.
+    async fn spawn(&mut self, order: SpawnOrder, incarnations: Option<&[u32]>) -> Result<Vec<u32>> {
         if self.runs.contains_key(&order.run_id) {
             anyhow::bail!("run {} already has agents on this host", order.run_id);
         }
@@ -184,7 +253,7 @@ impl<'a> Runs<'a> {
             .map_err(|e| anyhow!("watching {alive}: {e}"))?;
         let dir = self.opts.dir.join(&order.run_id);
         let trace = dir.join("trace");
-        if trace.exists() {
+        if incarnations.is_none() && trace.exists() {
             std::fs::remove_dir_all(&trace)
                 .map_err(|e| anyhow!("removing the old {}: {e}", trace.display()))?;
         }
@@ -203,14 +272,25 @@ impl<'a> Runs<'a> {
         };
         let ids: Vec<usize> = order.ids.iter().map(|&i| i as usize).collect();
         let (exits, run) = (self.exits_tx.clone(), order.run_id.clone());
-        let children = Children::spawn(&spec, &ids, move |id, status| {
-            exits.send((run.clone(), id, status)).is_ok()
-        })?;
+        let first = vec![0; ids.len()];
+        let children = Children::spawn_at(
+            &spec,
+            &ids,
+            incarnations.unwrap_or(first.as_slice()),
+            move |id, incarnation, status| {
+                exits.send((run.clone(), id, incarnation, status)).is_ok()
+            },
+        )?;
         let pids = children.pids().into_iter().map(|(_, pid)| pid).collect();
         eprintln!(
-            "coordinator host {}: run {}: started agents {}",
+            "coordinator host {}: run {}: {} agents {}",
             self.opts.name,
             order.run_id,
+            if incarnations.is_some() {
+                "took the run up again, restarted"
+            } else {
+                "started"
+            },
             crate::engine::id_list(&ids, 20)
         );
         self.runs.insert(
@@ -240,5 +320,19 @@ impl<'a> Runs<'a> {
         }
         let path = hosted.dir.join(file);
         std::fs::read(&path).map_err(|e| format!("reading {}: {e}", path.display()))
+    }
+}
+
+/// Keeps agent `id`'s trace so far as `trace/agent-<id>.before-restart-<n>.csv`
+/// (what the coordinator fetches and stitches, as a local restart leaves it).
+fn keep_trace(dir: &std::path::Path, id: usize, n: u32) {
+    let trace = dir.join("trace").join(format!("agent-{id}.csv"));
+    if trace.exists() {
+        let kept = dir
+            .join("trace")
+            .join(format!("agent-{id}.before-restart-{n}.csv"));
+        if let Err(e) = std::fs::rename(&trace, &kept) {
+            tracing::warn!("keeping {}: {e}", trace.display());
+        }
     }
 }

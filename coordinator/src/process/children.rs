@@ -5,7 +5,13 @@
 //! is dropped) and on panic (unwinding drops it).
 //!
 //! A poller task notices a child's exit within [`POLL`] and reports it with its exit
-//! status, so the run can stop with a message naming the agent.
+//! status and incarnation (0 the first process of the agent, n its n-th
+//! replacement), so the run can stop with a message naming the agent, and a report
+//! about a process already replaced is recognised as such.
+//!
+//! Should this process die without unwinding (SIGKILL), its agents die with it:
+//! each is started with `PR_SET_PDEATHSIG` = SIGKILL (a stopped agent too, which
+//! could not notice its parent's death by itself) besides `--exit-with-parent`.
 
 use std::fs;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -70,6 +76,7 @@ pub fn checked_auth_file(path: Option<&std::path::Path>) -> Result<Option<PathBu
 struct Slot {
     id: usize,
     pid: u32,
+    incarnation: u32,
     child: Child,
     /// Set once the child has been reaped.
     exit: Option<ExitStatus>,
@@ -90,13 +97,25 @@ fn lock(slots: &Mutex<Vec<Slot>>) -> MutexGuard<'_, Vec<Slot>> {
 }
 
 impl Children {
-    /// Spawns the agents `ids` (1-based). Each exit is passed to `on_exit` (within
-    /// [`POLL`]) until it returns false. On a failure the ones already started are
-    /// killed.
+    /// Spawns the agents `ids` (1-based). Each exit is passed to `on_exit` (id,
+    /// incarnation, status; within [`POLL`]) until it returns false. On a failure the
+    /// ones already started are killed.
     pub fn spawn(
         spec: &SpawnSpec,
         ids: &[usize],
-        on_exit: impl Fn(usize, ExitStatus) -> bool + Send + 'static,
+        on_exit: impl Fn(usize, u32, ExitStatus) -> bool + Send + 'static,
+    ) -> Result<Children> {
+        Children::spawn_at(spec, ids, &vec![0; ids.len()], on_exit)
+    }
+
+    /// [`Children::spawn`] with agent `ids[i]` started as incarnation
+    /// `incarnations[i]` (a host daemon taking up a run again after it lost it: its
+    /// logs are then `logs/agent-<id>.restart-<n>.log`).
+    pub fn spawn_at(
+        spec: &SpawnSpec,
+        ids: &[usize],
+        incarnations: &[u32],
+        on_exit: impl Fn(usize, u32, ExitStatus) -> bool + Send + 'static,
     ) -> Result<Children> {
         let logs = spec.dir.join("logs");
         fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
@@ -105,13 +124,18 @@ impl Children {
             poller: None,
             spec: spec.clone(),
         };
-        for &id in ids {
-            let child = spawn_one(spec, id, &logs.join(format!("agent-{id}.log")))
+        for (&id, &incarnation) in ids.iter().zip(incarnations) {
+            let log = match incarnation {
+                0 => format!("agent-{id}.log"),
+                n => format!("agent-{id}.restart-{n}.log"),
+            };
+            let child = spawn_one(spec, id, &logs.join(log))
                 .with_context(|| format!("starting agent {id} ({})", spec.program.display()))?;
             let pid = child.id();
             lock(&children.slots).push(Slot {
                 id,
                 pid,
+                incarnation,
                 child,
                 exit: None,
                 reported: false,
@@ -121,8 +145,8 @@ impl Children {
         children.poller = Some(tokio::spawn(async move {
             loop {
                 tokio::time::sleep(POLL).await;
-                for (id, status) in poll(&slots) {
-                    if !on_exit(id, status) {
+                for (id, incarnation, status) in poll(&slots) {
+                    if !on_exit(id, incarnation, status) {
                         return;
                     }
                 }
@@ -152,10 +176,34 @@ impl Children {
         let child = spawn_one(&self.spec, id, &log)
             .with_context(|| format!("restarting agent {id} ({})", self.spec.program.display()))?;
         slot.pid = child.id();
+        slot.incarnation = n;
         slot.child = child;
         slot.exit = None;
         slot.reported = false;
         Ok(slot.pid)
+    }
+
+    /// Whether agent `id` is one of these children.
+    pub fn has(&self, id: usize) -> bool {
+        lock(&self.slots).iter().any(|s| s.id == id)
+    }
+
+    /// SIGKILLs agent `id` if its process is incarnation `incarnation` and still
+    /// running (unreaped, so the pid is still its own); whether it was. Its exit is
+    /// reported by the poller as any other.
+    pub fn kill_incarnation(&self, id: usize, incarnation: u32) -> bool {
+        let mut slots = lock(&self.slots);
+        let Some(slot) = slots.iter_mut().find(|s| s.id == id) else {
+            return false;
+        };
+        if slot.incarnation != incarnation || slot.exit.is_some() {
+            return false;
+        }
+        if let Ok(Some(status)) = slot.child.try_wait() {
+            slot.exit = Some(status);
+            return false;
+        }
+        slot.child.kill().is_ok()
     }
 
     /// Pid of agent `id` (1-based); 0 if unknown.
@@ -253,8 +301,9 @@ fn some_child_exited() -> bool {
     }
 }
 
-/// Reaps the children that exited; returns those not reported yet.
-fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, ExitStatus)> {
+/// Reaps the children that exited; returns those not reported yet (id,
+/// incarnation, status).
+fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, u32, ExitStatus)> {
     let mut out = Vec::new();
     let scan = some_child_exited();
     for s in lock(slots).iter_mut() {
@@ -265,7 +314,7 @@ fn poll(slots: &Mutex<Vec<Slot>>) -> Vec<(usize, ExitStatus)> {
         }
         if let (Some(status), false) = (s.exit, s.reported) {
             s.reported = true;
-            out.push((s.id, status));
+            out.push((s.id, s.incarnation, status));
         }
     }
     out
@@ -308,6 +357,23 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         // Its own process group: a terminal's Ctrl-C reaches the coordinator only,
         // which then stops its agents in order.
         .process_group(0);
+    let parent = std::process::id() as libc::pid_t;
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid).
+    // PDEATHSIG fires when the thread that forked exits: agents are spawned from the
+    // run's own task, which `block_on` drives on the main thread, alive as long as
+    // the process is.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The parent died before the prctl took effect: nobody would kill us.
+            if libc::getppid() != parent {
+                return Err(std::io::Error::other("the parent exited during spawn"));
+            }
+            Ok(())
+        });
+    }
     if std::env::var_os("ZENOH_RUNTIME").is_none() {
         cmd.env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME);
     }
