@@ -50,7 +50,9 @@ pub struct Args {
     /// Without it every agent is a child of this process.
     #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
     pub hosts: Option<Vec<String>>,
-    /// How long to wait for every host of --hosts to appear.
+    /// How long to wait for every host of --hosts to appear; with --restart
+    /// on-failure also how long a host lost mid-run may take to be back (then its
+    /// agents are restarted there) before the run fails naming it.
     #[arg(long, default_value_t = 30_000)]
     pub hosts_timeout_ms: u64,
     /// Zenoh user/password authentication: a file of `user:password` lines (zenoh's
@@ -100,7 +102,8 @@ pub struct Args {
     pub tolerance: f64,
     /// What to do when an agent process dies mid-run: `never` restart it (the run
     /// fails, naming it) or restart it `on-failure` for the same id, resuming from its
-    /// last published sample (default: the scenario's recovery.restart, else never).
+    /// last published sample, on its own host (a host daemon lost mid-run: all its
+    /// agents, once it is back) (default: the scenario's recovery.restart, else never).
     #[arg(long, value_enum)]
     pub restart: Option<RestartArg>,
     /// Restarts allowed per agent with `--restart on-failure` (default: the

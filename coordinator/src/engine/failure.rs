@@ -24,6 +24,14 @@ pub enum RunFailure {
     Deadline { what: String, ms: u64 },
     /// A host daemon went away mid-run, and these agents with it.
     HostLost { host: String, ids: Vec<usize> },
+    /// Under `--restart`, a host lost mid-run whose agents could not be restarted:
+    /// `why` (it did not come back in time, a restart budget was spent, its restart
+    /// order failed).
+    HostNotRecovered {
+        host: String,
+        ids: Vec<usize>,
+        why: String,
+    },
 }
 
 impl fmt::Display for RunFailure {
@@ -48,6 +56,12 @@ impl fmt::Display for RunFailure {
                 f,
                 "host {host} was lost mid-run (its liveliness token went away), and with it \
                  agents {}",
+                id_list(ids, 20)
+            ),
+            RunFailure::HostNotRecovered { host, ids, why } => write!(
+                f,
+                "host {host} was lost mid-run (its liveliness token went away), and with it \
+                 agents {}: {why}",
                 id_list(ids, 20)
             ),
         }

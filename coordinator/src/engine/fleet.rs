@@ -73,7 +73,7 @@ impl Fleet {
             None
         } else {
             let t = tx.clone();
-            Some(Children::spawn(spec, &local_ids, move |id, status| {
+            Some(Children::spawn(spec, &local_ids, move |id, _, status| {
                 t.send(Raw::Exited { id, status }).is_ok()
             })?)
         };
@@ -208,11 +208,53 @@ impl Fleet {
         &self.dir
     }
 
-    /// Restarts local agent `id` (see [`Children::respawn`]).
-    pub fn respawn(&self, id: usize, n: u32) -> Result<u32> {
-        match (self.host_of(id), &self.local) {
-            (LOCAL_HOST, Some(local)) => local.respawn(id, n),
-            (host, _) => bail!("agent {id} runs on host {host}: restarts are local only"),
+    /// Starts agent `id`'s incarnation `n`, wherever it runs: a local child (see
+    /// [`Children::respawn`]), or by a restart order to its host daemon. Returns
+    /// the new pid.
+    pub async fn respawn(&mut self, id: usize, n: u32) -> Result<u32> {
+        match self.at.get(id.wrapping_sub(1)).copied().flatten() {
+            Some(k) => Ok(self.remote[k].restart(&[id], &[n]).await?[0]),
+            None => match &self.local {
+                Some(local) => local.respawn(id, n),
+                None => bail!("agent {id} was never started"),
+            },
+        }
+    }
+
+    /// Starts replacements of agents `ids` (all on `host`), agent `ids[i]` as
+    /// incarnation `incarnations[i]`, with one order to the host; their pids.
+    pub async fn respawn_on(
+        &mut self,
+        host: &str,
+        ids: &[usize],
+        incarnations: &[u32],
+    ) -> Result<Vec<u32>> {
+        let Some(r) = self.remote.iter_mut().find(|r| r.name() == host) else {
+            bail!("no agent of this plan runs on host {host}");
+        };
+        r.restart(ids, incarnations).await
+    }
+
+    /// SIGKILLs agent `id` (a hung agent), wherever it runs: a local child at once
+    /// (unless it is already reaped), a remote one by an order to its host sent on
+    /// its own task. Its exit is reported as any other.
+    pub fn kill(&self, id: usize) {
+        match self.at.get(id.wrapping_sub(1)).copied().flatten() {
+            Some(k) => self.remote[k].kill(id),
+            None => {
+                let pid = self.pid(id);
+                if pid == 0 || self.exit_status(id).is_some() {
+                    return;
+                }
+                // SAFETY: kill(2) on the pid of our own child, not yet reaped (its
+                // exit status is unknown), so the pid is still its own.
+                if unsafe { libc::kill(pid as i32, libc::SIGKILL) } != 0 {
+                    tracing::warn!(
+                        "killing agent {id} (pid {pid}): {}",
+                        std::io::Error::last_os_error()
+                    );
+                }
+            }
         }
     }
 

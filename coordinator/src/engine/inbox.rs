@@ -55,6 +55,11 @@ pub enum Raw {
     HostLost {
         host: String,
     },
+    /// A host daemon's liveliness token appeared again (restarted, or reachable
+    /// again after an outage longer than the link lease).
+    HostBack {
+        host: String,
+    },
 }
 
 /// What the run logic sees (samples are consumed by the counters).
@@ -64,6 +69,7 @@ pub enum Event {
     Alive { id: usize, up: bool },
     Exited { id: usize, status: ExitStatus },
     HostLost { host: String },
+    HostBack { host: String },
 }
 
 /// Samples seen on the wire, per agent (index = id − 1).
@@ -393,6 +399,7 @@ impl Inbox {
                 Raw::Alive { .. } => {}
                 Raw::Exited { id, status } => return Some(Event::Exited { id, status }),
                 Raw::HostLost { host } => return Some(Event::HostLost { host }),
+                Raw::HostBack { host } => return Some(Event::HostBack { host }),
             }
         }
     }

@@ -12,6 +12,7 @@ mod control;
 mod failure;
 mod fleet;
 mod hang;
+mod hostloss;
 mod inbox;
 mod lockstep;
 mod observe;

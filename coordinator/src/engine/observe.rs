@@ -1,6 +1,6 @@
 //! What the engine tells an observer while a plan runs: the agents' pids when the
 //! instants start, every restart with the old and the new pid, every hang it acted
-//! on, every replacement resumed.
+//! on, every replacement resumed, every host daemon lost and back.
 //!
 //! Why this exists: `coordinator chaos` injects faults into a running swarm and must
 //! know the live pids and when (and by what) each fault was noticed; the tests and
@@ -38,6 +38,12 @@ pub enum RunEvent {
         pid: u32,
         from_instant: u64,
     },
+    /// Host daemon `host`'s liveliness token went away mid-run; under `--restart`
+    /// its agents `ids` are dead until it is back.
+    HostLost { host: String, ids: Vec<usize> },
+    /// Host `host`'s token is back and its agents `ids` were ordered restarted there
+    /// (each also told as `Restarted`).
+    HostBack { host: String, ids: Vec<usize> },
 }
 
 /// The callback of [`super::RunOptions::observer`].

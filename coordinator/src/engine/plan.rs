@@ -154,6 +154,8 @@ pub async fn execute(
         },
         stopping: false,
         stopped_for: None,
+        hosts_down: Default::default(),
+        queued: Default::default(),
     };
     setup::wait_ready(&mut run).await?;
     let ready = spawned.elapsed();

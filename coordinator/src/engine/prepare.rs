@@ -95,12 +95,6 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
         }
         None => None,
     };
-    if max_restarts > 0 && hosts.as_ref().is_some_and(|h| !h.remote_hosts().is_empty()) {
-        bail!(
-            "--restart on-failure restarts only the coordinator's own agents: it cannot be \
-             used with remote --hosts"
-        );
-    }
     if let Some(path) = &args.record {
         crate::recording::check_writable(path, &plans)?;
     }
@@ -158,6 +152,7 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
             hang: args.hang_timeout,
             ready_timeout: args.ready_timeout,
             max_restarts,
+            host_back: args.hosts_timeout,
             quiet: args.quiet,
             auth_file,
             tls,

@@ -69,6 +69,14 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         let due = now.saturating_duration_since(start).as_nanos() / u128::from(period_ns);
         bar.set_position((due as u64).min(steps));
         if now > end {
+            if let Some((host, down)) = run.hosts_down.iter().next() {
+                return Err(RunFailure::HostNotRecovered {
+                    host: host.clone(),
+                    ids: down.ids.clone(),
+                    why: "the run's end came before it was back".to_owned(),
+                }
+                .into());
+            }
             let id = (1..=n).find(|&id| !run.finished[id - 1]).unwrap_or(1);
             return Err(RunFailure::Hung {
                 id,
@@ -91,8 +99,11 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
                     .filter(|&id| run.restarts.is_pending(id) && run.ready[id - 1])
                     .collect();
                 // Resuming sends every agent's session (`Members`): with another
-                // replacement not up yet (so not bound), wait for it too.
-                if (1..=n).any(|id| run.restarts.is_pending(id) && !run.ready[id - 1]) {
+                // replacement not up yet (so not bound), wait for it too — unless its
+                // host is down, which may last (it is named by its old session).
+                if (1..=n).any(|id| {
+                    run.restarts.is_pending(id) && !run.ready[id - 1] && !run.on_down_host(id)
+                }) {
                     up.clear();
                 }
                 for id in up {

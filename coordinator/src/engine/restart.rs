@@ -24,9 +24,10 @@ use super::failure::RunFailure;
 use super::state::{Heard, PlanRun};
 
 impl PlanRun<'_> {
-    /// Starts a replacement for agent `id`, whose process died (`how`): its trace so far
-    /// is kept as `trace/agent-<id>.before-restart-<n>.csv`.
-    pub fn restart(&mut self, id: usize, how: &str) -> Result<(), RunFailure> {
+    /// Starts a replacement for agent `id`, whose process died (`how`), wherever it
+    /// ran (a local child, or by a restart order to its host daemon): its trace so
+    /// far is kept as `trace/agent-<id>.before-restart-<n>.csv` (here, or by the host).
+    pub async fn restart(&mut self, id: usize, how: &str) -> Result<(), RunFailure> {
         let n = self.restarts.count[id - 1] + 1;
         let old_pid = self.pid(id);
         let dir = self.fleet.dir().to_path_buf();
@@ -41,11 +42,23 @@ impl PlanRun<'_> {
         }
         // The replacement's session asks for the slice: let it bind the id.
         self.bindings.release(id);
-        let pid = self.fleet.respawn(id, n).map_err(|e| RunFailure::Failed {
-            id,
-            pid: old_pid,
-            message: format!("{how}, and could not be restarted: {e:#}"),
-        })?;
+        let pid = self
+            .fleet
+            .respawn(id, n)
+            .await
+            .map_err(|e| RunFailure::Failed {
+                id,
+                pid: old_pid,
+                message: format!("{how}, and could not be restarted: {e:#}"),
+            })?;
+        self.restarted(id, n, pid, how);
+        tracing::warn!("agent {id} (pid {old_pid}) {how}; restarted as pid {pid}");
+        Ok(())
+    }
+
+    /// Books replacement `id` (incarnation `n`, `pid`), started because `how`:
+    /// counted, named in run.json at once, pending its `Resume`.
+    pub fn restarted(&mut self, id: usize, n: u32, pid: u32, how: &str) {
         self.restarts.count[id - 1] = n;
         // run.json names the new process at once (written whole, then renamed).
         let info = &mut self.run_json.info;
@@ -56,10 +69,10 @@ impl PlanRun<'_> {
             *k = n;
         }
         self.run_json.write_or_warn();
-        self.restarts.pending[id - 1] = Some(Instant::now());
+        // From when its predecessor was found dead (or hung, or its host lost).
+        self.restarts.pending[id - 1].get_or_insert_with(Instant::now);
         self.ready[id - 1] = false;
-        tracing::warn!("agent {id} (pid {old_pid}) {how}; restarted as pid {pid}");
-        Ok(())
+        tracing::debug!("agent {id} incarnation {n} (pid {pid}): {how}");
     }
 
     /// Sends replacement `id` its targets (leaders) and `Resume` at `from_instant`.
@@ -73,8 +86,10 @@ impl PlanRun<'_> {
     ) -> Result<()> {
         let i = id - 1;
         // Everyone learns the replacement's session (it is subscribed: its token is
-        // up), before its first sample can reach them.
-        let sources = self.bindings.all().map_err(|missing| {
+        // up), before its first sample can reach them. An agent still being replaced
+        // (say, on a host not back yet) is named by its dead process's session until
+        // its own resume announces the new one.
+        let sources = self.bindings.all_or_released().map_err(|missing| {
             anyhow::anyhow!("agent {missing} has no session bound while resuming agent {id}")
         })?;
         self.run_json.info.agent_sources = sources.iter().map(wire::listener::source_hex).collect();

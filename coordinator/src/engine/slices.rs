@@ -19,17 +19,37 @@ use wire::members::SourceId;
 use zenoh::query::Queryable;
 use zenoh::Wait;
 
-/// The session that owns each agent id in this plan (index id − 1).
+/// The session that owns each agent id in this plan (index id − 1), and the one
+/// that owned it before its release (a dead process's, until a replacement binds).
 #[derive(Debug)]
-pub struct Bindings(Mutex<Vec<Option<SourceId>>>);
+pub struct Bindings(Mutex<Vec<Option<SourceId>>>, Mutex<Vec<Option<SourceId>>>);
 
 impl Bindings {
     pub fn new(n: usize) -> Arc<Bindings> {
-        Arc::new(Bindings(Mutex::new(vec![None; n])))
+        Arc::new(Bindings(
+            Mutex::new(vec![None; n]),
+            Mutex::new(vec![None; n]),
+        ))
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Option<SourceId>>> {
         self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn lock_released(&self) -> std::sync::MutexGuard<'_, Vec<Option<SourceId>>> {
+        self.1.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Every agent's session, an unbound one's being the session it had before its
+    /// release (its dead process's: it speaks no more, and its replacement's
+    /// session is announced when it resumes); else the first id never bound.
+    pub fn all_or_released(&self) -> Result<Vec<SourceId>, usize> {
+        let (v, was) = (self.lock(), self.lock_released());
+        v.iter()
+            .zip(was.iter())
+            .enumerate()
+            .map(|(i, (s, w))| s.or(*w).ok_or(i + 1))
+            .collect()
     }
 
     /// Binds agent `id` to `source` unless another session holds it; whether
@@ -49,8 +69,12 @@ impl Bindings {
     /// Frees agent `id` for the next session that asks (its process died and a
     /// replacement is starting).
     pub fn release(&self, id: usize) {
-        if let Some(slot) = self.lock().get_mut(id.wrapping_sub(1)) {
-            *slot = None;
+        let old = self
+            .lock()
+            .get_mut(id.wrapping_sub(1))
+            .and_then(Option::take);
+        if let (Some(old), Some(slot)) = (old, self.lock_released().get_mut(id.wrapping_sub(1))) {
+            *slot = Some(old);
         }
     }
 

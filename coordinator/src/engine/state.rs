@@ -6,6 +6,7 @@
 //! the results all work on a `PlanRun`, and `plan.rs` calls them in order; this leaf
 //! keeps the imports one way.
 
+use std::collections::{BTreeMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
@@ -39,6 +40,9 @@ pub struct Options {
     pub ready_timeout: Duration,
     /// Restarts allowed per agent mid-run (`--restart on-failure`); 0: fail fast.
     pub max_restarts: u32,
+    /// Under restarts, how long a host daemon lost mid-run may take to be back
+    /// before the run fails naming it (`--hosts-timeout-ms`).
+    pub host_back: Duration,
     /// No progress bar (and nothing printed but errors).
     pub quiet: bool,
     /// The router's user/password dictionary, if it authenticates its clients.
@@ -95,6 +99,18 @@ pub struct PlanRun<'a> {
     pub stopping: bool,
     /// Why the run was stopped early (the overload's message), if it was.
     pub stopped_for: Option<String>,
+    /// Host daemons lost mid-run, waited for (under restarts; `hostloss.rs`).
+    pub hosts_down: BTreeMap<String, HostDown>,
+    /// What `next` hands out before reading the inbox again.
+    pub queued: VecDeque<Heard>,
+}
+
+/// A host daemon lost mid-run under restarts: since when, and its agents then
+/// unfinished (dead until it is back and they are restarted there).
+#[derive(Debug, Clone)]
+pub struct HostDown {
+    pub since: Instant,
+    pub ids: Vec<usize>,
 }
 
 impl PlanRun<'_> {
@@ -106,9 +122,23 @@ impl PlanRun<'_> {
     /// lost or failed agent is an error.
     pub async fn next(&mut self, deadline: Instant) -> Result<Option<Heard>, RunFailure> {
         loop {
-            let Some(ev) = self.inbox.next(deadline).await else {
+            if let Some(h) = self.queued.pop_front() {
+                return Ok(Some(h));
+            }
+            // A lost host's deadline ends the wait too (then the run fails).
+            self.check_hosts_down()?;
+            let until = self.host_deadline().map_or(deadline, |d| d.min(deadline));
+            let Some(ev) = self.inbox.next(until).await else {
+                if until < deadline {
+                    continue;
+                }
                 return Ok(None);
             };
+            if let Some(id) = ev_agent(&ev).filter(|&id| self.on_down_host(id)) {
+                // The old processes of a lost host: dead to the run until restarted.
+                tracing::debug!("ignored {ev:?} of agent {id}, whose host is down");
+                continue;
+            }
             match ev {
                 Event::Status {
                     id,
@@ -143,7 +173,7 @@ impl PlanRun<'_> {
                 Event::Exited { id, status } if !self.finished[id - 1] || !status.success() => {
                     if self.running && !self.finished[id - 1] && self.restarts.allowed(id) {
                         let old_pid = self.pid(id);
-                        self.restart(id, &describe(status))?;
+                        self.restart(id, &describe(status)).await?;
                         super::observe::emit(&self.opts.observer, || RunEvent::Restarted {
                             id,
                             old_pid,
@@ -161,10 +191,15 @@ impl PlanRun<'_> {
                         .into_iter()
                         .filter(|&id| !self.finished[id - 1])
                         .collect();
-                    if !ids.is_empty() {
+                    if ids.is_empty() || self.hosts_down.contains_key(&host) {
+                        continue;
+                    }
+                    if !(self.running && self.restarts.max > 0) || self.stopping {
                         return Err(RunFailure::HostLost { host, ids });
                     }
+                    self.host_lost(&host, ids)?;
                 }
+                Event::HostBack { host } => self.host_back(&host).await?,
                 Event::Alive { .. } | Event::Exited { .. } => {}
             }
         }
@@ -241,6 +276,14 @@ impl PlanRun<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// The agent an event is about, if any.
+fn ev_agent(ev: &Event) -> Option<usize> {
+    match ev {
+        Event::Alive { id, .. } | Event::Exited { id, .. } | Event::Status { id, .. } => Some(*id),
+        Event::HostLost { .. } | Event::HostBack { .. } => None,
     }
 }
 
