@@ -154,7 +154,8 @@ fn bad_faults_are_refused_by_name() {
         ("kill=fast", "\"kill=fast\""),
         ("stop=0/min", "\"stop=0/min\""),
         ("hang,hang", "given twice"),
-        ("link=1/min", "not injected"),
+        ("link=1/min", "--hosts-netns"),
+        ("host", "--hosts-netns"),
         ("loss=often", "\"loss=often\""),
     ] {
         let tmp = tempfile::tempdir().expect("tempdir");

@@ -188,6 +188,7 @@ mod tests {
             at: Duration::from_secs(1),
             stop_for: None,
             burst: Some((Duration::from_secs(1), 1.0)),
+            down_for: None,
         }];
         let b = bursts(&planned, swarm.dt);
         let one = (1.0 / swarm.dt).round() as u64;

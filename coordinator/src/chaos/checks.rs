@@ -4,8 +4,12 @@
 //! - `injected`: every planned fault struck an agent;
 //! - `detected`: every kill and every hang detected within its deadline (the hang
 //!   timeout + [`DETECT_SLACK`] after it struck), and no short stop detected at all
-//!   (a loss burst is not detected: it is in the channel model, see `channel`);
-//! - `rejoined`: every restarted agent resumed within the ready timeout;
+//!   (a loss burst is not detected: it is in the channel model, see `channel`); a
+//!   killed host within the same deadline (its token goes at once), a link down for
+//!   longer than the hang timeout too, one down for less never;
+//! - `rejoined`: every restarted agent resumed within the ready timeout (a host's,
+//!   from its detection to the last of its agents resumed, within its downtime + the
+//!   ready timeout), every host struck up again;
 //! - `unplanned`: the engine restarted nobody that no fault explains;
 //! - `counts`: for every agent, events counted on the wire = events it reported over
 //!   all its lives, its restarts = the faults that restarted it, and the instants on
@@ -17,7 +21,8 @@
 //!   any process in an agent's process group, nor another child of this process
 //!   started during the run;
 //! - `leftovers`: no `*.tmp` under the output directory, no unix socket (or its
-//!   lock file) of the router (`leftovers.rs`);
+//!   lock file) of the router (`leftovers.rs`), no network namespace of the run
+//!   (`--hosts-netns`, `lan.rs`);
 //! - `memory`: the coordinator's resident memory grew by at most
 //!   [`MEMORY_BASE_KIB`] + [`MEMORY_PER_SAMPLE_B`] per counted sample (the engine
 //!   keeps every counted sample's instant and latency, 16 bytes, by design);
@@ -56,6 +61,9 @@ pub struct Inputs<'a> {
     pub strays: &'a [Proc],
     /// Temporary files and sockets of the run still there.
     pub left_files: &'a [std::path::PathBuf],
+    /// Network namespaces of the run still there, and whether it made any.
+    pub left_namespaces: &'a [String],
+    pub made_namespaces: bool,
     pub memory: &'a Memory,
     pub errors: Errors,
     pub hang: Duration,
@@ -108,11 +116,24 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
     let deadline_ms = (x.hang + DETECT_SLACK).as_secs_f64() * 1e3;
     let mut late = Vec::new();
     for f in &injected {
-        let who = format!("{} of agent {}", f.kind.name(), f.agent.unwrap_or(0));
+        let who = match &f.host {
+            Some(h) => format!("{} of host {}", f.kind.name(), h.name),
+            None => format!("{} of agent {}", f.kind.name(), f.agent.unwrap_or(0)),
+        };
+        let short_link = f.kind == FaultKind::Link
+            && f.host
+                .as_ref()
+                .is_some_and(|h| h.down_ms < x.hang.as_secs_f64() * 1e3);
         match (f.kind, f.detection_ms()) {
             // A burst is in the model: nothing detects it (see `channel`).
             (FaultKind::Loss, _) => {}
             (FaultKind::Stop, None) => {}
+            (FaultKind::Link, None) if short_link => {}
+            (FaultKind::Link, Some(_)) if short_link => late.push(format!(
+                "{who} at {:.1} s, down for less than the hang timeout, was detected: {}",
+                f.injected_s.unwrap_or(0.0),
+                f.detected_by.as_deref().unwrap_or("?")
+            )),
             (FaultKind::Stop, Some(_)) => late.push(format!(
                 "{who} at {:.1} s: {}",
                 f.injected_s.unwrap_or(0.0),
@@ -131,18 +152,31 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
     out.push(check(
         "detected",
         late,
-        format!("every kill and hang within {deadline_ms:.0} ms, no short stop taken for a hang"),
+        format!(
+            "every kill, hang, lost host and long link outage within {deadline_ms:.0} ms, no \
+             short stop or short outage taken for a hang"
+        ),
     ));
     let ready_ms = x.ready_timeout.as_secs_f64() * 1e3;
     let mut stuck = Vec::new();
-    for f in injected.iter().filter(|f| f.restarted_pid.is_some()) {
+    for f in injected.iter().filter(|f| f.restarted_any()) {
+        let (who, limit) = match &f.host {
+            Some(h) => (format!("host {}'s agents", h.name), ready_ms + h.down_ms),
+            None => (format!("agent {}", f.agent.unwrap_or(0)), ready_ms),
+        };
         match f.rejoin_ms() {
-            None => stuck.push(format!("agent {} never resumed", f.agent.unwrap_or(0))),
-            Some(ms) if ms > ready_ms => stuck.push(format!(
-                "agent {} resumed after {ms:.0} ms",
-                f.agent.unwrap_or(0)
-            )),
+            None => stuck.push(format!("{who} never resumed")),
+            Some(ms) if ms > limit => stuck.push(format!("{who} resumed after {ms:.0} ms")),
             _ => {}
+        }
+    }
+    for f in &injected {
+        if let Some(h) = f.host.as_ref().filter(|h| h.up_s.is_none()) {
+            stuck.push(format!(
+                "host {} never up again after its {}",
+                h.name,
+                f.kind.name()
+            ));
         }
     }
     out.push(check(
@@ -190,8 +224,17 @@ pub fn run_all(x: &Inputs<'_>) -> Vec<Check> {
         x.left_files
             .iter()
             .map(|p| format!("{} left behind", p.display()))
+            .chain(
+                x.left_namespaces
+                    .iter()
+                    .map(|n| format!("network namespace {n} left behind")),
+            )
             .collect(),
-        "no temporary file or socket left (no network namespace made)".to_owned(),
+        if x.made_namespaces {
+            "no temporary file, socket or network namespace of the run left".to_owned()
+        } else {
+            "no temporary file or socket left (no network namespace made)".to_owned()
+        },
     ));
     out.push(memory(x));
     out.push(memory_flat(&x.memory.series));
@@ -217,10 +260,7 @@ fn counts(x: &Inputs<'_>, injected: &[&FaultRecord]) -> Check {
                 a.id, w.events_counted, w.events_reported
             ));
         }
-        let want = injected
-            .iter()
-            .filter(|f| f.agent == Some(a.id) && f.restarted_pid.is_some())
-            .count()
+        let want = injected.iter().filter(|f| f.restarted_agent(a.id)).count()
             + x.unplanned.iter().filter(|u| u.agent == a.id).count();
         if w.restarts as usize != want {
             problems.push(format!(

@@ -3,6 +3,12 @@
 //! to `--seconds` of wall time, the injector beside it on the engine's observer,
 //! then the undisturbed reference of the same seed and the end checks.
 //!
+//! With `--hosts-netns K` it first makes the LAN (`lan.rs`) and moves into its
+//! coordinator namespace (SIGINT and SIGTERM blocked until the engine listens for
+//! them, so no signal can leave a namespace behind), starts a host daemon per host
+//! namespace once the router listens (`daemons.rs`), places the agents on them
+//! (round-robin, or the file's `[placement]`), and removes everything at the end.
+//!
 //! The reference is `simulate`'s, in process (milliseconds, against minutes for a
 //! second real-time run): the same swarm, the same seed's initial states, design and
 //! channel fates, the same plan; a real-time run without faults differs from it only
@@ -16,13 +22,15 @@ use tokio::sync::mpsc;
 
 use super::channel;
 use super::checks::{self, DETECT_SLACK, MEMORY_BASE_KIB, MEMORY_PER_SAMPLE_B};
-use super::inject::Injector;
+use super::daemons::{self, Daemons, HostCtl};
+use super::inject::{HostActions, HostMap, Injector};
+use super::lan::{self, Lan};
 use super::leftovers;
 use super::memory::{Sampler, SAMPLE_EVERY};
 use super::os;
 use super::record::{ChaosReport, Errors, Memory, Spread, Totals};
 use super::schedule::{self, Planned};
-use super::spec::FaultRate;
+use super::spec::{self, FaultRate};
 use crate::engine::{self, Observer, RunEvent, RunOptions};
 
 /// Before the first fault: the start's lead time and a few instants of formation.
@@ -41,6 +49,8 @@ pub struct ChaosOptions {
     pub seconds: f64,
     pub seed: u64,
     pub rates: Vec<FaultRate>,
+    /// `--hosts-netns K`: the agents on K host daemons in network namespaces.
+    pub hosts_netns: Option<usize>,
 }
 
 /// What a chaos run left.
@@ -60,17 +70,24 @@ pub fn plan_faults(
         bail!("--seconds must be a positive number, not {seconds}");
     }
     let end = Duration::from_secs_f64(seconds);
-    let tail = hang + DETECT_SLACK + COOLDOWN;
+    let extra = rates
+        .iter()
+        .map(|r| schedule::extra_tail(r.kind, hang))
+        .max()
+        .unwrap_or_default();
+    let tail = hang + DETECT_SLACK + COOLDOWN + extra;
     let need = WARMUP + tail + Duration::from_secs(1);
     if end < need {
         bail!(
             "--seconds {seconds} is too short for faults with a {} ms hang timeout: at least \
-             {:.0} s (warm-up {} s, the hang timeout + {} s to detect, {} s to rejoin)",
+             {:.0} s (warm-up {} s, the hang timeout + {} s to detect, {} s to rejoin, {:.1} s \
+             for a link or host fault to end)",
             hang.as_millis(),
             need.as_secs_f64().ceil(),
             WARMUP.as_secs(),
             DETECT_SLACK.as_secs(),
-            COOLDOWN.as_secs()
+            COOLDOWN.as_secs(),
+            extra.as_secs_f64()
         );
     }
     Ok(schedule::plan(rates, WARMUP, end - tail, hang, seed))
@@ -79,9 +96,20 @@ pub fn plan_faults(
 /// Runs the chaos run and writes `chaos.json` in the run's output directory.
 pub fn run(opts: ChaosOptions) -> Result<Outcome> {
     let hang = opts.run.hang_timeout;
+    spec::check_hosts(&opts.rates, opts.hosts_netns)?;
     let planned = plan_faults(&opts.rates, opts.seconds, hang, opts.seed)?;
     let restarting = planned.iter().filter(|p| p.kind.restarts()).count() as u32;
     let mut run_opts = opts.run.clone();
+    let names: Vec<String> = (1..=opts.hosts_netns.unwrap_or(0))
+        .map(daemons::name)
+        .collect();
+    if opts.hosts_netns.is_some() {
+        if run_opts.listen.is_some() {
+            bail!("--listen and --hosts-netns: with host namespaces the router listens on the run's LAN");
+        }
+        run_opts.listen = Some(format!("tcp/{}:0", lan::COORDINATOR_IP));
+        run_opts.hosts = Some(names.clone());
+    }
     run_opts.mode = wire::Mode::Realtime;
     run_opts.restart_on_failure = Some(true);
     let max_restarts = run_opts.max_restarts.unwrap_or(restarting.max(1));
@@ -111,17 +139,53 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
     let period_s = dt / run_opts.speedup;
     let bursts = channel::bursts(&planned, period_s);
     prepared.swarm.network.bursts = bursts.clone();
-    let mut inj = Injector::new(planned, n, hang, opts.seed);
+    let host_map = HostMap {
+        of_agent: match &names[..] {
+            [] => Vec::new(),
+            _ => prepared
+                .swarm
+                .placement
+                .assign(&names, n)?
+                .into_iter()
+                .map(|h| h + 1)
+                .collect(),
+        },
+        names: names.clone(),
+    };
+    let mut inj = Injector::new(planned, n, hang, opts.seed, host_map);
     channel::file_bursts(&mut inj.faults, &bursts, period_s);
 
     let children_before = leftovers::children();
+    // The namespaces, entered before any thread exists; no signal may kill this
+    // process until the engine listens for them (then the guard's drop removes them).
+    let lan = match opts.hosts_netns {
+        Some(k) => {
+            os::block_stop_signals(true);
+            os::become_subreaper();
+            let lan = Lan::create(k)?;
+            lan.enter_coordinator()?;
+            Some(lan)
+        }
+        None => None,
+    };
     let mut sampler = Sampler::new();
-    let result = net::runtime(2)?.block_on(drive(&prepared, &mut inj, &mut sampler, rx));
+    let result =
+        net::runtime(2)?.block_on(drive(&prepared, &mut inj, &mut sampler, rx, lan.as_ref()));
+    let tag = lan.as_ref().map(|l| l.tag().to_owned());
+    drop(lan);
+    os::block_stop_signals(false);
+    let left_namespaces = tag
+        .as_deref()
+        .map(lan::leftover_namespaces)
+        .unwrap_or_default();
     let rss_end_kib = os::rss_kib();
     // Every pid the run had, gone (the engine reaps its children on every path), and
     // nothing in their process groups nor any other child of this process.
     let deadline = Instant::now() + REAP_WAIT;
     let (left_pids, strays) = loop {
+        for &p in &inj.seen_pids {
+            os::reap(p);
+        }
         let left: Vec<u32> = inj
             .seen_pids
             .iter()
@@ -182,6 +246,8 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
         left_pids: &left_pids,
         strays: &strays,
         left_files: &left_files,
+        left_namespaces: &left_namespaces,
+        made_namespaces: tag.is_some(),
         memory: &memory,
         errors,
         hang,
@@ -231,9 +297,23 @@ async fn drive(
     inj: &mut Injector,
     sampler: &mut Sampler,
     mut rx: mpsc::UnboundedReceiver<(Instant, RunEvent)>,
+    lan: Option<&Lan>,
 ) -> Result<Vec<report::Report>> {
-    let (session, endpoint) = engine::open_session(prepared).await?;
     let mut signals = crate::process::signals::Signals::new();
+    // Listened for now: a SIGINT or SIGTERM ends the run, and the guards clean up.
+    os::block_stop_signals(false);
+    let (session, endpoint) = engine::open_session(prepared).await?;
+    let mut ctl = match lan {
+        Some(lan) => {
+            let namespaces: Vec<String> = (1..=inj.host_count()).map(|k| lan.host_ns(k)).collect();
+            let daemons = Daemons::start(&namespaces, &endpoint, &prepared.out.join("hosts"))?;
+            for k in 1..=namespaces.len() {
+                inj.seen_pids.insert(daemons.pid(k));
+            }
+            Some(HostCtl { lan, daemons })
+        }
+        None => None,
+    };
     let result = {
         let run = engine::run_on(prepared, &session, &endpoint, signals.recv());
         tokio::pin!(run);
@@ -247,7 +327,9 @@ async fn drive(
             tokio::select! {
                 biased;
                 Some((at, ev)) = rx.recv() => inj.on_event(ev, at),
-                _ = tokio::time::sleep_until(wake) => inj.on_timer(Instant::now()),
+                _ = tokio::time::sleep_until(wake) => {
+                    inj.on_timer(Instant::now(), ctl.as_mut().map(|c| c as &mut dyn HostActions))
+                }
                 _ = every.tick() => {
                     let (t0, pids) = inj.live();
                     sampler.sample(t0, pids, Instant::now());
@@ -262,7 +344,12 @@ async fn drive(
     if let Err(e) = &result {
         inj.run_failed(&format!("{e:#}"), Instant::now());
     }
-    inj.finish(Instant::now());
+    inj.finish(
+        Instant::now(),
+        ctl.as_mut().map(|c| c as &mut dyn HostActions),
+    );
+    // The daemons stop (each kills its agents) before the router goes.
+    drop(ctl);
     let _ = tokio::time::timeout(Duration::from_secs(1), session.close()).await;
     result
 }

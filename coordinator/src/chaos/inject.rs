@@ -3,7 +3,8 @@
 //! against the fault that caused them — or as unplanned when none did.
 //!
 //! It is a plain state machine driven by `drive.rs` (an engine event, or its next
-//! wake-up time passed), so it never waits and never blocks the run.
+//! wake-up time passed), so it never waits and never blocks the run. The faults on
+//! hosts (`link`, `host`) are `hosts.rs`'s, acting through [`HostActions`].
 
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
@@ -18,6 +19,26 @@ use super::schedule::Planned;
 use super::spec::FaultKind;
 use crate::engine::RunEvent;
 
+mod hosts;
+
+/// What the injector can do to the run's hosts (`--hosts-netns`): `drive.rs`
+/// implements it over the namespaces and the daemons.
+pub trait HostActions {
+    /// SIGKILLs host k's daemon (1-based); its pid.
+    fn kill_daemon(&mut self, k: usize) -> std::io::Result<u32>;
+    /// Starts host k's daemon again; its pid.
+    fn start_daemon(&mut self, k: usize) -> std::io::Result<u32>;
+    /// Takes host k's link down or up.
+    fn set_link(&mut self, k: usize, up: bool) -> std::io::Result<()>;
+}
+
+/// The run's hosts as the injector sees them: names (host k = `names[k - 1]`) and
+/// each agent's host (index id − 1, 1-based host).
+#[derive(Debug, Clone, Default)]
+pub struct HostMap {
+    pub names: Vec<String>,
+    pub of_agent: Vec<usize>,
+}
 /// A hang not detected this long after the hang timeout is given up: the agent is
 /// continued and the fault recorded as undetected.
 pub const HANG_GIVE_UP: Duration = Duration::from_secs(5);
@@ -41,11 +62,24 @@ pub struct Injector {
     /// Where each agent's last incarnation resumed (index id − 1; 0: never
     /// restarted).
     pub resumed_from: Vec<u64>,
+    /// The hosts (empty without `--hosts-netns`), the fault each is in, and the
+    /// host faults waiting for every agent of their host to be free.
+    hosts: HostMap,
+    host_busy: Vec<Option<usize>>,
+    postponed: Vec<usize>,
+    /// Per fault, the agents hung or restarted by it not resumed yet (host faults).
+    open: Vec<BTreeSet<usize>>,
 }
 
 impl Injector {
-    pub fn new(plan: Vec<Planned>, n: usize, hang: Duration, seed: u64) -> Injector {
-        let faults = plan
+    pub fn new(
+        plan: Vec<Planned>,
+        n: usize,
+        hang: Duration,
+        seed: u64,
+        hosts: HostMap,
+    ) -> Injector {
+        let faults: Vec<FaultRecord> = plan
             .iter()
             .map(|p| {
                 FaultRecord::planned(
@@ -55,6 +89,7 @@ impl Injector {
                 )
             })
             .collect();
+        let open = vec![BTreeSet::new(); faults.len()];
         Injector {
             plan,
             next: 0,
@@ -69,7 +104,16 @@ impl Injector {
             unplanned: Vec::new(),
             rss_start_kib: None,
             resumed_from: vec![0; n],
+            host_busy: vec![None; hosts.names.len()],
+            hosts,
+            postponed: Vec::new(),
+            open,
         }
+    }
+
+    /// How many hosts the run has (`--hosts-netns`; 0 without).
+    pub fn host_count(&self) -> usize {
+        self.hosts.names.len()
     }
 
     /// When the instants started, and every agent's live pid (index id − 1).
@@ -103,6 +147,9 @@ impl Injector {
                     *p = pid;
                 }
                 match self.busy[id - 1] {
+                    Some(f) if self.faults[f].host.is_some() => {
+                        self.host_restarted(f, id, pid, &how, s)
+                    }
                     Some(f) => {
                         let r = &mut self.faults[f];
                         if r.detected_s.is_none() {
@@ -125,6 +172,7 @@ impl Injector {
             RunEvent::Hung { id, pid, silent } => {
                 let by = format!("hang timeout: silent {} ms", silent.as_millis());
                 match self.busy[id - 1] {
+                    Some(f) if self.faults[f].host.is_some() => self.host_hung(f, id, &by, s),
                     Some(f) => {
                         let r = &mut self.faults[f];
                         if r.detected_s.is_none() {
@@ -149,8 +197,12 @@ impl Injector {
                 if let Some(r) = self.resumed_from.get_mut(id - 1) {
                     *r = from_instant;
                 }
-                match self.busy[id - 1].take() {
-                    Some(f) => self.faults[f].back_s = Some(s),
+                match self.busy[id - 1] {
+                    Some(f) if self.faults[f].host.is_some() => self.host_resumed(f, id, s),
+                    Some(f) => {
+                        self.busy[id - 1] = None;
+                        self.faults[f].back_s = Some(s);
+                    }
                     None => {
                         if let Some(u) = self
                             .unplanned
@@ -163,6 +215,8 @@ impl Injector {
                     }
                 }
             }
+            RunEvent::HostLost { host, ids } => self.host_lost(&host, &ids, s),
+            RunEvent::HostBack { host, .. } => self.host_back(&host, s),
         }
     }
 
@@ -171,7 +225,18 @@ impl Injector {
         let t0 = self.t0?;
         let planned = self.plan.get(self.next).map(|p| t0 + p.at);
         let ongoing = self.busy.iter().flatten().filter_map(|&f| self.deadline(f));
-        planned.into_iter().chain(ongoing).min()
+        let hosts = self
+            .host_busy
+            .iter()
+            .flatten()
+            .filter_map(|&f| self.host_deadline(f));
+        let retry = self.postponed.iter().filter_map(|&f| self.retry_at(f));
+        planned
+            .into_iter()
+            .chain(ongoing)
+            .chain(hosts)
+            .chain(retry)
+            .min()
     }
 
     /// A stopped agent's next moment: a short stop's end, a hang's give-up.
@@ -184,23 +249,41 @@ impl Injector {
         match r.kind {
             FaultKind::Stop => Some(injected + self.plan[f].stop_for?),
             FaultKind::Hang => Some(injected + self.hang + HANG_GIVE_UP),
-            FaultKind::Kill | FaultKind::Loss => None,
+            FaultKind::Kill | FaultKind::Loss | FaultKind::Link | FaultKind::Host => None,
         }
     }
 
-    /// Does what is due at `now`.
-    pub fn on_timer(&mut self, now: Instant) {
+    /// Does what is due at `now` (on the hosts through `hosts`, if the run has any).
+    pub fn on_timer(&mut self, now: Instant, mut hosts: Option<&mut dyn HostActions>) {
         let Some(t0) = self.t0 else { return };
         for id in 1..=self.busy.len() {
             let Some(f) = self.busy[id - 1] else { continue };
-            if self.deadline(f).is_some_and(|d| d <= now) {
+            if self.faults[f].host.is_none() && self.deadline(f).is_some_and(|d| d <= now) {
                 self.cont(f, id, now);
+            }
+        }
+        if let Some(h) = hosts.as_deref_mut() {
+            self.host_timers(now, h);
+        }
+        for f in std::mem::take(&mut self.postponed) {
+            match hosts.as_deref_mut() {
+                Some(h) if self.faults[f].kind.strikes_a_host() => self.strike_host(f, now, h),
+                _ => self.strike(f, now),
             }
         }
         while self.plan.get(self.next).is_some_and(|p| t0 + p.at <= now) {
             let f = self.next;
             self.next += 1;
-            self.strike(f, now);
+            if self.faults[f].kind.strikes_a_host() {
+                match hosts.as_deref_mut() {
+                    Some(h) => self.strike_host(f, now, h),
+                    None => {
+                        self.faults[f].note = Some("not injected: no hosts".to_owned());
+                    }
+                }
+            } else {
+                self.strike(f, now);
+            }
         }
     }
 
@@ -236,14 +319,18 @@ impl Injector {
             .filter(|&id| self.busy[id - 1].is_none())
             .collect();
         if free.is_empty() {
-            self.faults[f].note = Some("not injected: every agent was in a fault".to_owned());
+            // Every agent in a fault (a host's): wait a little for one.
+            if !self.postpone(f, now) {
+                self.faults[f].note = Some("not injected: every agent was in a fault".to_owned());
+            }
             return;
         }
         let id = free[self.rng.gen_range(0..free.len())];
         let pid = self.pids[id - 1];
         let sig = match self.faults[f].kind {
             FaultKind::Kill => libc::SIGKILL,
-            FaultKind::Stop | FaultKind::Hang | FaultKind::Loss => libc::SIGSTOP,
+            FaultKind::Stop | FaultKind::Hang => libc::SIGSTOP,
+            FaultKind::Loss | FaultKind::Link | FaultKind::Host => return,
         };
         let r = &mut self.faults[f];
         r.agent = Some(id);
@@ -268,7 +355,10 @@ impl Injector {
         for id in 1..=self.busy.len() {
             let Some(f) = self.busy[id - 1] else { continue };
             let r = &mut self.faults[f];
-            let named = format!("agent {id} (pid {})", r.pid.unwrap_or(0));
+            let named = match &r.host {
+                Some(h) => format!("host {} ", h.name),
+                None => format!("agent {id} (pid {})", r.pid.unwrap_or(0)),
+            };
             if r.detected_s.is_none() && err.contains(&named) {
                 r.detected_s = Some(s);
                 r.detected_by = Some("the run's failure".to_owned());
@@ -277,8 +367,12 @@ impl Injector {
         }
     }
 
-    /// At the end: any agent still stopped is continued (so it can be reaped).
-    pub fn finish(&mut self, now: Instant) {
+    /// At the end: any agent still stopped is continued (so it can be reaped), any
+    /// link still down is brought up and any daemon still down started again.
+    pub fn finish(&mut self, now: Instant, hosts: Option<&mut dyn HostActions>) {
+        if let Some(h) = hosts {
+            self.hosts_finish(now, h);
+        }
         for id in 1..=self.busy.len() {
             if let Some(f) = self.busy[id - 1] {
                 let stopped = matches!(self.faults[f].kind, FaultKind::Stop | FaultKind::Hang);

@@ -1,4 +1,5 @@
-//! The operating system's side of a chaos run: signals to agent processes, whether
+//! The operating system's side of a chaos run: signals to agent processes (and
+//! SIGINT/SIGTERM held back while namespaces are being made), whether
 //! a pid is still there (alive or an unreaped zombie), resident memory of this
 //! process and of the agents, and the process table (who is whose child, in which
 //! process group) for the leftovers check.
@@ -17,6 +18,49 @@ pub fn signal(pid: u32, sig: i32) -> io::Result<()> {
     } else {
         Err(io::Error::last_os_error())
     }
+}
+
+/// Blocks (or unblocks) SIGINT and SIGTERM on the calling thread, and so on every
+/// thread it starts meanwhile: a signal then waits, pending, until unblocked.
+pub fn block_stop_signals(block: bool) {
+    // SAFETY: a signal set built with sigemptyset/sigaddset, passed to
+    // pthread_sigmask for this thread only.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGINT);
+        libc::sigaddset(&mut set, libc::SIGTERM);
+        let how = if block {
+            libc::SIG_BLOCK
+        } else {
+            libc::SIG_UNBLOCK
+        };
+        libc::pthread_sigmask(how, &set, std::ptr::null_mut());
+    }
+}
+
+/// Makes this process the reaper of its orphaned descendants (PR_SET_CHILD_SUBREAPER):
+/// the agents of a host daemon a fault killed are reparented here, not to an init
+/// that may never reap them, and [`reap`] collects them.
+pub fn become_subreaper() {
+    // SAFETY: prctl with an integer argument; no memory involved.
+    if unsafe { libc::prctl(libc::PR_SET_CHILD_SUBREAPER, 1) } != 0 {
+        tracing::warn!(
+            "PR_SET_CHILD_SUBREAPER: {}",
+            std::io::Error::last_os_error()
+        );
+    }
+}
+
+/// Reaps `pid` if it is an exited child of this process (an orphan reparented here),
+/// without waiting.
+pub fn reap(pid: u32) {
+    if pid == 0 || pid > i32::MAX as u32 {
+        return;
+    }
+    let mut status = 0;
+    // SAFETY: waitpid on one pid with WNOHANG; it writes only into `status`.
+    unsafe { libc::waitpid(pid as i32, &mut status, libc::WNOHANG) };
 }
 
 /// Whether `pid` still exists, as a live process or a zombie nobody reaped.

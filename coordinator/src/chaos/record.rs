@@ -39,6 +39,28 @@ pub struct FaultRecord {
     pub note: Option<String>,
     /// A loss burst's instants, probability and what it lost.
     pub burst: Option<BurstRecord>,
+    /// A `link` or `host` fault: the host struck, and what became of it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub host: Option<HostRecord>,
+}
+
+/// What a `link` or `host` fault did: the host, its agents then, how long it was
+/// planned down, when it was up again (link up, daemon started again), when its
+/// token came back (`host_back_s`: only when it had been lost) and which agents
+/// were restarted (their replacements' pids). `back_s` of the fault is when the
+/// last of them resumed, or, with none restarted, when the link was up.
+#[derive(Debug, Clone, Serialize)]
+pub struct HostRecord {
+    pub name: String,
+    pub agents: Vec<usize>,
+    pub daemon_pid: Option<u32>,
+    pub down_ms: f64,
+    pub up_s: Option<f64>,
+    pub host_back_s: Option<f64>,
+    pub restarted: Vec<usize>,
+    pub restarted_pids: Vec<u32>,
+    /// The daemon's pid once started again (a `host` fault).
+    pub new_daemon_pid: Option<u32>,
 }
 
 /// A loss burst as planned into the channel model, and what it did to the samples
@@ -72,7 +94,22 @@ impl FaultRecord {
             back_s: None,
             note: None,
             burst: None,
+            host: None,
         }
+    }
+
+    /// Whether the engine restarted agents for it.
+    pub fn restarted_any(&self) -> bool {
+        self.restarted_pid.is_some() || self.host.as_ref().is_some_and(|h| !h.restarted.is_empty())
+    }
+
+    /// Whether it restarted agent `id`.
+    pub fn restarted_agent(&self, id: usize) -> bool {
+        (self.agent == Some(id) && self.restarted_pid.is_some())
+            || self
+                .host
+                .as_ref()
+                .is_some_and(|h| h.restarted.contains(&id))
     }
 
     /// From the fault to its detection, ms.
@@ -82,7 +119,9 @@ impl FaultRecord {
 
     /// From the detection to the agent back, ms (restarted faults).
     pub fn rejoin_ms(&self) -> Option<f64> {
-        self.restarted_pid?;
+        if !self.restarted_any() {
+            return None;
+        }
         Some((self.back_s? - self.detected_s?) * 1e3)
     }
 }

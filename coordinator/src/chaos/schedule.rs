@@ -24,6 +24,24 @@ pub const SHORT_STOP: (f64, f64) = (0.15, 0.35);
 pub const BURST_SECONDS: (f64, f64) = (1.0, 3.0);
 /// A loss burst loses a sample with this probability, drawn uniformly.
 pub const BURST_LOSS: (f64, f64) = (0.5, 1.0);
+/// A short link outage lasts this fraction of the hang timeout (as a short stop:
+/// survived); a long one this multiple of it (detected, its host's agents restarted),
+/// far under zenoh's 30 s link lease. Link faults alternate, short first.
+pub const LINK_SHORT: (f64, f64) = (0.15, 0.35);
+pub const LINK_LONG: (f64, f64) = (1.5, 2.0);
+/// A killed host daemon is started again after this long, s.
+pub const HOST_DOWN: (f64, f64) = (1.0, 3.0);
+
+/// How long after a fault its effects may last beyond the hang timeout's detection:
+/// a long link outage (the outage, then TCP's retransmission back-off), a host's
+/// downtime. Kept free at the end of a run, before the cool-down.
+pub fn extra_tail(kind: FaultKind, hang: Duration) -> Duration {
+    match kind {
+        FaultKind::Link => hang.mul_f64(LINK_LONG.1) + Duration::from_secs(4),
+        FaultKind::Host => Duration::from_secs_f64(HOST_DOWN.1) + Duration::from_secs(2),
+        _ => Duration::ZERO,
+    }
+}
 
 /// One fault of the plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +53,9 @@ pub struct Planned {
     pub stop_for: Option<Duration>,
     /// A loss burst's length and probability (`None` for the other kinds).
     pub burst: Option<(Duration, f64)>,
+    /// How long a link stays down, or a killed host daemon before it is started
+    /// again (`None` for the other kinds).
+    pub down_for: Option<Duration>,
 }
 
 /// The faults of a run with `rates` between `from` and `to` (since the start), in
@@ -49,6 +70,7 @@ pub fn plan(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let window = to.saturating_sub(from);
     let mut out = Vec::new();
+    let mut links = 0;
     for r in rates {
         let count = ((r.per_minute * window.as_secs_f64() / 60.0).round() as usize).max(1);
         let slot = window.as_secs_f64() / count as f64;
@@ -63,11 +85,27 @@ pub fn plan(
                     rng.gen_range(BURST_LOSS.0..BURST_LOSS.1),
                 )
             });
+            let down_for = match r.kind {
+                FaultKind::Link => {
+                    links += 1;
+                    let (lo, hi) = if links % 2 == 1 {
+                        LINK_SHORT
+                    } else {
+                        LINK_LONG
+                    };
+                    Some(hang.mul_f64(rng.gen_range(lo..hi)))
+                }
+                FaultKind::Host => Some(Duration::from_secs_f64(
+                    rng.gen_range(HOST_DOWN.0..HOST_DOWN.1),
+                )),
+                _ => None,
+            };
             out.push(Planned {
                 kind: r.kind,
                 at: Duration::from_secs_f64(at),
                 stop_for,
                 burst,
+                down_for,
             });
         }
     }
@@ -125,5 +163,39 @@ mod tests {
             assert!((BURST_LOSS.0..BURST_LOSS.1).contains(&loss));
             assert!(f.stop_for.is_none());
         }
+    }
+
+    #[test]
+    fn links_alternate_short_and_long_and_hosts_come_back() {
+        let rates = [
+            FaultRate {
+                kind: FaultKind::Link,
+                per_minute: 4.0,
+            },
+            FaultRate {
+                kind: FaultKind::Host,
+                per_minute: 2.0,
+            },
+        ];
+        let hang = Duration::from_secs(3);
+        let p = plan(
+            &rates,
+            Duration::from_secs(3),
+            Duration::from_secs(33),
+            hang,
+            7,
+        );
+        let links: Vec<Duration> = p
+            .iter()
+            .filter(|f| f.kind == FaultKind::Link)
+            .map(|f| f.down_for.unwrap())
+            .collect();
+        assert_eq!(links.len(), 2);
+        // Drawn in slot order, short first: the planned times keep that order.
+        assert!(links[0] < hang / 2 && links[1] > hang, "{links:?}");
+        let host = p.iter().find(|f| f.kind == FaultKind::Host).unwrap();
+        let down = host.down_for.unwrap().as_secs_f64();
+        assert!((HOST_DOWN.0..HOST_DOWN.1).contains(&down));
+        assert!(extra_tail(FaultKind::Link, hang) > hang * 2);
     }
 }

@@ -25,7 +25,11 @@ pub struct Args {
     /// (SIGKILL, restarted), stop (SIGSTOP then SIGCONT within 15–35 % of the hang
     /// timeout: survived, no restart), hang (SIGSTOP until the hang timeout catches
     /// it: killed and restarted), loss (a burst of 1–3 s losing 50–100 % of the
-    /// samples on every link, drawn before the run into the channel model).
+    /// samples on every link, drawn before the run into the channel model); with
+    /// --hosts-netns also link (a host's veth down, alternately for 15–35 % of the
+    /// hang timeout, survived, and for 1.5–2× it, its agents found silent, killed
+    /// there and restarted) and host (a host daemon SIGKILLed with its agents,
+    /// started again after 1–3 s: its agents restarted there).
     #[arg(
         long,
         default_value = "kill=2/min,stop=2/min,hang=1/min",
@@ -48,6 +52,17 @@ pub struct Args {
     /// Triggering rule replacing the file's.
     #[arg(long)]
     pub trigger: Option<String>,
+    /// Run the agents on K host daemons (`coordinator host`, named h1…hK), each in a
+    /// network namespace of its own joined to the coordinator's by a veth pair on a
+    /// bridge (10.78.0.0/24, inside the namespaces only); the agents go round-robin
+    /// (or as the file's [placement] says). The namespaces are made for the run and
+    /// removed after it (`leftovers` checks). Needs root. Needed by link and host.
+    #[arg(long, value_name = "K")]
+    pub hosts_netns: Option<usize>,
+    /// How long a host lost mid-run may take to be back before the run fails naming
+    /// it and its agents, ms.
+    #[arg(long, default_value_t = 20_000)]
+    pub hosts_timeout_ms: u64,
     /// Zenoh endpoint the router listens on [default: tcp/127.0.0.1:0]; a
     /// `unixsock-stream/PATH` socket must be gone after the run (`leftovers`).
     #[arg(long, value_name = "ENDPOINT")]
@@ -87,12 +102,14 @@ pub fn run(args: Args) -> Result<()> {
             quiet: args.quiet,
             tolerance: args.tolerance,
             max_restarts: args.max_restarts,
+            hosts_timeout: Duration::from_millis(args.hosts_timeout_ms),
             ..RunOptions::default()
         },
         scenario_given: args.scenario.scenario.is_some(),
         seconds: args.seconds,
         seed: args.seed,
         rates,
+        hosts_netns: args.hosts_netns,
     };
     let outcome = chaos::run(options)?;
     let r = &outcome.report;
