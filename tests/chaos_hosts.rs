@@ -5,7 +5,7 @@
 //!   the hang timeout, one longer) and a host daemon killed and started again passes
 //!   every end check; chaos.json shows each kind injected, detected (or, the short
 //!   outage, survived) and back; no namespace of the run is left.
-//! - A host that stays down past `--hosts-timeout-ms` ends the run with a report
+//! - A host that stays down past `--host-back-ms` ends the run with a report
 //!   naming the host, without a hang, leaving no process and no namespace.
 //!
 //! Needs root (network namespaces), as CI has. One swarm at a time (`serial`).
@@ -178,7 +178,7 @@ fn a_host_that_stays_down_ends_the_chaos_run_with_a_report() {
             "2",
             "--faults",
             "host=1/min",
-            "--hosts-timeout-ms",
+            "--host-back-ms",
             "500",
             "--quiet",
         ],

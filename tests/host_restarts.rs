@@ -7,7 +7,7 @@
 //! - A host daemon SIGKILLed mid-run takes its agents with it; started again (same
 //!   name) it gets every one of them back, restarted and resumed, and the run ends
 //!   well with exact counts.
-//! - A host that stays down fails the run once `--hosts-timeout-ms` is over, naming
+//! - A host that stays down fails the run once `--host-back-ms` is over, naming
 //!   the host and its agents, with nothing left running.
 //!
 //! Needs root (network namespaces), as CI has. One swarm at a time (`serial`).
@@ -210,7 +210,7 @@ fn a_host_killed_and_started_again_gets_its_agents_back() {
     let _serial = serial();
     let tmp = tempfile::tempdir().expect("tempdir");
     let lan = Lan::create(2);
-    let mut s = start(&lan, tmp.path(), 24.0, &["--hosts-timeout-ms", "20000"]);
+    let mut s = start(&lan, tmp.path(), 24.0, &["--host-back-ms", "20000"]);
     let out = s.c.out.clone();
     for id in (2..=10).step_by(2) {
         wait_rows(tmp.path(), "beta", id, 5, Duration::from_secs(20));
@@ -248,7 +248,7 @@ fn a_host_that_stays_down_fails_the_run_naming_it() {
     let _serial = serial();
     let tmp = tempfile::tempdir().expect("tempdir");
     let lan = Lan::create(2);
-    let mut s = start(&lan, tmp.path(), 40.0, &["--hosts-timeout-ms", "5000"]);
+    let mut s = start(&lan, tmp.path(), 40.0, &["--host-back-ms", "5000"]);
     let killed = Instant::now();
     send_signal(s.hosts[1].pid(), libc::SIGKILL);
     let f = s.c.wait(Duration::from_secs(20));

@@ -62,7 +62,7 @@ pub struct Args {
     /// How long a host lost mid-run may take to be back before the run fails naming
     /// it and its agents, ms.
     #[arg(long, default_value_t = 20_000)]
-    pub hosts_timeout_ms: u64,
+    pub host_back_ms: u64,
     /// Zenoh endpoint the router listens on [default: tcp/127.0.0.1:0]; a
     /// `unixsock-stream/PATH` socket must be gone after the run (`leftovers`).
     #[arg(long, value_name = "ENDPOINT")]
@@ -102,7 +102,7 @@ pub fn run(args: Args) -> Result<()> {
             quiet: args.quiet,
             tolerance: args.tolerance,
             max_restarts: args.max_restarts,
-            hosts_timeout: Duration::from_millis(args.hosts_timeout_ms),
+            host_back: Some(Duration::from_millis(args.host_back_ms)),
             ..RunOptions::default()
         },
         scenario_given: args.scenario.scenario.is_some(),

@@ -50,11 +50,14 @@ pub struct Args {
     /// Without it every agent is a child of this process.
     #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
     pub hosts: Option<Vec<String>>,
-    /// How long to wait for every host of --hosts to appear; with --restart
-    /// on-failure also how long a host lost mid-run may take to be back (then its
-    /// agents are restarted there) before the run fails naming it.
+    /// How long to wait for every host of --hosts to appear.
     #[arg(long, default_value_t = 30_000)]
     pub hosts_timeout_ms: u64,
+    /// With --restart on-failure, how long a host lost mid-run may take to be back
+    /// (then its agents are restarted there) before the run fails naming it, ms
+    /// [default: --hosts-timeout-ms].
+    #[arg(long, value_name = "MS")]
+    pub host_back_ms: Option<u64>,
     /// Zenoh user/password authentication: a file of `user:password` lines (zenoh's
     /// dictionary format). The router accepts only clients that log in with one of
     /// them; the agents use the first. Needed on any router reachable beyond loopback.
@@ -172,6 +175,7 @@ impl Args {
             connect: self.connect.clone(),
             hosts: self.hosts.clone(),
             hosts_timeout: Duration::from_millis(self.hosts_timeout_ms),
+            host_back: self.host_back_ms.map(Duration::from_millis),
             auth_file: self.auth_file.clone(),
             acl_file: self.acl_file.clone(),
             agent_bin: self.agent_bin.clone(),

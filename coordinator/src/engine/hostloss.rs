@@ -4,7 +4,7 @@
 //! agents itself). Its unfinished agents are dead to the run from then on: their
 //! sessions are released, nothing of their old processes is acted on, and each is
 //! pending a restart. When the token is back (the same name) within the deadline
-//! (`--hosts-timeout-ms`), one restart order starts every one of them there at its
+//! (`--host-back-ms`), one restart order starts every one of them there at its
 //! next incarnation, and they rejoin as any restarted agent does (`restart.rs`:
 //! `Resume` from the coordinator's view of the wire). Not back in time, or with a
 //! restart budget spent, the run fails naming the host and its agents.
@@ -128,7 +128,7 @@ impl PlanRun<'_> {
                 host: host.clone(),
                 ids: d.ids.clone(),
                 why: format!(
-                    "it did not come back within {} ms (--hosts-timeout-ms), so they could \
+                    "it did not come back within {} ms (--host-back-ms), so they could \
                      not be restarted",
                     self.opts.host_back.as_millis()
                 ),

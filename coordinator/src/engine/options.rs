@@ -33,6 +33,9 @@ pub struct RunOptions {
     /// Host daemons to spread the agents over (`local` is this process).
     pub hosts: Option<Vec<String>>,
     pub hosts_timeout: Duration,
+    /// Under restarts, how long a host lost mid-run may take to be back
+    /// (`--host-back-ms`; default: `hosts_timeout`).
+    pub host_back: Option<Duration>,
     /// Zenoh `user:password` file of the router and the agents.
     pub auth_file: Option<PathBuf>,
     /// Zenoh access control (JSON5) on the embedded router.
@@ -88,6 +91,7 @@ impl Default for RunOptions {
             connect: None,
             hosts: None,
             hosts_timeout: Duration::from_secs(30),
+            host_back: None,
             auth_file: None,
             acl_file: None,
             agent_bin: None,

@@ -152,7 +152,7 @@ pub fn prepare(args: &RunOptions) -> Result<Prepared> {
             hang: args.hang_timeout,
             ready_timeout: args.ready_timeout,
             max_restarts,
-            host_back: args.hosts_timeout,
+            host_back: args.host_back.unwrap_or(args.hosts_timeout),
             quiet: args.quiet,
             auth_file,
             tls,

@@ -41,7 +41,7 @@ pub struct Options {
     /// Restarts allowed per agent mid-run (`--restart on-failure`); 0: fail fast.
     pub max_restarts: u32,
     /// Under restarts, how long a host daemon lost mid-run may take to be back
-    /// before the run fails naming it (`--hosts-timeout-ms`).
+    /// before the run fails naming it (`--host-back-ms`).
     pub host_back: Duration,
     /// No progress bar (and nothing printed but errors).
     pub quiet: bool,
