@@ -45,8 +45,8 @@ pub struct Args {
     /// How long a (re)started agent may take to be ready, ms.
     #[arg(long, default_value_t = 30_000)]
     pub ready_timeout_ms: u64,
-    /// Restarts per agent [default: the number of kill and hang faults planned, so
-    /// the budget lasts even if every one strikes the same agent].
+    /// Restarts per agent [default: the number of kill, hang, link and host faults
+    /// planned, so the budget lasts even if every one strikes the same agent].
     #[arg(long)]
     pub max_restarts: Option<u32>,
     /// Triggering rule replacing the file's.
