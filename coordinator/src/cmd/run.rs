@@ -53,6 +53,11 @@ pub struct Args {
     /// How long to wait for every host of --hosts to appear.
     #[arg(long, default_value_t = 30_000)]
     pub hosts_timeout_ms: u64,
+    /// With --restart on-failure, how long a host lost mid-run may take to be back
+    /// (then its agents are restarted there) before the run fails naming it, ms
+    /// [default: --hosts-timeout-ms].
+    #[arg(long, value_name = "MS")]
+    pub host_back_ms: Option<u64>,
     /// Zenoh user/password authentication: a file of `user:password` lines (zenoh's
     /// dictionary format). The router accepts only clients that log in with one of
     /// them; the agents use the first. Needed on any router reachable beyond loopback.
@@ -100,7 +105,8 @@ pub struct Args {
     pub tolerance: f64,
     /// What to do when an agent process dies mid-run: `never` restart it (the run
     /// fails, naming it) or restart it `on-failure` for the same id, resuming from its
-    /// last published sample (default: the scenario's recovery.restart, else never).
+    /// last published sample, on its own host (a host daemon lost mid-run: all its
+    /// agents, once it is back) (default: the scenario's recovery.restart, else never).
     #[arg(long, value_enum)]
     pub restart: Option<RestartArg>,
     /// Restarts allowed per agent with `--restart on-failure` (default: the
@@ -169,6 +175,7 @@ impl Args {
             connect: self.connect.clone(),
             hosts: self.hosts.clone(),
             hosts_timeout: Duration::from_millis(self.hosts_timeout_ms),
+            host_back: self.host_back_ms.map(Duration::from_millis),
             auth_file: self.auth_file.clone(),
             acl_file: self.acl_file.clone(),
             agent_bin: self.agent_bin.clone(),
