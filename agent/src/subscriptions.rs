@@ -96,7 +96,8 @@ pub(crate) async fn declare_ready(
     keys: &RunKeys,
     id: usize,
 ) -> Result<zenoh::liveliness::LivelinessToken, AgentError> {
-    let key = keys.alive_agent(id);
+    let session_hex = wire::listener::source_hex(&net::session_source(session));
+    let key = keys.alive_agent(id, &session_hex);
     session
         .liveliness()
         .declare_token(key.clone())

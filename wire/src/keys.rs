@@ -77,12 +77,17 @@ impl RunKeys {
         format!("{ROOT}/{}/ctl/agent/{id}", self.run)
     }
 
-    pub fn alive_agent(&self, id: usize) -> String {
-        format!("{ROOT}/{}/alive/agent/{id}", self.run)
+    /// Agent `id`'s liveliness token, declared by its session `session` (32 hex
+    /// digits, `listener::source_hex`): one key per incarnation, so a replacement's
+    /// token is never a twin of its predecessor's (a router shows a key alive while
+    /// any token on it lives, and would hide the replacement's until the old one's
+    /// session is gone).
+    pub fn alive_agent(&self, id: usize, session: &str) -> String {
+        format!("{ROOT}/{}/alive/agent/{id}/{session}", self.run)
     }
 
     pub fn alive_agents(&self) -> String {
-        format!("{ROOT}/{}/alive/agent/*", self.run)
+        format!("{ROOT}/{}/alive/agent/*/*", self.run)
     }
 
     /// Where agent `id` asks for its slice of the scenario.
@@ -210,11 +215,13 @@ pub fn parse_slice_key(key: &str) -> Option<usize> {
     (id > 0).then_some(id)
 }
 
-/// Parses `affine/<run>/alive/agent/<id>` into the id.
-pub fn parse_alive_agent(key: &str) -> Option<usize> {
+/// Parses `affine/<run>/alive/agent/<id>/<session>` into the id and the session
+/// that declared it (`None` unless 32 hex digits).
+pub fn parse_alive_agent(key: &str) -> Option<(usize, Option<crate::vocab::SourceId>)> {
     let rest = key.rsplit_once("/alive/agent/")?.1;
-    let id: usize = rest.parse().ok()?;
-    (id > 0).then_some(id)
+    let (id, session) = rest.split_once('/')?;
+    let id: usize = id.parse().ok()?;
+    (id > 0).then(|| (id, crate::listener::parse_source_hex(session)))
 }
 
 #[cfg(test)]
@@ -238,7 +245,10 @@ mod tests {
             parse_agent_key(&k.sample(3)),
             Some(("r1".into(), 3, "sample".into()))
         );
-        assert_eq!(parse_alive_agent(&k.alive_agent(12)), Some(12));
+        let s = crate::listener::source_hex(&[7; 16]);
+        assert_eq!(parse_alive_agent(&k.alive_agent(12, &s)), Some((12, Some([7; 16]))));
+        assert_eq!(parse_alive_agent(&k.alive_agent(12, "x")), Some((12, None)));
+        assert_eq!(parse_alive_agent("affine/r/alive/agent/12"), None);
         assert_eq!(parse_agent_key("affine/r1/agent/0/sample"), None);
         assert_eq!(parse_agent_key("affine/r1/agent/x/sample"), None);
         assert_eq!(parse_run(&k.alive_coordinator()), Some("r1"));

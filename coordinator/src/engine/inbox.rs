@@ -43,8 +43,10 @@ pub enum Raw {
     Stray {
         key: String,
     },
+    /// Agent `id`'s token, declared by `session` (from its key).
     Alive {
         id: usize,
+        session: Option<SourceId>,
         up: bool,
     },
     Exited {
@@ -233,9 +235,10 @@ impl Inbox {
             .declare_subscriber(alive.clone())
             .history(true)
             .callback(move |s| {
-                if let Some(id) = parse_alive_agent(s.key_expr().as_str()) {
+                if let Some((id, session)) = parse_alive_agent(s.key_expr().as_str()) {
                     let _ = t.send(Raw::Alive {
                         id,
+                        session,
                         up: s.kind() == SampleKind::Put,
                     });
                 }
@@ -395,8 +398,16 @@ impl Inbox {
                     }
                 }
                 Raw::Stray { key } => tracing::debug!("ignored a message on {key}"),
-                Raw::Alive { id, up } if id <= self.n => return Some(Event::Alive { id, up }),
-                Raw::Alive { .. } => {}
+                // Only the token of the session bound to the agent: a dead
+                // incarnation's going away (or a stranger's) says nothing of it.
+                Raw::Alive { id, session, up }
+                    if id <= self.n && session.is_some() && self.bindings.get(id) == session =>
+                {
+                    return Some(Event::Alive { id, up })
+                }
+                Raw::Alive { id, up, .. } => {
+                    tracing::debug!("ignored a liveliness token of agent {id} (up: {up}) from a session not bound to it")
+                }
                 Raw::Exited { id, status } => return Some(Event::Exited { id, status }),
                 Raw::HostLost { host } => return Some(Event::HostLost { host }),
                 Raw::HostBack { host } => return Some(Event::HostBack { host }),

@@ -92,7 +92,7 @@ pub async fn watch(attach: &Attach, table: Table) -> Result<()> {
             let mut st = st.lock().unwrap_or_else(|e| e.into_inner());
             if keys::is_alive_coordinator(key) {
                 st.on_coordinator_alive(&run, alive, now);
-            } else if let Some(id) = keys::parse_alive_agent(key) {
+            } else if let Some((id, _)) = keys::parse_alive_agent(key) {
                 st.on_agent_alive(&run, id, alive, now);
             }
         })

@@ -19,6 +19,9 @@ pub struct AgentView {
     pub last_sample: Option<Instant>,
     pub last_instant: u64,
     pub alive: bool,
+    /// Its liveliness tokens up (one key per incarnation: a replacement's may come
+    /// before its predecessor's goes).
+    pub tokens: u32,
 }
 
 impl AgentView {
@@ -88,7 +91,13 @@ impl MonitorState {
     pub fn on_agent_alive(&mut self, run: &str, id: usize, alive: bool, now: Instant) {
         let r = self.run(run);
         r.last_activity = Some(now);
-        r.agents.entry(id).or_default().alive = alive;
+        let a = r.agents.entry(id).or_default();
+        a.tokens = if alive {
+            a.tokens + 1
+        } else {
+            a.tokens.saturating_sub(1)
+        };
+        a.alive = a.tokens > 0;
     }
 
     pub fn on_coordinator_alive(&mut self, run: &str, alive: bool, now: Instant) {

@@ -243,7 +243,7 @@ impl Live {
                 Whose::Later(i) => self.ahead.coordinator(i, up),
                 Whose::Not => {}
             }
-        } else if let Some(id) = keys::parse_alive_agent(key) {
+        } else if let Some((id, _)) = keys::parse_alive_agent(key) {
             match whose {
                 Whose::Shown => self.state.on_agent_alive(id, up),
                 Whose::Later(i) => self.ahead.agent(i, id, n, up),

@@ -47,8 +47,9 @@ fn only_the_coordinator_moves_the_view_on_to_a_later_plan() {
     // Anyone's sample, tokens and control on plan 3's run id: plan 1 stays.
     live.on_sample("77-ab-3", 1, Some(stranger), &[0; 8]);
     live.on_alive(&third.alive_coordinator(), true);
-    live.on_alive(&third.alive_agent(2), true);
-    live.on_alive(&third.alive_agent(99), true);
+    let session = wire::listener::source_hex(&[2; 16]);
+    live.on_alive(&third.alive_agent(2, &session), true);
+    live.on_alive(&third.alive_agent(99, &session), true);
     live.on_control("77-ab-3", Some(stranger), &members);
     live.on_control("77-ab-3", None, &members);
     assert_eq!(live.state.layout.scenario, "nominal");

@@ -39,6 +39,9 @@ struct AgentLive {
     arrivals: VecDeque<f64>,
     last_instant: u64,
     alive: bool,
+    /// Its liveliness tokens up (one key per incarnation: a replacement's may come
+    /// before its predecessor's goes).
+    tokens: u32,
 }
 
 /// One refresh of the page: columns, one entry per agent (index id − 1).
@@ -220,9 +223,15 @@ impl WebState {
         self.dirty = true;
     }
 
+    /// One of agent `id`'s tokens went up or down: it is alive while any is up.
     pub fn on_agent_alive(&mut self, id: usize, alive: bool) {
         if let Some(a) = id.checked_sub(1).and_then(|i| self.agents.get_mut(i)) {
-            a.alive = alive;
+            a.tokens = if alive {
+                a.tokens + 1
+            } else {
+                a.tokens.saturating_sub(1)
+            };
+            a.alive = a.tokens > 0;
             self.dirty = true;
         }
     }
