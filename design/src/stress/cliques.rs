@@ -9,8 +9,6 @@
 //! two adjacent triangles has a 4-clique for every interior edge, so these terms alone
 //! cover it. Terms are listed in a fixed order (cliques by their sorted agents).
 
-use std::collections::BTreeSet;
-
 use nalgebra::DMatrix;
 
 use super::error::StressError;
@@ -112,24 +110,13 @@ pub(super) fn clique_term(
     adj: &[Vec<(usize, usize)>],
     clique: &[usize],
 ) -> Result<Option<Term>, StressError> {
-    let dp = pc.ncols();
-    let a = DMatrix::from_fn(dp + 1, clique.len(), |r, c| {
-        if r < dp {
-            pc[(clique[c], r)]
-        } else {
-            1.0
-        }
-    });
-    let basis = sdp::null_space(&a, NULL_SPACE_TOL).map_err(numerical)?;
-    if basis.ncols() != 1 {
-        return Ok(None);
-    }
-    let b: Vec<f64> = basis.column(0).iter().copied().collect();
-    let norm = b.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if sdp::not_above(norm, 0.0) {
-        return Ok(None);
-    }
-    let b: Vec<f64> = b.iter().map(|x| x / norm).collect();
+    let b = match planar_dependency(pc, clique) {
+        Some(b) => b,
+        None => match svd_dependency(pc, clique)? {
+            Some(b) => b,
+            None => return Ok(None),
+        },
+    };
     let mut entries = Vec::with_capacity(clique.len() * (clique.len() - 1) / 2);
     for x in 0..clique.len() {
         for y in (x + 1)..clique.len() {
@@ -147,6 +134,75 @@ pub(super) fn clique_term(
     }))
 }
 
+/// The unit dependency of a planar 4-clique in closed form, when its points clearly
+/// span the plane: bₖ = (−1)ᵏ det of [P_Sᵀ; 1ᵀ] without column k, i.e. twice the signed
+/// area of the triangle of the other three points (Σ b = 0 and Σ b p = 0 by the
+/// cofactor expansion of a matrix with a repeated row). `None` when d ≠ 2 or the points
+/// are near enough to collinear that the SVD of [`svd_dependency`] decides.
+///
+/// Why: at 10,000 agents the graph has 63,569 (Delaunay) to 758,341 (knn, k = 18)
+/// 4-cliques, and an SVD each was ~10 % of the design's CPU (`perf`, issue 21.5).
+/// The test: with A = [P_Sᵀ; 1ᵀ] (3×4) and G = A Aᵀ, ‖b‖² = det G = (σ₁σ₂σ₃)²
+/// (Cauchy–Binet), σ₁ ≤ √tr G ≤ √3 σ₁ and σ₁σ₂ ≤ √e₂(G) ≤ √3 σ₁σ₂ (e₂ the sum of the
+/// principal 2×2 minors), so r = ‖b‖/√(e₂ tr G) ≥ σ₃/(3σ₁). With r > 10⁻⁶ (and e₂ far from cancellation) A has
+/// rank 3 far beyond the SVD's relative threshold of 10⁻¹⁰, so both decide alike.
+fn planar_dependency(pc: &DMatrix<f64>, clique: &[usize]) -> Option<Vec<f64>> {
+    if pc.ncols() != 2 || clique.len() != 4 {
+        return None;
+    }
+    let p: Vec<[f64; 2]> = clique.iter().map(|&a| [pc[(a, 0)], pc[(a, 1)]]).collect();
+    // Twice the signed area of (pᵢ, pⱼ, pₗ), from differences (translation-free).
+    let cross = |i: usize, j: usize, l: usize| {
+        let (u, v) = (
+            [p[j][0] - p[i][0], p[j][1] - p[i][1]],
+            [p[l][0] - p[i][0], p[l][1] - p[i][1]],
+        );
+        u[0] * v[1] - u[1] * v[0]
+    };
+    let b = [
+        cross(1, 2, 3),
+        -cross(0, 2, 3),
+        cross(0, 1, 3),
+        -cross(0, 1, 2),
+    ];
+    let (mut sxx, mut sxy, mut syy, mut sx, mut sy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for q in &p {
+        sxx += q[0] * q[0];
+        sxy += q[0] * q[1];
+        syy += q[1] * q[1];
+        sx += q[0];
+        sy += q[1];
+    }
+    let trace = sxx + syy + 4.0;
+    let e2 = (sxx * syy - sxy * sxy) + (4.0 * sxx - sx * sx) + (4.0 * syy - sy * sy);
+    let norm = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let clear = e2 > 1e-8 * trace * trace && norm > 1e-6 * (e2 * trace).sqrt();
+    clear.then(|| b.iter().map(|x| x / norm).collect())
+}
+
+/// The unit dependency of a clique by the SVD of [P_Sᵀ; 1ᵀ], or `None` if its positions
+/// do not affinely span R^dp (more than one dependency, or a degenerate one).
+fn svd_dependency(pc: &DMatrix<f64>, clique: &[usize]) -> Result<Option<Vec<f64>>, StressError> {
+    let dp = pc.ncols();
+    let a = DMatrix::from_fn(dp + 1, clique.len(), |r, c| {
+        if r < dp {
+            pc[(clique[c], r)]
+        } else {
+            1.0
+        }
+    });
+    let basis = sdp::null_space(&a, NULL_SPACE_TOL).map_err(numerical)?;
+    if basis.ncols() != 1 {
+        return Ok(None);
+    }
+    let b: Vec<f64> = basis.column(0).iter().copied().collect();
+    let norm = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if sdp::not_above(norm, 0.0) {
+        return Ok(None);
+    }
+    Ok(Some(b.iter().map(|x| x / norm).collect()))
+}
+
 /// The clique terms of the graph (at most `cap` cliques looked at) and the agents that
 /// no term covers, ascending.
 pub(super) fn clique_terms(
@@ -157,14 +213,16 @@ pub(super) fn clique_terms(
     let n = adj.len();
     let found = cliques(adj, pc.ncols(), cap).unwrap_or_default();
     let mut terms = Vec::with_capacity(found.len());
-    let mut covered: BTreeSet<usize> = BTreeSet::new();
+    let mut covered = vec![false; n];
     for clique in &found {
         if let Some(t) = clique_term(pc, adj, clique)? {
-            covered.extend(t.agents.iter().copied());
+            for &a in &t.agents {
+                covered[a] = true;
+            }
             terms.push(t);
         }
     }
-    let uncovered = (0..n).filter(|v| !covered.contains(v)).collect();
+    let uncovered = (0..n).filter(|&v| !covered[v]).collect();
     Ok((terms, uncovered))
 }
 
@@ -228,6 +286,38 @@ mod tests {
             cliques(&adjacency(6, &complete(6)), 2, 100).unwrap().len(),
             15
         );
+    }
+
+    #[test]
+    fn the_closed_form_dependency_is_the_svd_one_and_near_collinear_goes_to_the_svd() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let clique = [0, 1, 2, 3];
+        for _ in 0..500 {
+            // A small clique away from the origin, as in a large formation.
+            let (cx, cy) = (next() * 3.0, next() * 3.0);
+            let pc = DMatrix::from_fn(4, 2, |_, c| if c == 0 { cx } else { cy } + 0.02 * next());
+            let closed = planar_dependency(&pc, &clique).expect("clearly planar");
+            let svd = svd_dependency(&pc, &clique).unwrap().unwrap();
+            let sign = closed
+                .iter()
+                .zip(&svd)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                .signum();
+            let diff = closed
+                .iter()
+                .zip(&svd)
+                .fold(0.0_f64, |m, (a, b)| m.max((a - sign * b).abs()));
+            assert!(diff < 1e-10, "{closed:?} vs {svd:?}");
+        }
+        // Collinear up to 10⁻¹³: not decided in closed form, and no term from the SVD.
+        let pc = DMatrix::from_row_slice(4, 2, &[0.0, 0.0, 1.0, 1e-13, 2.0, 0.0, 3.0, 0.0]);
+        assert!(planar_dependency(&pc, &clique).is_none());
+        assert!(svd_dependency(&pc, &clique).unwrap().is_none());
     }
 
     fn complete(n: usize) -> Vec<(usize, usize)> {
