@@ -209,3 +209,58 @@ fn condition_numbers_of_1e5_stay_correct_and_bad_stresses_are_caught() {
     let few = clique_weights(&p, &edges, |t, _| if t < 50 { 1.0 } else { 0.0 });
     assert!(check_stress_weights(&few, &p, &edges, &leaders).is_err());
 }
+
+#[test]
+fn at_condition_1e5_the_sparse_spectrum_and_rank_match_the_dense_ones() {
+    // The soft-half stress of the test above (cond(Ω_ff) ~ 10⁵), checked by the sparse
+    // path (n = 300 > DENSE_MAX_AGENTS) and by full dense eigen-decompositions.
+    let (p, edges, leaders) = generated();
+    let soft = p.clone();
+    let w = clique_weights(
+        &p,
+        &edges,
+        |_, a| {
+            if soft[(a[0], 0)] < 0.0 {
+                1e-5
+            } else {
+                1.0
+            }
+        },
+    );
+    let d = check_stress_weights(&w, &p, &edges, &leaders).expect("valid at cond ~1e5");
+    assert!(!d.spectrum_complete, "the sparse check ran");
+    let omega = d.omega();
+    let dense = sdp::sym_eigenvalues(&omega).unwrap();
+    let followers: Vec<usize> = (0..300).filter(|i| !leaders.contains(i)).collect();
+    let f = &followers;
+    let ff = DMatrix::from_fn(f.len(), f.len(), |a, b| omega[(f[a], f[b])]);
+    let dense_ff = sdp::sym_eigenvalues(&ff).unwrap();
+    let (min_ff, max_ff) = (dense_ff[0], dense_ff[dense_ff.len() - 1]);
+    assert!(max_ff / min_ff > 1e4, "cond {}", max_ff / min_ff);
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    assert!(
+        rel(d.omega_ff_min().unwrap(), min_ff) < 1e-8,
+        "{:?} vs {min_ff}",
+        d.omega_ff_min()
+    );
+    assert!(
+        rel(d.omega_ff_max().unwrap(), max_ff) < 1e-8,
+        "{:?} vs {max_ff}",
+        d.omega_ff_max()
+    );
+    // Rank n − d − 1 by the dense tolerance, and the smallest nontrivial eigenvalue of Ω.
+    let tol = CHECK_TOL * dense[dense.len() - 1];
+    assert_eq!(dense.iter().filter(|&&v| v > tol).count(), 297);
+    assert_eq!(d.rank, 297);
+    assert!(
+        rel(d.eigenvalues[3], dense[3]) < 1e-6,
+        "{} vs {}",
+        d.eigenvalues[3],
+        dense[3]
+    );
+    assert!(
+        d.eigenvalues[..3].iter().all(|v| v.abs() <= tol),
+        "{:?}",
+        &d.eigenvalues[..3]
+    );
+}
