@@ -31,6 +31,7 @@ mod conditioned;
 mod error;
 mod evaluate;
 mod global;
+mod halves;
 mod lanczos;
 mod local;
 mod ordering;

@@ -29,6 +29,7 @@ use nalgebra::{DMatrix, DVector};
 use super::cliques::{adjacency, clique_terms, Term};
 use super::error::StressError;
 use super::evaluate::evaluate_weights;
+use super::halves::both;
 use super::lanczos::lanczos_pairs;
 use super::local::neighbourhood_term;
 use super::problem::{
@@ -36,6 +37,7 @@ use super::problem::{
 };
 use super::result::{Conditioning, StressDesign};
 use super::sparse::SymSparse;
+use super::symsparse::Analysis;
 
 /// The method's name in `formation.stress_method`.
 pub const NAME: &str = "conditioned";
@@ -103,19 +105,41 @@ pub fn design_stress_conditioned(
         }
     }
     // Positive weights cannot change the null space of Σ cₜΩₜ: whether the terms
-    // localize the followers (rank n − d − 1, Ω_ff ≻ 0) is decided once, by the full
-    // check at equal weights.
-    if !localizes(&terms, &prob, positions) {
-        // The cliques and the uncovered agents' neighbourhoods are not enough: add every
-        // agent's neighbourhood stress, as the local method does.
-        for v in 0..n {
-            let entries = neighbourhood_term(&pc, v, &adj)?;
-            if !entries.is_empty() {
-                terms.push(term_of(entries, &prob.edges));
-            }
+    // localize the followers (rank n − d − 1, Ω_ff ≻ 0) is the same at every c > 0, so
+    // the full check of the conditioned result decides it (it used to be checked once
+    // more at equal weights first: a whole sparse check, ~15 % of the design's CPU at
+    // 10,000 agents, `perf`).
+    if !terms.is_empty() {
+        let (back, result) = condition(terms, cliques, &prob, positions);
+        if result.is_ok() {
+            return result;
+        }
+        terms = back;
+    }
+    // The cliques and the uncovered agents' neighbourhoods are not enough: add every
+    // agent's neighbourhood stress, as the local method does.
+    for v in 0..n {
+        let entries = neighbourhood_term(&pc, v, &adj)?;
+        if !entries.is_empty() {
+            terms.push(term_of(entries, &prob.edges));
         }
     }
-    let problem = Problem::new(&terms, &prob.edges, n, &prob.followers);
+    condition(terms, cliques, &prob, positions).1
+}
+
+/// A checked design and how its conditioning went.
+type Designed = Result<(StressDesign, Option<Conditioning>), StressError>;
+
+/// The terms weighted by the ascent and the result checked; the terms are given back
+/// (for another try with more of them if the check fails).
+fn condition(
+    terms: Vec<Term>,
+    cliques: usize,
+    prob: &Inputs,
+    positions: &DMatrix<f64>,
+) -> (Vec<Term>, Designed) {
+    let n = prob.n;
+    let problem = Problem::new(terms, &prob.edges, n, &prob.followers);
     let start = problem.ends(&vec![1.0; problem.terms.len()]);
     let (c, conditioning) = match start {
         Some(ends) => {
@@ -140,7 +164,7 @@ pub fn design_stress_conditioned(
         }
     }
     let diag = diagonal_of(n, &prob.edges, &w);
-    let design = evaluate_weights(w, diag, &prob, positions, false, None).map_err(|e| match e {
+    let checked = evaluate_weights(w, diag, prob, positions, false, None).map_err(|e| match e {
         StressError::NotPsd { .. }
         | StressError::WrongRank { .. }
         | StressError::SingularOmegaFf { .. } => StressError::LocalStressFails {
@@ -149,23 +173,8 @@ pub fn design_stress_conditioned(
             source: Box::new(e),
         },
         other => other,
-    })?;
-    Ok((design, conditioning))
-}
-
-/// Whether the terms at equal weights pass the checks of Assumption 2 and Ω_ff ≻ 0.
-fn localizes(terms: &[Term], prob: &Inputs, positions: &DMatrix<f64>) -> bool {
-    if terms.is_empty() {
-        return false;
-    }
-    let mut w = vec![0.0; prob.edges.len()];
-    for t in terms {
-        for &(e, x) in &t.entries {
-            w[e] += x;
-        }
-    }
-    let diag = diagonal_of(prob.n, &prob.edges, &w);
-    evaluate_weights(w, diag, prob, positions, false, None).is_ok()
+    });
+    (problem.terms, checked.map(|design| (design, conditioning)))
 }
 
 /// A neighbourhood term from its (edge, weight) entries.
@@ -183,6 +192,30 @@ fn term_of(entries: Vec<(usize, f64)>, edges: &[(usize, usize)]) -> Term {
     }
 }
 
+/// The edge weights Σₜ cₜ wₜ of the terms.
+fn weights_of(terms: &[Term], edges: &[(usize, usize)], c: &[f64]) -> Vec<f64> {
+    let mut w = vec![0.0; edges.len()];
+    for (t, &ct) in terms.iter().zip(c) {
+        for &(e, x) in &t.entries {
+            w[e] += ct * x;
+        }
+    }
+    w
+}
+
+/// Ω_ff(c) = (Σₜ cₜ Ωₜ)_ff.
+fn omega_ff_of(
+    terms: &[Term],
+    edges: &[(usize, usize)],
+    n: usize,
+    followers: &[usize],
+    c: &[f64],
+) -> SymSparse {
+    let w = weights_of(terms, edges, c);
+    let diag = diagonal_of(n, edges, &w);
+    SymSparse::stress(edges, &w, &diag).principal(followers)
+}
+
 /// The terms and the followers' indexing, to evaluate Ω_ff(c) and its gradient.
 struct Problem<'a> {
     terms: Vec<Term>,
@@ -191,6 +224,8 @@ struct Problem<'a> {
     followers: &'a [usize],
     /// Row of each agent in Ω_ff (usize::MAX for leaders).
     row: Vec<usize>,
+    /// The order and symbolic factor of Ω_ff's pattern (the same for every c > 0).
+    analysis: Analysis,
 }
 
 /// Soft extreme eigenpairs of Ω_ff(c).
@@ -203,34 +238,33 @@ struct Ends {
 }
 
 impl<'a> Problem<'a> {
-    fn new(terms: &[Term], edges: &'a [(usize, usize)], n: usize, followers: &'a [usize]) -> Self {
+    fn new(
+        terms: Vec<Term>,
+        edges: &'a [(usize, usize)],
+        n: usize,
+        followers: &'a [usize],
+    ) -> Self {
         let mut row = vec![usize::MAX; n];
         for (k, &f) in followers.iter().enumerate() {
             row[f] = k;
         }
+        let analysis = omega_ff_of(&terms, edges, n, followers, &vec![1.0; terms.len()]).analyse();
         Problem {
-            terms: terms.to_vec(),
+            terms,
             edges,
             n,
             followers,
             row,
+            analysis,
         }
     }
 
     fn weights(&self, c: &[f64]) -> Vec<f64> {
-        let mut w = vec![0.0; self.edges.len()];
-        for (t, &ct) in self.terms.iter().zip(c) {
-            for &(e, x) in &t.entries {
-                w[e] += ct * x;
-            }
-        }
-        w
+        weights_of(&self.terms, self.edges, c)
     }
 
     fn omega_ff(&self, c: &[f64]) -> SymSparse {
-        let w = self.weights(c);
-        let diag = diagonal_of(self.n, self.edges, &w);
-        SymSparse::stress(self.edges, &w, &diag).principal(self.followers)
+        omega_ff_of(&self.terms, self.edges, self.n, self.followers, c)
     }
 
     fn ends(&self, c: &[f64]) -> Option<Ends> {
@@ -239,18 +273,28 @@ impl<'a> Problem<'a> {
         if nf == 0 {
             return None;
         }
-        let factor = ff.cholesky(0.0)?;
-        let (inv, inv_vecs) = lanczos_pairs(nf, STEPS, |x| factor.solve_vec(x)).ok()?;
-        let (top, top_vecs) = lanczos_pairs(nf, STEPS, |x| ff.apply(x)).ok()?;
-        let k = inv.len();
-        let small: Vec<(f64, DVector<f64>)> = (k.saturating_sub(PAIRS)..k)
-            .filter(|&q| inv[q] > 0.0)
-            .map(|q| (1.0 / inv[q], inv_vecs[q].clone()))
+        // The two ends on the two cores: Lanczos on Ω_ff⁻¹ (a factor and STEPS solves)
+        // here, on Ω_ff (STEPS products) beside it; each is what it was alone.
+        let (inv, top) = both(
+            || {
+                self.analysis
+                    .factor(&ff, 0.0)
+                    .map(|factor| lanczos_pairs(nf, STEPS, PAIRS, |x| factor.solve_vec(x)))
+            },
+            || lanczos_pairs(nf, STEPS, PAIRS, |x| ff.apply(x)),
+        );
+        let (inv, inv_vecs) = inv?.ok()?;
+        let (top, top_vecs) = top.ok()?;
+        // The vectors are those of the last PAIRS values.
+        let first = inv.len() - inv_vecs.len();
+        let small: Vec<(f64, DVector<f64>)> = inv[first..]
+            .iter()
+            .zip(inv_vecs)
+            .filter(|(&mu, _)| mu > 0.0)
+            .map(|(&mu, u)| (1.0 / mu, u))
             .collect();
-        let k = top.len();
-        let large: Vec<(f64, DVector<f64>)> = (k.saturating_sub(PAIRS)..k)
-            .map(|q| (top[q], top_vecs[q].clone()))
-            .collect();
+        let first = top.len() - top_vecs.len();
+        let large: Vec<(f64, DVector<f64>)> = top[first..].iter().copied().zip(top_vecs).collect();
         let lambda_min = small.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
         let lambda_max = large.iter().map(|p| p.0).fold(0.0, f64::max);
         if !(lambda_min.is_finite() && lambda_min > 0.0 && lambda_max > 0.0) {
@@ -298,22 +342,27 @@ impl<'a> Problem<'a> {
 
     /// The gradient of log λ_min − log λ_max with respect to every cₜ.
     fn gradient(&self, ends: &Ends) -> Vec<f64> {
-        self.terms
-            .iter()
-            .map(|t| {
-                let small: f64 = ends
-                    .small
-                    .iter()
-                    .map(|(w, u)| w * self.quadratic(t, u))
-                    .sum();
-                let large: f64 = ends
-                    .large
-                    .iter()
-                    .map(|(w, u)| w * self.quadratic(t, u))
-                    .sum();
-                small / ends.lambda_min - large / ends.lambda_max
-            })
-            .collect()
+        let of = |t: &Term| {
+            let small: f64 = ends
+                .small
+                .iter()
+                .map(|(w, u)| w * self.quadratic(t, u))
+                .sum();
+            let large: f64 = ends
+                .large
+                .iter()
+                .map(|(w, u)| w * self.quadratic(t, u))
+                .sum();
+            small / ends.lambda_min - large / ends.lambda_max
+        };
+        // Two halves of the terms on the two cores (each entry computed as alone).
+        let (first, second) = self.terms.split_at(self.terms.len() / 2);
+        let (mut grad, tail) = both(
+            || first.iter().map(of).collect::<Vec<f64>>(),
+            || second.iter().map(of).collect::<Vec<f64>>(),
+        );
+        grad.extend(tail);
+        grad
     }
 
     /// Multiplicative ascent from c = 1, whose extreme eigenpairs are `ends`: the best

@@ -87,18 +87,21 @@ pub(super) fn lanczos(
     }
 }
 
-/// Ritz pairs of `apply` after up to `steps` Lanczos steps: values ascending and their
-/// unit vectors (length `dim`), all of them; the caller keeps the ends it needs.
+/// Ritz pairs of `apply` after up to `steps` Lanczos steps: all the values ascending,
+/// and the unit vectors (length `dim`) of the `keep` largest of them (of all of them
+/// if fewer), in the same order — only those are formed (at 9,000 rows each Ritz vector
+/// is `steps` axpys, and the conditioning keeps 4 of 40).
 pub(super) fn lanczos_pairs(
     dim: usize,
     steps: usize,
+    keep: usize,
     apply: impl Fn(&DVector<f64>) -> DVector<f64>,
 ) -> Result<(Vec<f64>, Vec<DVector<f64>>), StressError> {
     let Some(k) = krylov(dim, steps, apply, |_| {}) else {
         return Ok((Vec::new(), Vec::new()));
     };
     let (values, s) = sdp::sym_eigen(&k.tri).map_err(numerical)?;
-    let vectors = (0..values.len())
+    let vectors = (values.len().saturating_sub(keep)..values.len())
         .map(|q| {
             let mut x = DVector::zeros(dim);
             for (j, b) in k.basis.iter().enumerate() {

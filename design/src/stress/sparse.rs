@@ -22,6 +22,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::error::StressError;
+use super::halves::both;
 use super::lanczos::lanczos;
 use super::problem::{numerical, CHECK_TOL};
 use super::result::SPECTRUM_FEW;
@@ -56,13 +57,6 @@ pub(super) fn evaluate(
     expected: usize,
 ) -> Result<SparseCheck, StressError> {
     let n = omega.n;
-    let top = lanczos(n, |x| omega.apply(x), |_| {})?;
-    let lambda_max = top.last().copied().unwrap_or(0.0).max(0.0);
-    let lambda_min_est = top.first().copied().unwrap_or(0.0);
-    let max_abs = lambda_max.max(-lambda_min_est);
-    let tol = CHECK_TOL * max_abs;
-    let not_psd = |min_eig: f64| StressError::NotPsd { min_eig };
-
     let mut is_follower = vec![false; n];
     for &f in followers {
         is_follower[f] = true;
@@ -70,41 +64,71 @@ pub(super) fn evaluate(
     let leaders: Vec<usize> = (0..n).filter(|&i| !is_follower[i]).collect();
     let ff = omega.principal(followers);
     let nf = followers.len();
+    // Phase one on the two cores: Ω_ff's factor and Lanczos on Ω_ff⁻¹ here, Lanczos on
+    // Ω and on Ω_ff beside it. Each is computed as it would be alone, and every decision
+    // below is taken in the order of the sequential check.
+    let (factored, (top, ff_top)) = both(
+        || {
+            (nf > 0).then(|| {
+                ff.cholesky(0.0)
+                    .map(|factor| (lanczos(nf, |x| factor.solve_vec(x), |_| {}), factor))
+            })
+        },
+        || {
+            (
+                lanczos(n, |x| omega.apply(x), |_| {}),
+                (nf > 0).then(|| lanczos(nf, |x| ff.apply(x), |_| {})),
+            )
+        },
+    );
+    let top = top?;
+    let lambda_max = top.last().copied().unwrap_or(0.0).max(0.0);
+    let lambda_min_est = top.first().copied().unwrap_or(0.0);
+    let max_abs = lambda_max.max(-lambda_min_est);
+    let tol = CHECK_TOL * max_abs;
+    let not_psd = |min_eig: f64| StressError::NotPsd { min_eig };
     let singular = |min_eig: f64| StressError::SingularOmegaFf {
         min_eig,
         max_eig: max_abs,
     };
-    let (factor, ff_values) = if nf == 0 {
-        (None, Vec::new())
-    } else {
-        let Some(factor) = ff.cholesky(0.0) else {
-            if lambda_min_est < -tol {
-                return Err(not_psd(lambda_min_est));
+    let (factor, ff_values) = match (factored, ff_top) {
+        (Some(factored), Some(ff_top)) => {
+            let Some((inv, factor)) = factored else {
+                if lambda_min_est < -tol {
+                    return Err(not_psd(lambda_min_est));
+                }
+                let est = ff_top?;
+                return Err(singular(est.first().copied().unwrap_or(0.0)));
+            };
+            let inv = inv?;
+            let mut smallest: Vec<f64> = inv.iter().rev().map(|&mu| 1.0 / mu).collect();
+            smallest.truncate(SPECTRUM_FEW);
+            let min_ff = smallest.first().copied().unwrap_or(0.0);
+            if sdp::not_above(min_ff, tol) {
+                if lambda_min_est < -tol {
+                    return Err(not_psd(lambda_min_est));
+                }
+                return Err(singular(min_ff));
             }
-            let est = lanczos(nf, |x| ff.apply(x), |_| {})?;
-            return Err(singular(est.first().copied().unwrap_or(0.0)));
-        };
-        let inv = lanczos(nf, |x| factor.solve_vec(x), |_| {})?;
-        let mut smallest: Vec<f64> = inv.iter().rev().map(|&mu| 1.0 / mu).collect();
-        smallest.truncate(SPECTRUM_FEW);
-        let min_ff = smallest.first().copied().unwrap_or(0.0);
-        if sdp::not_above(min_ff, tol) {
-            if lambda_min_est < -tol {
-                return Err(not_psd(lambda_min_est));
+            let ff_top = ff_top?;
+            let mut values = smallest;
+            if nf > 2 * SPECTRUM_FEW {
+                values.extend(ends(&ff_top).1);
+            } else {
+                values = ff_top;
             }
-            return Err(singular(min_ff));
+            (Some(factor), values)
         }
-        let ff_top = lanczos(nf, |x| ff.apply(x), |_| {})?;
-        let mut values = smallest;
-        if nf > 2 * SPECTRUM_FEW {
-            values.extend(ends(&ff_top).1);
-        } else {
-            values = ff_top;
-        }
-        (Some(factor), values)
+        _ => (None, Vec::new()),
     };
 
-    let rank = match schur::anchored_rank(omega, &leaders, range, tol).map_err(|e| match e {
+    // Phase two: the rank test here, the smallest nontrivial eigenvalues of Ω beside
+    // it (needed only if the rank is right, and then taken in that order).
+    let (anchored, trivial) = both(
+        || schur::anchored_rank(omega, &leaders, range, tol),
+        || trivial_and_smallest(omega, range, ff_values.first().copied()),
+    );
+    let rank = match anchored.map_err(|e| match e {
         StressError::NotPsd { min_eig } => not_psd(min_eig.min(lambda_min_est)),
         other => other,
     })? {
@@ -122,7 +146,7 @@ pub(super) fn evaluate(
         return Err(StressError::WrongRank { rank, expected });
     }
 
-    let mut eigenvalues = trivial_and_smallest(omega, range, ff_values.first().copied())?;
+    let mut eigenvalues = trivial?;
     eigenvalues.extend(ends(&top).1);
     eigenvalues.sort_by(f64::total_cmp);
     Ok(SparseCheck {

@@ -6,7 +6,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::cholesky::{Cholesky, Upper};
+use super::cholesky::{Cholesky, Symbolic, Upper};
 use super::ordering;
 
 /// Matrices with at least this many rows are ordered by nested dissection.
@@ -88,19 +88,84 @@ impl SymSparse {
     /// Cholesky factor of A + shift·I in a fill-reducing order (`cholesky.rs`); `None`
     /// if not positive definite.
     pub(super) fn cholesky(&self, shift: f64) -> Option<Factor> {
+        let (analysis, upper) = self.analysed(shift);
+        let chol = analysis.symbolic.factor(&upper)?;
+        Some(Factor {
+            chol,
+            order: analysis.order,
+        })
+    }
+
+    /// The fill-reducing order and the symbolic factor of this matrix's pattern, for
+    /// factors of matrices with the same pattern ([`Analysis::factor`]).
+    pub(super) fn analyse(&self) -> Analysis {
+        self.analysed(0.0).0
+    }
+
+    /// The analysis and the permuted upper triangle of A + shift·I.
+    fn analysed(&self, shift: f64) -> (Analysis, Upper) {
         let order = self.fill_order();
         let mut new_of = vec![0; self.n];
         for (new, &old) in order.iter().enumerate() {
             new_of[old] = new;
         }
+        let upper = self.permuted(&order, &new_of, shift);
+        let analysis = Analysis {
+            symbolic: Symbolic::analyse(&upper),
+            order,
+            new_of,
+            pattern: self.off.iter().map(|&(i, j, v)| (i, j, v != 0.0)).collect(),
+        };
+        (analysis, upper)
+    }
+
+    /// The upper triangle of P (A + shift·I) Pᵀ by columns, for `order[new] = old`.
+    fn permuted(&self, order: &[usize], new_of: &[usize], shift: f64) -> Upper {
         let diag: Vec<f64> = order.iter().map(|&old| self.diag[old] + shift).collect();
         let off: Vec<(usize, usize, f64)> = self
             .off
             .iter()
             .map(|&(i, j, v)| (new_of[i], new_of[j], v))
             .collect();
-        let chol = Cholesky::factor(&Upper::from_entries(&diag, &off))?;
-        Some(Factor { chol, order })
+        Upper::from_entries(&diag, &off)
+    }
+}
+
+/// A fill-reducing order and symbolic factorization, computed once for a pattern.
+///
+/// Why: the conditioning factors Ω_ff(c) for every trial c, always the same pattern;
+/// the order (nested dissection), the elimination tree and the row patterns need
+/// computing once (the dissection's searches alone were 3 % of the design's CPU at
+/// 10,000 agents, `perf`).
+pub(super) struct Analysis {
+    order: Vec<usize>,
+    new_of: Vec<usize>,
+    symbolic: Symbolic,
+    /// The off-diagonal entries analysed, and which were nonzero: the order depends on
+    /// the nonzeros (`fill_order`), so another zero set is analysed afresh.
+    pattern: Vec<(usize, usize, bool)>,
+}
+
+impl Analysis {
+    /// The factor of A + shift·I, the same as `a.cholesky(shift)` (bit for bit: the same
+    /// order, pattern and arithmetic); `a` is analysed afresh when its entries or their
+    /// zeros differ from the analysed ones.
+    pub(super) fn factor(&self, a: &SymSparse, shift: f64) -> Option<Factor> {
+        let same = a.n == self.order.len()
+            && a.off.len() == self.pattern.len()
+            && a.off
+                .iter()
+                .zip(&self.pattern)
+                .all(|(&(i, j, v), &(pi, pj, nz))| i == pi && j == pj && (v != 0.0) == nz);
+        if !same {
+            return a.cholesky(shift);
+        }
+        let upper = a.permuted(&self.order, &self.new_of, shift);
+        let chol = self.symbolic.factor(&upper)?;
+        Some(Factor {
+            chol,
+            order: self.order.clone(),
+        })
     }
 }
 
