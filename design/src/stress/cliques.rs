@@ -12,6 +12,7 @@
 use nalgebra::DMatrix;
 
 use super::error::StressError;
+use super::halves::both;
 use super::problem::{numerical, NULL_SPACE_TOL};
 use super::sdp;
 
@@ -212,15 +213,22 @@ pub(super) fn clique_terms(
 ) -> Result<(Vec<Term>, Vec<usize>), StressError> {
     let n = adj.len();
     let found = cliques(adj, pc.ncols(), cap).unwrap_or_default();
+    // The two halves of the cliques on the two cores; the first error in clique order
+    // is the one returned, as one after another.
+    let (first, second) = found.split_at(found.len() / 2);
+    let of = |part: &[Vec<usize>]| {
+        part.iter()
+            .map(|clique| clique_term(pc, adj, clique))
+            .collect::<Result<Vec<Option<Term>>, StressError>>()
+    };
+    let (first, second) = both(|| of(first), || of(second));
     let mut terms = Vec::with_capacity(found.len());
     let mut covered = vec![false; n];
-    for clique in &found {
-        if let Some(t) = clique_term(pc, adj, clique)? {
-            for &a in &t.agents {
-                covered[a] = true;
-            }
-            terms.push(t);
+    for t in first?.into_iter().chain(second?).flatten() {
+        for &a in &t.agents {
+            covered[a] = true;
         }
+        terms.push(t);
     }
     let uncovered = (0..n).filter(|&v| !covered[v]).collect();
     Ok((terms, uncovered))

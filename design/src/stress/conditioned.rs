@@ -342,16 +342,62 @@ impl<'a> Problem<'a> {
 
     /// The gradient of log λ_min − log λ_max with respect to every cₜ.
     fn gradient(&self, ends: &Ends) -> Vec<f64> {
+        // The eigenvectors side by side, one row per follower and a zero row for the
+        // leaders, so that a clique term reads each of its agents once (one cache line)
+        // rather than once per eigenvector: the same products and sums as `quadratic`.
+        let pairs: Vec<&(f64, DVector<f64>)> = ends.small.iter().chain(&ends.large).collect();
+        let (k, nf) = (pairs.len(), self.followers.len());
+        let mut packed = vec![0.0; (nf + 1) * k];
+        for (q, (_, u)) in pairs.iter().enumerate() {
+            for (r, &x) in u.iter().enumerate() {
+                packed[r * k + q] = x;
+            }
+        }
+        let at = |agent: usize| match self.row[agent] {
+            usize::MAX => nf * k,
+            r => r * k,
+        };
+        let split = ends.small.len();
         let of = |t: &Term| {
-            let small: f64 = ends
-                .small
+            if t.b.is_empty() {
+                let small: f64 = ends
+                    .small
+                    .iter()
+                    .map(|(w, u)| w * self.quadratic(t, u))
+                    .sum();
+                let large: f64 = ends
+                    .large
+                    .iter()
+                    .map(|(w, u)| w * self.quadratic(t, u))
+                    .sum();
+                return small / ends.lambda_min - large / ends.lambda_max;
+            }
+            let rows: [usize; 8] = std::array::from_fn(|x| t.agents.get(x).map_or(0, |&a| at(a)));
+            let term = |q: usize, w: f64| {
+                let s: f64 = if t.agents.len() <= 8 {
+                    rows[..t.agents.len()]
+                        .iter()
+                        .zip(&t.b)
+                        .map(|(&r, &b)| b * packed[r + q])
+                        .sum()
+                } else {
+                    t.agents
+                        .iter()
+                        .zip(&t.b)
+                        .map(|(&a, &b)| b * packed[at(a) + q])
+                        .sum()
+                };
+                w * (s * s)
+            };
+            let small: f64 = pairs[..split]
                 .iter()
-                .map(|(w, u)| w * self.quadratic(t, u))
+                .enumerate()
+                .map(|(q, p)| term(q, p.0))
                 .sum();
-            let large: f64 = ends
-                .large
+            let large: f64 = pairs[split..]
                 .iter()
-                .map(|(w, u)| w * self.quadratic(t, u))
+                .enumerate()
+                .map(|(q, p)| term(split + q, p.0))
                 .sum();
             small / ends.lambda_min - large / ends.lambda_max
         };

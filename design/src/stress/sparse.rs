@@ -17,7 +17,8 @@
 //! Tolerances are those of the dense check (1e-9 relative to λ_max), so for a valid stress
 //! both report the same rank. Cost at n = 1000, |E| ≈ 3000–4000: about 35–50 ms in release
 //! mode (see the `thousand_agents` test of `stress/local_tests.rs`). Deterministic (fixed start
-//! vectors, no hashing, no threads).
+//! vectors, no hashing; the independent parts run on two threads, `halves::both`, each
+//! computed as it would be alone).
 
 use nalgebra::{DMatrix, DVector};
 
