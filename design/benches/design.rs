@@ -1,7 +1,8 @@
 //! Design at scale (issue 21.5): how long validating a generated formation takes with its
 //! stress computed (the conditioned method, the checks of Assumption 2 and of Ω_ff, the
 //! scale), at 1000, 2000 and 10,000 agents, on the Delaunay formations of `coordinator
-//! generate` and on denser k-nearest ones.
+//! generate` and on denser k-nearest ones (k = 14 and 18: mean degree 15.7 and 20.0 at
+//! 10,000 agents).
 //!
 //! `cargo test --release -p design --bench design` (the release build the workspace
 //! already has; `cargo bench` works too). Each size is designed `DESIGN_REPEATS` times
@@ -10,7 +11,8 @@
 //! an older `coordinator` binary (e.g. one built from main before this change), the
 //! same files are also designed by `$AFFINE_OLD design FILE` in a child process, once
 //! per size (the old path takes minutes at 10,000), and the ratio old/new is printed.
-//! `DESIGN_SIZES=1000,2000` picks sizes, `DESIGN_GRAPHS=delaunay` the graphs. CPU seconds are quoted beside the wall clock
+//! `DESIGN_SIZES=1000,2000` picks sizes, `DESIGN_GRAPHS=delaunay,knn` the graphs
+//! (`knn` runs both k). CPU seconds are quoted beside the wall clock
 //! because the machine is shared: they are what the design costs.
 
 use std::path::PathBuf;
@@ -52,8 +54,12 @@ fn case(n: usize, graph: GraphRule) -> Case {
         ..GenerateOptions::new(n, 2)
     };
     let g = generate(&o).expect("generate");
+    let name = match graph {
+        GraphRule::Knn { k } => format!("knn{k}"),
+        other => other.name().to_string(),
+    };
     Case {
-        label: format!("{n} {}", graph.name()),
+        label: format!("{n} {name}"),
         toml: g.toml,
         edges: g.summary.edges,
     }
@@ -86,7 +92,11 @@ fn main() {
         "iter"
     );
     for &n in &sizes {
-        for graph in [GraphRule::Delaunay, GraphRule::Knn { k: 14 }] {
+        for graph in [
+            GraphRule::Delaunay,
+            GraphRule::Knn { k: 14 },
+            GraphRule::Knn { k: 18 },
+        ] {
             if !graphs.split(',').any(|g| g == graph.name()) {
                 continue;
             }
