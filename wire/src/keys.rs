@@ -246,7 +246,10 @@ mod tests {
             Some(("r1".into(), 3, "sample".into()))
         );
         let s = crate::listener::source_hex(&[7; 16]);
-        assert_eq!(parse_alive_agent(&k.alive_agent(12, &s)), Some((12, Some([7; 16]))));
+        assert_eq!(
+            parse_alive_agent(&k.alive_agent(12, &s)),
+            Some((12, Some([7; 16])))
+        );
         assert_eq!(parse_alive_agent(&k.alive_agent(12, "x")), Some((12, None)));
         assert_eq!(parse_alive_agent("affine/r/alive/agent/12"), None);
         assert_eq!(parse_agent_key("affine/r1/agent/0/sample"), None);

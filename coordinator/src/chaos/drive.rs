@@ -178,7 +178,11 @@ pub fn run(opts: ChaosOptions) -> Result<Outcome> {
         .as_deref()
         .map(lan::leftover_namespaces)
         .unwrap_or_default();
-    let rss_end_kib = os::rss_kib();
+    // The end of the run is its last sample while the instants went on: the results
+    // after them (trace stitching, figures, drawn from every agent's trace at once)
+    // are not memory the run kept (100 agents over 10 minutes: 39 MB at the last
+    // sample, 88 MB after the figures).
+    let rss_end_kib = sampler.coordinator_last_kib().or_else(os::rss_kib);
     // Every pid the run had, gone (the engine reaps its children on every path), and
     // nothing in their process groups nor any other child of this process.
     let deadline = Instant::now() + REAP_WAIT;

@@ -150,6 +150,11 @@ impl Default for Sampler {
 }
 
 impl Sampler {
+    /// The coordinator's last sample while the run went on (KiB), if any.
+    pub fn coordinator_last_kib(&self) -> Option<u64> {
+        self.coordinator.points.last().map(|&(_, kib)| kib)
+    }
+
     pub fn new() -> Sampler {
         Sampler {
             coordinator: Series {

@@ -182,8 +182,9 @@ pub struct Totals {
     pub foreign_samples_rejected: u64,
 }
 
-/// The coordinator's resident memory at the start and the end of the run, and the
-/// series sampled during it (the coordinator's and every agent incarnation's).
+/// The coordinator's resident memory at the start and the end of the run (its last
+/// sample while the instants went on, before the results are drawn), and the series
+/// sampled during it (the coordinator's and every agent incarnation's).
 #[derive(Debug, Clone, Serialize)]
 pub struct Memory {
     pub rss_start_kib: Option<u64>,
