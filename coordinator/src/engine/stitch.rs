@@ -11,7 +11,9 @@
 //! instants of the trace's grid (every `trace_every`-th) an agent has no row for —
 //! the rows its dead process still held in its write buffer, and the time until its
 //! replacement resumed — hold its last row before them, with 0 events; they are
-//! counted and said. The pieces are kept beside the whole, the last one renamed
+//! counted and said. An agent killed before its first row (instant 0) never
+//! advanced, and its replacement started from the initial state: its first row
+//! holds back to instant 0. The pieces are kept beside the whole, the last one renamed
 //! `agent-<id>.after-restart-<k>.csv`.
 
 use std::io::{BufRead, BufReader, Write};
@@ -151,7 +153,17 @@ fn write_stitched(
                 continue;
             }
             match &last {
-                None if *k != 0 => bail!("the trace starts at instant {k}, not 0"),
+                None if *k != 0 => {
+                    // No row before this one: the first incarnation died before its
+                    // first row (instant 0), so it never advanced and its replacement
+                    // started from the initial state; this row holds back to 0.
+                    let mut h = 0;
+                    while h < *k {
+                        writeln!(w, "{}", held_row(line, h, dt))?;
+                        h += every;
+                    }
+                    st.held.push((0, h - every));
+                }
                 Some((lk, held)) => {
                     let first = (lk / every + 1) * every;
                     let mut h = first;
@@ -274,7 +286,7 @@ mod tests {
         assert!(dir.path().join("agent-3.after-restart-1.csv").exists());
         let text = std::fs::read_to_string(dir.path().join("agent-3.csv")).unwrap();
         assert_eq!(text.lines().count(), 5);
-        // Different columns, or nothing at instant 0: an error, not a bad trace.
+        // Different columns: an error, not a bad trace.
         write(
             dir.path(),
             "agent-4.before-restart-1.csv",
@@ -282,12 +294,29 @@ mod tests {
         );
         write(dir.path(), "agent-4.csv", &format!("{HEADER}3,0.3,2,1\n"));
         assert!(stitch_agent(dir.path(), 4, 1, 1, 0.1).is_err());
-        write(dir.path(), "agent-5.csv", &format!("{HEADER}3,0.3,2,1\n"));
-        let e = stitch_agent(dir.path(), 5, 1, 1, 0.1).unwrap_err();
-        assert!(format!("{e:#}").contains("not 0"), "{e:#}");
         assert!(
-            !dir.path().join("agent-5.csv.tmp").exists(),
+            !dir.path().join("agent-4.csv.tmp").exists(),
             "a failed stitch leaves no temporary file"
+        );
+        // Killed before its first row (an empty piece, or none): the replacement's
+        // first row holds back to instant 0, with 0 events.
+        write(dir.path(), "agent-5.before-restart-1.csv", HEADER);
+        write(
+            dir.path(),
+            "agent-5.csv",
+            &format!("{HEADER}3,0.3,2,1\n4,0.4,3,2\n"),
+        );
+        let st = stitch_agent(dir.path(), 5, 1, 1, 0.1).unwrap();
+        assert_eq!(st.held, [(0, 2)]);
+        let text = std::fs::read_to_string(dir.path().join("agent-5.csv")).unwrap();
+        assert_eq!(
+            text,
+            format!("{HEADER}0,0,2,0\n1,0.1,2,0\n2,0.2,2,0\n3,0.3,2,1\n4,0.4,3,2\n")
+        );
+        write(dir.path(), "agent-6.csv", &format!("{HEADER}0,0,1,0\n"));
+        assert!(
+            stitch_agent(dir.path(), 6, 1, 1, 0.1).is_ok(),
+            "no piece before"
         );
     }
 }
