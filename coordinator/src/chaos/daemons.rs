@@ -102,21 +102,8 @@ impl Daemons {
             .stdout(log.try_clone().context("the daemon's log")?)
             .stderr(log)
             .process_group(0);
-        let parent = std::process::id() as libc::pid_t;
-        // SAFETY: only async-signal-safe calls between fork and exec. `ip netns
-        // exec` execs the daemon in place, which keeps the death signal. Started
-        // from the run's task on the main thread (see `process::children`).
-        unsafe {
-            cmd.pre_exec(move || {
-                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
-                    return Err(std::io::Error::last_os_error());
-                }
-                if libc::getppid() != parent {
-                    return Err(std::io::Error::other("the parent exited during spawn"));
-                }
-                Ok(())
-            });
-        }
+        // `ip netns exec` execs the daemon in place, which keeps the death signal.
+        crate::process::children::die_with_parent(&mut cmd);
         let child = cmd
             .spawn()
             .with_context(|| format!("starting host daemon {} in {}", d.name, d.ns))?;

@@ -30,16 +30,7 @@ impl PlanRun<'_> {
     pub async fn restart(&mut self, id: usize, how: &str) -> Result<(), RunFailure> {
         let n = self.restarts.count[id - 1] + 1;
         let old_pid = self.pid(id);
-        let dir = self.fleet.dir().to_path_buf();
-        let trace = dir.join("trace").join(format!("agent-{id}.csv"));
-        if trace.exists() {
-            let kept = dir
-                .join("trace")
-                .join(format!("agent-{id}.before-restart-{n}.csv"));
-            if let Err(e) = std::fs::rename(&trace, &kept) {
-                tracing::warn!("keeping {}: {e}", trace.display());
-            }
-        }
+        crate::process::children::keep_trace(self.fleet.dir(), id, n);
         // The replacement's session asks for the slice: let it bind the id.
         self.bindings.release(id);
         let pid = self

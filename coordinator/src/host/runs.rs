@@ -26,7 +26,7 @@ use zenoh::query::{Query, Queryable};
 use zenoh::sample::SampleKind;
 
 use super::options::HostOptions;
-use crate::process::children::{describe, Children, SpawnSpec};
+use crate::process::children::{describe, keep_trace, Children, SpawnSpec};
 
 /// One run's agents on this host.
 struct Hosted {
@@ -320,19 +320,5 @@ impl<'a> Runs<'a> {
         }
         let path = hosted.dir.join(file);
         std::fs::read(&path).map_err(|e| format!("reading {}: {e}", path.display()))
-    }
-}
-
-/// Keeps agent `id`'s trace so far as `trace/agent-<id>.before-restart-<n>.csv`
-/// (what the coordinator fetches and stitches, as a local restart leaves it).
-fn keep_trace(dir: &std::path::Path, id: usize, n: u32) {
-    let trace = dir.join("trace").join(format!("agent-{id}.csv"));
-    if trace.exists() {
-        let kept = dir
-            .join("trace")
-            .join(format!("agent-{id}.before-restart-{n}.csv"));
-        if let Err(e) = std::fs::rename(&trace, &kept) {
-            tracing::warn!("keeping {}: {e}", trace.display());
-        }
     }
 }

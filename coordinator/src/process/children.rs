@@ -357,11 +357,21 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         // Its own process group: a terminal's Ctrl-C reaches the coordinator only,
         // which then stops its agents in order.
         .process_group(0);
+    die_with_parent(&mut cmd);
+    if std::env::var_os("ZENOH_RUNTIME").is_none() {
+        cmd.env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME);
+    }
+    Ok(cmd.spawn()?)
+}
+
+/// "exited with status 1", "killed by signal 9 (SIGKILL)".
+/// The child `cmd` starts gets SIGKILL when this process dies (`PR_SET_PDEATHSIG`).
+/// PDEATHSIG fires when the thread that forked exits: children are spawned from the
+/// run's own task, which `block_on` drives on the main thread, alive as long as the
+/// process is.
+pub fn die_with_parent(cmd: &mut Command) {
     let parent = std::process::id() as libc::pid_t;
     // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid).
-    // PDEATHSIG fires when the thread that forked exits: agents are spawned from the
-    // run's own task, which `block_on` drives on the main thread, alive as long as
-    // the process is.
     unsafe {
         cmd.pre_exec(move || {
             if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
@@ -374,13 +384,23 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
             Ok(())
         });
     }
-    if std::env::var_os("ZENOH_RUNTIME").is_none() {
-        cmd.env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME);
-    }
-    Ok(cmd.spawn()?)
 }
 
-/// "exited with status 1", "killed by signal 9 (SIGKILL)".
+/// Keeps agent `id`'s trace so far as `trace/agent-<id>.before-restart-<n>.csv`
+/// under the scenario directory `dir`, before its replacement `n` starts (the
+/// pieces `engine/stitch.rs` makes whole again).
+pub fn keep_trace(dir: &std::path::Path, id: usize, n: u32) {
+    let trace = dir.join("trace").join(format!("agent-{id}.csv"));
+    if trace.exists() {
+        let kept = dir
+            .join("trace")
+            .join(format!("agent-{id}.before-restart-{n}.csv"));
+        if let Err(e) = std::fs::rename(&trace, &kept) {
+            tracing::warn!("keeping {}: {e}", trace.display());
+        }
+    }
+}
+
 pub fn describe(status: ExitStatus) -> String {
     if let Some(sig) = status.signal() {
         let core = if status.core_dumped() {
