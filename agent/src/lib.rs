@@ -28,6 +28,7 @@ mod protocol;
 mod realtime;
 mod setup;
 mod subscriptions;
+mod ticks;
 mod watch;
 
 use std::future::Future;

@@ -16,9 +16,8 @@
 //! stale) and sends the tick's input after the step; a plant silent for longer than
 //! the plant timeout ends the run with an error naming the agent.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use tokio::time::Instant;
 use wire::{Control, Status};
 
 use crate::compute::Core;
@@ -26,32 +25,16 @@ use crate::mailbox::Mailbox;
 use crate::outbox::Outbox;
 use crate::outcome::Ended;
 use crate::setup::{take_target, Start};
+use crate::ticks;
 use crate::AgentError;
 
-/// The monotonic instant of a Unix-epoch time in ns.
-fn instant_of(unix_ns: u64) -> Instant {
-    let (now, now_ns) = (Instant::now(), net::unix_ns());
-    if unix_ns >= now_ns {
-        now + Duration::from_nanos(unix_ns - now_ns)
-    } else {
-        now.checked_sub(Duration::from_nanos(now_ns - unix_ns))
-            .unwrap_or(now)
-    }
-}
-
-/// Sleeps until `due` on the runtime's timer (millisecond granularity; no thread is
-/// ever blocked, so the zenoh tasks sharing the worker keep running). A tick already
-/// due (the agent is behind) still yields once: catching up back to back must not
-/// starve the other tasks of the worker.
-async fn sleep_until(due: Instant) {
-    if due > Instant::now() {
-        tokio::time::sleep_until(due).await;
-    } else {
-        tokio::task::yield_now().await;
-    }
-}
-
 /// Runs `start.steps` ticks. Returns how the run ended and the tick overruns.
+///
+/// The ticks run on this thread, taken out of the runtime (`block_in_place`), each
+/// a blocking sleep to its absolute deadline (`ticks.rs`): one wake-up of one thread
+/// per tick, as a bare sleeper's. Every put of the loop is synchronous, and the
+/// Zenoh callbacks (on zenoh's own thread) only queue into the mailbox, which each
+/// tick drains.
 pub(crate) async fn run(
     core: &mut Core,
     mb: &mut Mailbox,
@@ -60,16 +43,26 @@ pub(crate) async fn run(
     heartbeat: Duration,
     plant_wait: Duration,
 ) -> Result<(Ended, u64), AgentError> {
+    tokio::task::block_in_place(|| ticks_loop(core, mb, out, start, heartbeat, plant_wait))
+}
+
+fn ticks_loop(
+    core: &mut Core,
+    mb: &mut Mailbox,
+    out: &mut Outbox,
+    start: Start,
+    heartbeat: Duration,
+    plant_wait: Duration,
+) -> Result<(Ended, u64), AgentError> {
     mb.phase = "real-time run";
-    let t0 = instant_of(start.start_unix_ns) + Duration::from_nanos(core.phase_ns(start.period_ns));
-    let period = Duration::from_nanos(start.period_ns);
+    let t0 = ticks::mono_of_unix(start.start_unix_ns) + core.phase_ns(start.period_ns);
     let k_nbrs = core.neighbour_ids().len();
     let mut overruns = 0u64;
     let mut last_sent: Option<Instant> = None;
     for k in start.first..start.steps {
-        let due = t0 + Duration::from_nanos(start.period_ns.saturating_mul(k));
-        sleep_until(due).await;
-        if Instant::now().saturating_duration_since(due) > period {
+        let due = t0.saturating_add(start.period_ns.saturating_mul(k));
+        ticks::sleep_until(due);
+        if ticks::mono_ns().saturating_sub(due) > start.period_ns {
             overruns += 1;
         }
         if mb.drain()? {
@@ -82,7 +75,7 @@ pub(crate) async fn run(
                     from_instant,
                     target,
                     v,
-                } => take_target(core, out, epoch, from_instant, &target, &v).await?,
+                } => take_target(core, out, epoch, from_instant, &target, &v)?,
                 Control::Stop => return Ok((Ended::Stopped, overruns)),
                 other => tracing::warn!("ignored {other:?} during the real-time run"),
             }
@@ -106,7 +99,7 @@ pub(crate) async fn run(
             _ => false,
         } || (start.resumed && k == start.first);
         if let Some(s) = core.decide(k, forced) {
-            out.sample(k, false, &s).await?;
+            out.sample_now(k, false, &s, false)?;
             last_sent = Some(Instant::now());
         }
         core.advance()?;
@@ -114,7 +107,7 @@ pub(crate) async fn run(
             out.plant_input_now(k, &u)?;
         }
         if last_sent.is_none_or(|t| t.elapsed() >= heartbeat) {
-            out.status(&Status::Heartbeat { k }).await?;
+            out.status_now(&Status::Heartbeat { k })?;
             last_sent = Some(Instant::now());
         }
     }

@@ -27,7 +27,7 @@ pub(crate) struct Start {
 }
 
 /// Holds a target and acknowledges it.
-pub(crate) async fn take_target(
+pub(crate) fn take_target(
     core: &mut Core,
     out: &Outbox,
     epoch: u32,
@@ -36,7 +36,7 @@ pub(crate) async fn take_target(
     v: &[f64],
 ) -> Result<(), AgentError> {
     core.hold_target(epoch, from_instant, target, v)?;
-    out.status(&Status::TargetAck { epoch }).await
+    out.status_now(&Status::TargetAck { epoch })
 }
 
 /// A restarted agent takes over from its predecessor (see `Control::Resume`).
@@ -106,7 +106,7 @@ pub(crate) async fn prepare(
                 from_instant,
                 target,
                 v,
-            } => take_target(core, out, epoch, from_instant, &target, &v).await?,
+            } => take_target(core, out, epoch, from_instant, &target, &v)?,
             Control::Init => break,
             Control::Stop => return Ok(None),
             Control::Resume {
@@ -189,7 +189,7 @@ pub(crate) async fn prepare(
                 from_instant,
                 target,
                 v,
-            } => take_target(core, out, epoch, from_instant, &target, &v).await?,
+            } => take_target(core, out, epoch, from_instant, &target, &v)?,
             Control::Stop => return Ok(None),
             other => {
                 return Err(AgentError::Protocol(format!(

@@ -108,6 +108,35 @@ pub fn own_cpu() -> f64 {
     s(ru.ru_utime) + s(ru.ru_stime)
 }
 
+/// CLOCK_MONOTONIC now, in ns.
+pub fn mono_ns() -> u64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a plain libc call on a stack timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut t) };
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
+}
+
+/// Blocks this thread until CLOCK_MONOTONIC reaches `due_ns` (absolute).
+pub fn sleep_until_mono(due_ns: u64) {
+    let t = libc::timespec {
+        tv_sec: (due_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (due_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: a plain libc call on a stack timespec; EINTR just ends the sleep early
+    // and the caller's check of the clock sees it.
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &t,
+            std::ptr::null_mut(),
+        )
+    };
+}
+
 /// This benchmark re-run as one sleeper: wake every `period_ns` for `ticks` ticks,
 /// then print the late ticks (more than one period late) and the CPU seconds of the
 /// loop alone (process start-up apart, as for the agents).

@@ -9,8 +9,10 @@
 //!   swarm's event rate after publishing a sample to its `degree` ring neighbours,
 //!   and the next step goes out when all n answers are in;
 //! - real time ([`realtime`]): every client ticks at the period from a common start
-//!   plus its own phase (ids spread evenly over the period, as agents are) on the
-//!   runtime's timer, publishes a timestamp every `every`-th tick (the swarm's event
+//!   plus its own phase (ids spread evenly over the period, as agents are), blocked
+//!   in `clock_nanosleep` to each tick's absolute deadline as agents are
+//!   (`AFFINE_FLOOR_TICK=tokio`: on the runtime's timer, as agents ticked before
+//!   2026-12-22), publishes a timestamp every `every`-th tick (the swarm's event
 //!   rate) and subscribes to `degree` others, recording each sample's latency.
 //!
 //! Neighbours form a ring lattice of the swarm's mean degree (not its Delaunay
@@ -138,8 +140,9 @@ pub fn echo_child(args: &[String]) {
 
 /// Runs a talker's whole life on the thread layout `AFFINE_FLOOR_LAYOUT` names:
 /// `app` on zenoh's own application runtime (one thread runs the ticks, the rx and
-/// the tx; the calling thread only waits), otherwise on a runtime of its own with the
-/// loop in `block_on` (the ticks on this thread, zenoh's tasks on its `app-0`).
+/// the tx; the calling thread only waits), `spawn` on the runtime's one worker (as
+/// agents ran before their ticks moved to a thread), otherwise in `block_on` on this
+/// thread (zenoh's tasks on its `app-0`).
 fn on_layout(
     rt: &tokio::runtime::Runtime,
     talk: impl std::future::Future<Output = ()> + Send + 'static,
@@ -151,6 +154,9 @@ fn on_layout(
             let _ = tx.send(());
         });
         let _ = rx.recv();
+    } else if std::env::var("AFFINE_FLOOR_LAYOUT").as_deref() == Ok("spawn") {
+        // As agents run: the loop on the runtime's one worker, which owns the timer.
+        let _ = rt.block_on(rt.spawn(talk));
     } else {
         rt.block_on(talk);
     }
@@ -222,16 +228,33 @@ pub fn talker_child(args: &[String]) {
             + Duration::from_nanos(start_unix.saturating_sub(now_unix) + phase);
         let period = Duration::from_nanos(period_ns);
         let mut overruns = 0u64;
-        for k in 0..ticks {
-            let due = t0 + Duration::from_nanos(period_ns * k);
-            if due > tokio::time::Instant::now() {
-                tokio::time::sleep_until(due).await;
+        if std::env::var("AFFINE_FLOOR_TICK").as_deref() != Ok("tokio") {
+            // As agents tick (`agent/src/ticks.rs`): on this thread, blocked in
+            // clock_nanosleep to an absolute deadline; zenoh's tasks run on its
+            // `app-0`. `AFFINE_FLOOR_TICK=tokio` ticks on the runtime's timer instead.
+            let first = super::mono_ns() + start_unix.saturating_sub(now_unix) + phase;
+            for k in 0..ticks {
+                let due = first + period_ns * k;
+                super::sleep_until_mono(due);
+                if super::mono_ns().saturating_sub(due) > period_ns {
+                    overruns += 1;
+                }
+                if (k + id as u64).is_multiple_of(every) {
+                    let _ = publisher.put_now(net::unix_ns().to_le_bytes().to_vec(), 0);
+                }
             }
-            if tokio::time::Instant::now().saturating_duration_since(due) > period {
-                overruns += 1;
-            }
-            if (k + id as u64).is_multiple_of(every) {
-                let _ = publisher.put_now(net::unix_ns().to_le_bytes().to_vec(), 0);
+        } else {
+            for k in 0..ticks {
+                let due = t0 + Duration::from_nanos(period_ns * k);
+                if due > tokio::time::Instant::now() {
+                    tokio::time::sleep_until(due).await;
+                }
+                if tokio::time::Instant::now().saturating_duration_since(due) > period {
+                    overruns += 1;
+                }
+                if (k + id as u64).is_multiple_of(every) {
+                    let _ = publisher.put_now(net::unix_ns().to_le_bytes().to_vec(), 0);
+                }
             }
         }
         let cpu = super::own_cpu() - cpu0;
