@@ -16,9 +16,15 @@
 //! advanced, Σ Δk / Σ Δt between their messages) is below [`MIN_FRACTION`] of the
 //! target, **and** more than [`MAX_LATE_SHARE`] of its messages are late by more
 //! than [`LATE_PERIODS`] periods (at least [`LATE_FLOOR`]), or their p99 lag exceeds
-//! [`LAG_PERIODS`] periods (at least [`LAG_FLOOR`]). [`SUSTAIN`] overloaded windows
-//! in a row are an overload: one hiccup does not stop a run. A window without a
-//! message is not judged (silence is the hang check's, `hang.rs`).
+//! [`LAG_PERIODS`] periods (at least [`LAG_FLOOR`]). A window is overloaded at any
+//! rate when more than [`BACKLOG_SHARE`] of its messages are late and their p99 lag
+//! exceeds that limit: a backlog, where the agents keep their clocks but the router
+//! delivers what they say seconds old (300 agents at 50 ticks/s on two cores: the
+//! rate at 96–100 %, 76–93 % of the messages late, p99 lag 0.7–2.2 s, for 12 s).
+//! One agent catching up after a stop makes a few late messages, not most.
+//! [`SUSTAIN`] overloaded windows in a row are an overload: one hiccup does not stop
+//! a run. A window without a message is not judged (silence is the hang check's,
+//! `hang.rs`).
 
 use std::time::Duration;
 
@@ -30,6 +36,9 @@ pub const WINDOW: Duration = Duration::from_secs(2);
 pub const MIN_FRACTION: f64 = 0.9;
 /// More than this share of late messages (with the rate low) is an overloaded window.
 pub const MAX_LATE_SHARE: f64 = 0.25;
+/// More than this share of late messages, with their p99 lag beyond the lag limit,
+/// is an overloaded window at any rate (a backlog; see the module doc).
+pub const BACKLOG_SHARE: f64 = 0.5;
 /// Overloaded windows in a row that make an overload.
 pub const SUSTAIN: usize = 2;
 /// A message is late after this many periods…
@@ -237,8 +246,12 @@ impl PaceWatch {
         self.latencies.sort_unstable();
         let latency_p99 = control::stats::quantile(&self.latencies, 0.99);
         let fraction = rate / target;
-        let overloaded =
-            fraction < MIN_FRACTION && (late_share > MAX_LATE_SHARE || lag_p99 > self.lag_limit_ns);
+        // A backlog: most messages late beyond the lag limit, whatever the rate (the
+        // agents keep their clocks, but what they say reaches the others seconds old).
+        let backlog = late_share > BACKLOG_SHARE && lag_p99 > self.lag_limit_ns;
+        let overloaded = backlog
+            || (fraction < MIN_FRACTION
+                && (late_share > MAX_LATE_SHARE || lag_p99 > self.lag_limit_ns));
         let s = |t: u64| t.saturating_sub(self.start_ns) as f64 / 1e9;
         Some(PaceWindow {
             from_s: s(from),
@@ -303,7 +316,7 @@ impl PaceWatch {
                 // Most messages late, beyond the limit: the silence is the backlog
                 // they wait in too. A hung agent delays nobody else, and one that
                 // catches up after a stop makes a few late messages, not most.
-                let others_late = w.late_share > 0.5 && w.lag_p99_ms * 1e6 > limit;
+                let others_late = w.late_share > BACKLOG_SHARE && w.lag_p99_ms * 1e6 > limit;
                 // Nothing heard since a message is as late as the silence.
                 let silent = now_ns.saturating_sub(self.newest_arrival());
                 w.lag_p99_ms = w.lag_p99_ms.max(silent as f64 / 1e6);

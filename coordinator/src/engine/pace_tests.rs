@@ -1,5 +1,5 @@
 //! The overload watch on made-up arrivals: a swarm keeping its rate, one falling
-//! behind, one hiccup, and the hang check's view of a run behind.
+//! behind, one hiccup, a backlog at full rate, and the hang check's view of a run behind.
 
 use super::*;
 
@@ -140,4 +140,37 @@ fn messages_late_beyond_the_limit_read_as_lagging_at_full_rate() {
     let mut fine = PaceWatch::new(4, START, 10 * MS, 100_000);
     feed(&mut fine, 4, 50, (0, 2), |_, t| t.saturating_sub(5) / 10);
     assert!(fine.lagging(START + 1_900 * MS).is_none());
+}
+
+#[test]
+fn a_backlog_at_full_rate_is_an_overload_after_two_windows() {
+    // 100 ticks/s kept from the first tick, but every message 600 ms behind it.
+    let mut w = PaceWatch::new(4, START - 600 * MS, 10 * MS, 100_000);
+    feed(&mut w, 4, 50, (0, 7), |_, t| t / 10);
+    let o = w.overload().expect("an overload").clone();
+    assert!(o.late_share > 0.9 && o.lag_p99_ms > 500.0, "{o:?}");
+    // The first window's rate counts from the run's start, 600 ms before the first
+    // message; every later one is at the full rate and overloaded all the same.
+    let p = w.finish(START + 7_000 * MS, false, false, None);
+    let later = &p.windows[1..];
+    assert!(later.len() >= 2, "{p:?}");
+    assert!(
+        later.iter().all(|w| w.overloaded && w.rate_fraction > 0.98),
+        "{p:?}"
+    );
+    // One agent of ten a second behind all along (a slow machine of its own, or
+    // catching up) is no backlog of the swarm.
+    let mut one = PaceWatch::new(10, START, 10 * MS, 100_000);
+    feed(&mut one, 10, 50, (0, 8), |id, t| {
+        let behind = if id == 3 { 1000 } else { 2 };
+        t.saturating_sub(behind) / 10
+    });
+    assert!(one.overload().is_none());
+    // Half the messages 300 ms late (beyond 25 periods) is not most of them.
+    let mut half = PaceWatch::new(4, START, 10 * MS, 100_000);
+    feed(&mut half, 4, 50, (0, 8), |id, t| {
+        let behind = if id % 2 == 0 { 300 } else { 2 };
+        t.saturating_sub(behind) / 10
+    });
+    assert!(half.overload().is_none());
 }

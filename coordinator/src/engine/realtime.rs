@@ -47,7 +47,7 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         .await?;
     let duration = Duration::from_nanos(period_ns.saturating_mul(steps));
     // Past this the run is late as a whole (with --allow-overload, stretched by the
-    // slowest rate the watch has seen).
+    // slowest rate the watch has seen and by the messages' recent lag).
     let end_at = |fraction: f64| {
         start
             + duration.mul_f64(1.0 / fraction.clamp(0.02, 1.0))
@@ -136,7 +136,8 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             }
         }
         if allowed {
-            end = end_at(pace.slowest_fraction());
+            // A backlog at full rate delays the end by its lag, not by a rate.
+            end = end_at(pace.slowest_fraction()) + pace.recent_lag();
         }
         let now = Instant::now();
         let lagging = || run.inbox.pace.as_ref().and_then(|p| p.lagging(now_ns));
