@@ -13,7 +13,9 @@
 //! each agent's memory (peak RSS from getrusage, private and proportional
 //! memory sampled mid-run from /proc), each also as a ratio to N processes
 //! exchanging the same traffic over plain loopback UDP (`floor/udp.rs`, one wake per
-//! message). Prints medians and ratios; asserts nothing,
+//! message). A real-time run the coordinator stops as overloaded is said in its words
+//! and tried again at half, a quarter and an eighth of the rate, until one holds: the
+//! best rate held at that size. Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
 //!
 //! With `AFFINE_BASELINE=/path/to/an/older/coordinator`, each size also runs the
@@ -270,7 +272,16 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     let swarm = run_swarm(&config, &tmp.join(format!("rt-{n}")), &rt_args);
     match swarm {
         Ok((r, rt, mem)) => print_realtime(n, &r, &rt, mem, period, (&bare, &udp))?,
-        Err(e) => println!("  real time: the run failed: {e}"),
+        Err(e) => match overload_said(&e) {
+            Some(said) => {
+                println!(
+                    "  real time at {:.0} ticks/s: {said}",
+                    1.0 / period.as_secs_f64()
+                );
+                best_held(n, &config, tmp, speedup);
+            }
+            None => println!("  real time: the run failed: {e}"),
+        },
     }
     if let Some(base) = baseline::binary() {
         baseline::compare(n, this_build(), &base, 3, |bin, tag, f| {
@@ -291,6 +302,64 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         })?;
     }
     Ok(())
+}
+
+/// The overload the coordinator stopped a run for, in its own words (up to its advice).
+fn overload_said(stderr: &str) -> Option<String> {
+    let at = stderr.find("overloaded: the swarm kept")?;
+    let said = &stderr[at..];
+    let end = said
+        .find("; lower --speedup")
+        .or_else(|| said.find('\n'))
+        .unwrap_or(said.len());
+    Some(said[..end].to_owned())
+}
+
+/// After an overload at `speedup`: the same run at half the rate, then a quarter and
+/// an eighth, until one holds; prints each and the best rate held, so the benchmark
+/// says how far real time goes at this size on this machine.
+fn best_held(n: usize, config: &Path, tmp: &Path, speedup: f64) {
+    for div in [2.0, 4.0, 8.0] {
+        let s = speedup / div;
+        let rate = 100.0 * s;
+        let arg = s.to_string();
+        let args = [
+            "--mode",
+            "realtime",
+            "--speedup",
+            &arg,
+            "--hang-timeout-ms",
+            "5000",
+        ];
+        match run_swarm(config, &tmp.join(format!("rt-{n}-{div}")), &args) {
+            Ok((r, _, _)) => {
+                let wires: Vec<_> = r.agents.iter().filter_map(|a| a.wire.as_ref()).collect();
+                let ticks = (n * r.steps) as f64;
+                let overruns: u64 = wires.iter().filter_map(|w| w.tick_overruns).sum();
+                let mut p50: Vec<f64> = wires.iter().filter_map(|w| w.latency_p50_us).collect();
+                let mut p99: Vec<f64> = wires.iter().filter_map(|w| w.latency_p99_us).collect();
+                println!(
+                    "  real time, best held at {n} agents: {rate:.1} ticks/s (overruns {:.2} %, sample \
+                     latency p50 {:.0} µs, p99 {:.0} µs, medians over agents)",
+                    100.0 * overruns as f64 / ticks,
+                    median(&mut p50),
+                    median(&mut p99)
+                );
+                return;
+            }
+            Err(e) => match overload_said(&e) {
+                Some(said) => println!("  real time at {rate:.1} ticks/s: {said}"),
+                None => {
+                    println!("  real time at {rate:.1} ticks/s: the run failed: {e}");
+                    return;
+                }
+            },
+        }
+    }
+    println!(
+        "  real time: no rate down to {:.1} ticks/s held",
+        100.0 * speedup / 8.0
+    );
 }
 
 /// The real-time run's figures beside its floors.

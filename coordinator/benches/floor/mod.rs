@@ -142,33 +142,12 @@ pub fn sleep_until_mono(due_ns: u64) {
 /// loop alone (process start-up apart, as for the agents).
 fn sleeper(period_ns: u64, ticks: u64) {
     let cpu0 = own_cpu();
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: plain libc calls on a stack timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut t) };
+    let mut due = mono_ns();
     let mut late = 0u64;
     for _ in 0..ticks {
-        let ns = t.tv_nsec as u64 + period_ns;
-        t.tv_sec += (ns / 1_000_000_000) as libc::time_t;
-        t.tv_nsec = (ns % 1_000_000_000) as libc::c_long;
-        unsafe {
-            libc::clock_nanosleep(
-                libc::CLOCK_MONOTONIC,
-                libc::TIMER_ABSTIME,
-                &t,
-                std::ptr::null_mut(),
-            )
-        };
-        let mut now = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) };
-        let behind =
-            (now.tv_sec - t.tv_sec) as i128 * 1_000_000_000 + (now.tv_nsec - t.tv_nsec) as i128;
-        if behind > period_ns as i128 {
+        due += period_ns;
+        sleep_until_mono(due);
+        if mono_ns().saturating_sub(due) > period_ns {
             late += 1;
         }
     }
