@@ -5,7 +5,7 @@
 //! wake-up with the runtime's own bookkeeping around it, rounded to the timer's
 //! millisecond; a thread blocked in `clock_nanosleep` wakes once, at the deadline,
 //! as a bare sleeper does. Measured on bare Zenoh clients with the agents' traffic
-//! (BENCHMARKS.md, "The tick on a thread of its own"), it saves about a quarter of a
+//! (BENCHMARKS.md, "The tick on a thread of its own"), it saves about a fifth of a
 //! client's CPU per tick. The deadlines are absolute, so a late wake-up never shifts
 //! the ticks after it.
 
