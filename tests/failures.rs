@@ -1,8 +1,9 @@
 //! How the runtime fails (issue 3), with real processes on loopback: a killed or
 //! stopped agent stops the run within 2 s with a message naming it and leaves no
 //! process; a killed coordinator leaves no agent after 2 s; SIGTERM stops the swarm
-//! in order; a config error fails before any process or socket exists; an agent that
-//! exits with an error is quoted from its log.
+//! in order (and kills a stopped agent too); an agent whose parent is already gone
+//! stops at once; a config error fails before any process or socket exists; an agent
+//! that exits with an error is quoted from its log.
 //!
 //! Ports are chosen at run time, every wait has a deadline, and the swarms run one at
 //! a time (`runtime_support::serial`).
@@ -109,6 +110,55 @@ fn sigkill_of_the_coordinator_ends_every_agent() {
         let took = wait_gone(&pids, Duration::from_secs(2));
         eprintln!("{mode}: every agent gone {took:?} after the coordinator's SIGKILL");
     }
+}
+
+/// A stopped agent cannot notice its parent's death by itself; the kernel ends it,
+/// twice over: the agent asked for PR_SET_PDEATHSIG first thing, and it leads a
+/// process group of its own, which the death orphans (SIGHUP, then SIGCONT, to a
+/// stopped member). Checked: the test passes with the second alone (no prctl).
+#[test]
+fn a_stopped_agent_dies_with_its_killed_coordinator() {
+    let _serial = serial();
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (mut c, pids) = long_run(tmp.path(), "lockstep");
+    send_signal(pids[1], libc::SIGSTOP);
+    send_signal(c.pid(), libc::SIGKILL);
+    let f = c.wait(Duration::from_secs(5));
+    assert!(!f.status.success());
+    let took = wait_gone(&pids, Duration::from_secs(2));
+    eprintln!("every agent gone {took:?} after the coordinator's SIGKILL, the stopped one too");
+}
+
+/// An agent started with `--exit-with-parent --parent-pid P` whose parent is not P
+/// (P died during the spawn) stops at once, before it opens any session.
+#[test]
+fn an_agent_whose_parent_is_already_another_stops_at_once() {
+    let not_parent = std::process::id().wrapping_add(1).to_string();
+    let t = Instant::now();
+    let out = std::process::Command::new(bin())
+        .args([
+            "agent",
+            "--id",
+            "1",
+            "--run",
+            "r",
+            "--connect",
+            "tcp/127.0.0.1:9",
+        ])
+        .args(["--exit-with-parent", "--parent-pid", &not_parent])
+        .output()
+        .expect("start the agent");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("agent 1: error: the parent process is gone"),
+        "{stderr}"
+    );
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "took {:?}",
+        t.elapsed()
+    );
 }
 
 #[test]

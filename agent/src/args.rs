@@ -25,9 +25,15 @@ pub struct AgentArgs {
     /// Write every K-th instant to the trace (the final state always).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub trace_every: u64,
-    /// Exit as soon as the parent process changes (the coordinator died).
+    /// Exit as soon as the parent process changes (the coordinator died): killed
+    /// by the kernel when it dies (`PR_SET_PDEATHSIG`), and watching it besides.
     #[arg(long)]
     pub exit_with_parent: bool,
+    /// With --exit-with-parent: the pid of the process that started this one; the
+    /// agent stops at once if its parent is already another (it died during the
+    /// spawn, before the kernel could be told).
+    #[arg(long, requires = "exit_with_parent")]
+    pub parent_pid: Option<u32>,
     /// How long to wait for a neighbour's sample, in ms.
     #[arg(long, default_value_t = 5000)]
     pub sample_timeout_ms: u64,

@@ -53,6 +53,12 @@ pub use watch::shutdown_signal;
 /// message and a non-zero exit code.
 pub fn main_with(args: AgentArgs) -> ExitCode {
     init_tracing();
+    if args.exit_with_parent {
+        if let Err(e) = watch::die_with_parent(args.parent_pid) {
+            eprintln!("agent {}: error: {e}", args.id);
+            return ExitCode::from(e.exit_code());
+        }
+    }
     let rt = match net::runtime(1) {
         Ok(rt) => rt,
         Err(e) => {

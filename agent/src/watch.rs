@@ -12,6 +12,26 @@ use crate::AgentError;
 
 const PARENT_POLL: Duration = Duration::from_millis(200);
 
+/// Asks the kernel to kill this process (SIGKILL) when its parent dies — a stopped
+/// agent too, which could not notice by itself — and checks that the parent is still
+/// `expected` (else it died before the request took effect, and nobody would kill
+/// this one). Called first thing on the main thread, which lives as long as the
+/// process: the parent is then free to start agents with `posix_spawn` (no `fork`
+/// of its whole address space, no code between fork and exec).
+pub fn die_with_parent(expected: Option<u32>) -> Result<(), AgentError> {
+    // SAFETY: prctl with PR_SET_PDEATHSIG takes a signal number and nothing else.
+    if unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) } != 0 {
+        let e = std::io::Error::last_os_error();
+        return Err(AgentError::Protocol(format!(
+            "asking to die with the parent (PR_SET_PDEATHSIG): {e}"
+        )));
+    }
+    match expected {
+        Some(pid) if std::os::unix::process::parent_id() != pid => Err(AgentError::ParentGone),
+        _ => Ok(()),
+    }
+}
+
 /// A future that resolves when the agent must stop. Must be called inside the runtime.
 pub fn shutdown_signal(
     exit_with_parent: bool,

@@ -10,8 +10,11 @@
 //! about a process already replaced is recognised as such.
 //!
 //! Should this process die without unwinding (SIGKILL), its agents die with it:
-//! each is started with `PR_SET_PDEATHSIG` = SIGKILL (a stopped agent too, which
-//! could not notice its parent's death by itself) besides `--exit-with-parent`.
+//! each is started with `--exit-with-parent --parent-pid <this pid>`, and asks the
+//! kernel first thing for `PR_SET_PDEATHSIG` = SIGKILL (a stopped agent too, which
+//! could not notice its parent's death by itself), stopping at once if its parent is
+//! already another. With no code to run between fork and exec, std starts each agent
+//! with `posix_spawn` (no copy of this process's page tables).
 
 use std::fs;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -344,7 +347,9 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         .arg(spec.connect_timeout_ms.to_string())
         .arg("--plant-timeout-ms")
         .arg(spec.plant_timeout_ms.to_string())
-        .arg("--exit-with-parent");
+        .arg("--exit-with-parent")
+        .arg("--parent-pid")
+        .arg(std::process::id().to_string());
     if let Some(path) = &spec.auth_file {
         cmd.arg("--auth-file").arg(path);
     }
@@ -357,7 +362,11 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
         // Its own process group: a terminal's Ctrl-C reaches the coordinator only,
         // which then stops its agents in order.
         .process_group(0);
-    die_with_parent(&mut cmd);
+    // No `pre_exec` here (the agent asks for PR_SET_PDEATHSIG itself, checking
+    // `--parent-pid`): without one, std starts the child with `posix_spawn`, which
+    // shares this process's memory until the exec instead of copying its page tables
+    // (a fork per agent, with the router's tables and a thousand sessions in them,
+    // was a fifth of a 1000-agent start-up, BENCHMARKS.md).
     if std::env::var_os("ZENOH_RUNTIME").is_none() {
         cmd.env("ZENOH_RUNTIME", net::AGENT_ZENOH_RUNTIME);
     }
@@ -365,7 +374,9 @@ fn spawn_one(spec: &SpawnSpec, id: usize, log_path: &std::path::Path) -> Result<
 }
 
 /// "exited with status 1", "killed by signal 9 (SIGKILL)".
-/// The child `cmd` starts gets SIGKILL when this process dies (`PR_SET_PDEATHSIG`).
+/// The child `cmd` starts gets SIGKILL when this process dies (`PR_SET_PDEATHSIG`,
+/// set between fork and exec: for children that cannot set it themselves, such as
+/// the chaos bench's host daemons; agents set it themselves, above).
 /// PDEATHSIG fires when the thread that forked exits: children are spawned from the
 /// run's own task, which `block_on` drives on the main thread, alive as long as the
 /// process is.
