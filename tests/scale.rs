@@ -8,6 +8,8 @@
 //! - real time: it runs to the end with exact counts, and every agent reports its own
 //!   CPU time and peak memory.
 //!
+//! The binary the agents exec is checked to be linked without PIE (its start-up).
+//!
 //! The 1,000-agent figures come from `cargo bench -p coordinator --bench scale`,
 //! not from timed tests.
 
@@ -117,4 +119,19 @@ fn two_hundred_agents_in_real_time() {
         .collect();
     assert_eq!(&ks[..3], &[0, 5, 10], "{trace}");
     assert_eq!(*ks.last().unwrap(), r.steps as u64);
+}
+
+/// The binary every agent process execs is linked without PIE (`coordinator/build.rs`):
+/// no dynamic relocations for each of a thousand agents to apply at start-up.
+#[test]
+#[cfg(target_os = "linux")]
+fn the_agents_binary_is_not_position_independent() {
+    const ET_EXEC: u16 = 2;
+    let elf = std::fs::read(bin()).expect("reading the coordinator binary");
+    assert_eq!(&elf[..4], b"\x7fELF", "not an ELF file");
+    let e_type = u16::from_le_bytes([elf[16], elf[17]]);
+    assert_eq!(
+        e_type, ET_EXEC,
+        "e_type {e_type}: a PIE (3) or other, not an executable"
+    );
 }
