@@ -1,6 +1,7 @@
 //! What ends an agent from outside the protocol: SIGINT, SIGTERM, and (with
-//! `--exit-with-parent`) its parent process going away — belt and braces beside the
-//! watch on the coordinator's liveliness token.
+//! `--exit-with-parent`) its parent process going away — the kernel's
+//! `PR_SET_PDEATHSIG`, asked for here, and a watch on the parent besides: belt and
+//! braces beside the watch on the coordinator's liveliness token.
 
 use std::future::Future;
 use std::time::Duration;
