@@ -143,10 +143,12 @@ fn allow_overload_carries_on_and_reports_the_lag() {
     let pace = r.pace.as_ref().expect("report.json has a pace");
     assert!(pace.allowed && !pace.stopped, "{pace:?}");
     let worst = pace.worst_window().expect("a worst window");
-    assert!(
-        worst.rate_fraction < 0.9 && worst.overloaded,
-        "not behind? {pace:?}"
-    );
+    // Behind by either of the watch's two signs: the rate (below min_fraction), or a
+    // backlog at nearly the full rate (most messages late, their p99 lag beyond the
+    // limit: engine/pace.rs's BACKLOG_SHARE = 0.5), as a fast start gives.
+    let behind = worst.rate_fraction < pace.min_fraction
+        || (worst.late_share > 0.5 && worst.lag_p99_ms > pace.lag_limit_ms);
+    assert!(worst.overloaded && behind, "not behind? {pace:?}");
     assert_eq!(pace.instants_run, Some((r.steps as u64, r.steps as u64)));
     assert!(
         f.stdout.contains("pace: 1000 ticks/s asked"),

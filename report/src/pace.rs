@@ -44,7 +44,8 @@ pub struct Pace {
     pub late_after_ms: f64,
     /// A window is overloaded when its rate is below `min_fraction` of the target
     /// and either more than `max_late_share` of its messages are late or their p99
-    /// lag exceeds `lag_limit_ms`.
+    /// lag exceeds `lag_limit_ms`; or, at any rate, when most of its messages are
+    /// late and their p99 lag exceeds `lag_limit_ms` (a backlog).
     pub min_fraction: f64,
     pub max_late_share: f64,
     pub lag_limit_ms: f64,
