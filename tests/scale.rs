@@ -73,7 +73,8 @@ fn two_hundred_agents_in_lockstep_equal_simulate() {
     }
     let runtime: serde_json::Value =
         serde_json::from_str(&read(&run.join("nominal").join("runtime.json"))).unwrap();
-    assert!(runtime["ready_ms"].as_f64().unwrap() > 0.0);
+    let spawn_ms = runtime["spawn_ms"].as_f64().unwrap();
+    assert!(spawn_ms > 0.0 && spawn_ms <= runtime["ready_ms"].as_f64().unwrap());
     // Traces of 200 agents are merged into one trace.csv.
     assert!(run.join("nominal").join("trace.csv").exists());
 }

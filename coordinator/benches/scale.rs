@@ -195,6 +195,7 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     // Lockstep.
     let (r, rt, _) = run_swarm(&config, &tmp.join(format!("lock-{n}")), &[])?;
     let ready_ms = rt["ready_ms"].as_f64().unwrap_or(f64::NAN);
+    let spawn_ms = rt["spawn_ms"].as_f64().unwrap_or(f64::NAN);
     let inst = r.steps as f64 / rt["run_s"].as_f64().unwrap_or(f64::NAN);
     let cpu: f64 = r
         .agents
@@ -209,7 +210,7 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     )?;
     let per = cpu / (n * r.steps) as f64 * 1e6;
     println!(
-        "  lockstep: spawn → ready {ready_ms:.0} ms; {inst:.1} instants/s; agent CPU {per:.1} µs per agent-instant \
+        "  lockstep: spawn → ready {ready_ms:.0} ms (spawned in {spawn_ms:.0}); {inst:.1} instants/s; agent CPU {per:.1} µs per agent-instant \
          (start-up apart; floor: {floor_us:.1} µs per wake of {n} sleepers at that rate, {:.1}×)",
         per / floor_us
     );

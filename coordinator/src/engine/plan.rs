@@ -31,6 +31,10 @@ use crate::process::plants::{PlantContext, Plants};
 /// Timings of one plan.
 #[derive(Debug, Clone, Copy)]
 pub struct Timings {
+    /// From the first spawn to the last (every local agent process started, every
+    /// host's spawn order acknowledged): the part of `ready` this process's own loop
+    /// takes.
+    pub spawn: Duration,
     /// From the first spawn to every liveliness token seen.
     pub ready: Duration,
     /// From `Start` to every final status.
@@ -112,6 +116,7 @@ pub async fn execute(
     };
     let spawned = Instant::now();
     let fleet = Fleet::spawn(session, &spec, swarm.n, opts.hosts.as_ref(), tx).await?;
+    let spawn = spawned.elapsed();
     // Killed and reaped when the plan ends, like the agents.
     let _plants = match &opts.plant_cmd {
         Some(template) => Some(Plants::spawn(
@@ -264,6 +269,7 @@ pub async fn execute(
         report,
         figures,
         Timings {
+            spawn,
             ready,
             run: run_time,
             wall,

@@ -108,11 +108,13 @@ fn summary(report: &Report, t: &Timings) -> String {
         format!(", {:.1} MB private memory (median)", *p as f64 / 1024.0)
     });
     format!(
-        "{} agent processes ready in {:.0} ms; {} instants in {:.3} s ({:.0} steps/s); \
+        "{} agent processes ready in {:.0} ms (spawned in {:.0}); {} instants in {:.3} s \
+         ({:.0} steps/s); \
          {samples} samples and {control} control messages on the wire; per agent \
          {cpu_ms:.0} ms CPU (mean){private}",
         report.agents.len(),
         t.ready.as_secs_f64() * 1e3,
+        t.spawn.as_secs_f64() * 1e3,
         report.steps,
         t.run.as_secs_f64(),
         report.steps as f64 / t.run.as_secs_f64().max(1e-9),
@@ -123,6 +125,7 @@ fn summary(report: &Report, t: &Timings) -> String {
 /// and the samples' latency at the coordinator.
 fn write_timings(dir: &Path, t: &Timings) -> Result<()> {
     let v = serde_json::json!({
+        "spawn_ms": t.spawn.as_secs_f64() * 1e3,
         "ready_ms": t.ready.as_secs_f64() * 1e3,
         "run_s": t.run.as_secs_f64(),
         "wall_s": t.wall.as_secs_f64(),
