@@ -134,9 +134,10 @@ fn a_stopped_agent_dies_with_its_killed_coordinator() {
 #[test]
 fn an_agent_whose_parent_is_already_another_stops_at_once() {
     let not_parent = std::process::id().wrapping_add(1).to_string();
+    let tmp = tempfile::tempdir().expect("tempdir");
     let t = Instant::now();
-    let out = std::process::Command::new(bin())
-        .args([
+    fails_with(
+        &[
             "agent",
             "--id",
             "1",
@@ -144,15 +145,13 @@ fn an_agent_whose_parent_is_already_another_stops_at_once() {
             "r",
             "--connect",
             "tcp/127.0.0.1:9",
-        ])
-        .args(["--exit-with-parent", "--parent-pid", &not_parent])
-        .output()
-        .expect("start the agent");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("agent 1: error: the parent process is gone"),
-        "{stderr}"
+            "--exit-with-parent",
+            "--parent-pid",
+            &not_parent,
+        ],
+        tmp.path(),
+        1,
+        &["agent 1: error: the parent process is gone"],
     );
     assert!(
         t.elapsed() < Duration::from_secs(5),

@@ -228,6 +228,40 @@ pub fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }
 
+/// Runs the coordinator binary with `args` (10 s deadline); its exit code and stderr.
+pub fn exit_of(args: &[&str], dir: &Path) -> (Option<i32>, String) {
+    let err = dir.join("exit-stderr.txt");
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&err).expect("stderr file"))
+        .spawn()
+        .expect("starting the coordinator");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        if let Some(status) = child.try_wait().expect("polling") {
+            return (status.code(), read(&err));
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("coordinator {args:?} did not exit within 10 s");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// `args` fail (exit 1, or clap's 2 for a usage error) with every one of `needles`
+/// in the message.
+pub fn fails_with(args: &[&str], dir: &Path, code: i32, needles: &[&str]) {
+    let (got, stderr) = exit_of(args, dir);
+    assert_eq!(got, Some(code), "{args:?}: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "{args:?}: no {n:?} in:\n{stderr}");
+    }
+}
+
 /// Runs a coordinator to its end and requires success.
 pub fn run_ok(args: &[&str], out: &Path, limit: Duration) -> Finished {
     let mut c = Coordinator::start(args, out);
