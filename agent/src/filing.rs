@@ -35,9 +35,9 @@ pub(crate) struct Filer {
     pending: Vec<BTreeMap<Slot, (Sample, u64)>>,
     /// Samples dropped as malformed, misattributed or duplicated.
     pub dropped: u64,
-    /// Publish-to-receive latency of every valid sample of the run, ns; initial
-    /// samples (the `Init` handshake, before the clock starts) are not counted.
-    pub latencies_ns: Vec<u64>,
+    /// Publish-to-receive latency of every valid sample of the run; initial samples
+    /// (the `Init` handshake, before the clock starts) are not counted.
+    pub latencies: control::stats::Latencies,
     /// The same, per neighbour (neighbour order), an even spread of at most
     /// `wire::LATENCY_KEEP`.
     pub by_sender: Vec<Spread>,
@@ -58,7 +58,7 @@ impl Filer {
             m,
             pending: vec![BTreeMap::new(); k],
             dropped: 0,
-            latencies_ns: Vec::new(),
+            latencies: control::stats::Latencies::new(),
             by_sender: vec![Spread::default(); k],
             plant: None,
         }
@@ -115,10 +115,10 @@ impl Filer {
             return;
         }
         // The run's samples only: the initial ones are the `Init` handshake, all
-        // sent at once before the clock starts (see `latencies_ns`).
+        // sent at once before the clock starts (see `latencies`).
         if !msg.initial {
             let latency_ns = recv_ns.saturating_sub(msg.sent_unix_ns);
-            self.latencies_ns.push(latency_ns);
+            self.latencies.record_ns(latency_ns);
             if let Some(spread) = self.by_sender.get_mut(pos) {
                 spread.push(latency_ns);
             }

@@ -83,7 +83,10 @@ async fn finish(
     core.finish_trace()?;
     let realtime = overruns.is_some();
     let (p50, p99, latency_from) = if realtime {
-        let (p50, p99) = control::stats::p50_p99_us(&mut mb.files.latencies_ns)
+        let (p50, p99) = mb
+            .files
+            .latencies
+            .p50_p99_us()
             .map_or((None, None), |(a, b)| (Some(a), Some(b)));
         (p50, p99, mb.files.latency_from())
     } else {

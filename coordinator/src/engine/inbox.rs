@@ -96,10 +96,10 @@ pub struct WireCounts {
     pub foreign_status: u64,
     pub status_received: u64,
     pub status_bytes: u64,
-    /// Publish-to-receive latency at the coordinator of every valid sample of the run,
-    /// ns. Initial samples are not counted: they are the `Init` handshake, exchanged
-    /// all at once before the clock starts, with every agent waiting for all of them.
-    pub latencies_ns: Vec<u64>,
+    /// Publish-to-receive latency at the coordinator of every valid sample of the run.
+    /// Initial samples are not counted: they are the `Init` handshake, exchanged all
+    /// at once before the clock starts, with every agent waiting for all of them.
+    pub latencies: control::stats::Latencies,
 }
 
 /// When anything last arrived on each agent's keys (sample or status), stamped in
@@ -264,7 +264,7 @@ impl Inbox {
                 foreign_status: 0,
                 status_received: 0,
                 status_bytes: 0,
-                latencies_ns: Vec::new(),
+                latencies: control::stats::Latencies::new(),
             },
             heard,
             last: vec![None; n],
@@ -335,9 +335,9 @@ impl Inbox {
         if msg.initial {
             self.wire.initial[i] = true;
         } else {
-            // Latency of the run's samples only (see `latencies_ns`).
+            // Latency of the run's samples only (see `latencies`).
             let latency = recv_ns.saturating_sub(msg.sent_unix_ns);
-            self.wire.latencies_ns.push(latency);
+            self.wire.latencies.record_ns(latency);
             self.wire.events[i].push(msg.instant);
             if let Some(pace) = &mut self.pace {
                 pace.observe(id, msg.instant, recv_ns, Some(latency));

@@ -203,7 +203,7 @@ pub async fn execute(
         .await
         .context("collecting the remote agents' traces")?;
     let pids = run.fleet.pids();
-    let latency_us = control::stats::p50_p99_us(&mut run.inbox.wire.latencies_ns);
+    let latency_us = run.inbox.wire.latencies.p50_p99_us();
     let wall = started.elapsed();
     let mut report = results::assemble(&run, &pids, wall.as_secs_f64())?;
     report.pace = run.inbox.pace.take().map(|watch| {
