@@ -48,8 +48,9 @@ impl Latencies {
     /// Counts one latency of `ns`.
     pub fn record_ns(&mut self, ns: u64) {
         let us = (ns / 1000).min(LATENCY_MAX_US);
-        // In range by construction; the count saturates instead of overflowing.
-        let _ = self.h.saturating_record(us);
+        // In range once clamped (it would panic otherwise); the count saturates
+        // instead of overflowing.
+        self.h.saturating_record(us);
     }
 
     /// How many latencies were counted.
