@@ -15,7 +15,9 @@
 //! exchanging the same traffic over plain loopback UDP (`floor/udp.rs`, one wake per
 //! message). A real-time run the coordinator stops as overloaded is said in its words
 //! and tried again at half, a quarter and an eighth of the rate, until one holds: the
-//! best rate held at that size. Prints medians and ratios; asserts nothing,
+//! best rate held at that size. The real-time CPU comparison with the floors is run
+//! again in alternating rounds (`rounds/`, 3 in all up to 100 agents, or
+//! `AFFINE_SCALE_ROUNDS`), and the median ratio printed. Prints medians and ratios; asserts nothing,
 //! except that every event counted on the wire equals the agent's own count.
 //!
 //! With `AFFINE_BASELINE=/path/to/an/older/coordinator`, each size also runs the
@@ -24,6 +26,7 @@
 
 mod baseline;
 mod floor;
+mod rounds;
 mod support;
 
 use std::path::{Path, PathBuf};
@@ -272,7 +275,36 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
     ];
     let swarm = run_swarm(&config, &tmp.join(format!("rt-{n}")), &rt_args);
     match swarm {
-        Ok((r, rt, mem)) => print_realtime(n, &r, &rt, mem, period, (&bare, &udp))?,
+        Ok((r, rt, mem)) => {
+            print_realtime(n, &r, &rt, mem, period, (&bare, &udp))?;
+            let first = rounds::Round {
+                udp_us: udp.cpu_us,
+                bare_us: bare.cpu_us,
+                swarm_us: agent_cpu_us(&r),
+            };
+            rounds::compare(n, first, rounds::rounds(n), |round| {
+                // Round 0 ran Zenoh, UDP, swarm; odd rounds run them backwards.
+                let order = if round % 2 == 1 { [2, 0, 1] } else { [1, 0, 2] };
+                let mut us = [0.0; 3];
+                for k in order {
+                    us[k] = match k {
+                        0 => floor::udp::realtime(n, degree_n, period, steps as u64, every)?.cpu_us,
+                        1 => {
+                            floor::zenoh::realtime(n, degree_n, period, steps as u64, every)?.cpu_us
+                        }
+                        _ => {
+                            let out = tmp.join(format!("rt-{n}-round{round}"));
+                            agent_cpu_us(&run_swarm(&config, &out, &rt_args)?.0)
+                        }
+                    };
+                }
+                Ok(rounds::Round {
+                    udp_us: us[0],
+                    bare_us: us[1],
+                    swarm_us: us[2],
+                })
+            });
+        }
         Err(e) => match overload_said(&e) {
             Some(said) => {
                 println!(
