@@ -121,6 +121,8 @@ pub struct PaceWatch {
     latest: Vec<Option<(u64, u64)>>,
     windows: Vec<PaceWindow>,
     overload: Option<Overload>,
+    /// The window being filled at the end was judged ([`PaceWatch::end`]).
+    ended: bool,
 }
 
 impl PaceWatch {
@@ -148,6 +150,7 @@ impl PaceWatch {
             latest: vec![None; n],
             windows: Vec::new(),
             overload: None,
+            ended: false,
         }
     }
 
@@ -382,8 +385,29 @@ impl PaceWatch {
             .fold(1.0, f64::min)
     }
 
+    /// The run is over at `now_ns` (every final status in): judges the window being
+    /// filled when it spans at least half a window, under the same rule as the
+    /// others, [`SUSTAIN`] in a row included. Returns the overload this finds, if
+    /// the run had none before: a run overloaded to its very end, too short for its
+    /// last windows to be judged while it ran (a 4 s run overloaded throughout).
+    /// Once only; later calls find nothing.
+    pub fn end(&mut self, now_ns: u64) -> Option<Overload> {
+        if std::mem::replace(&mut self.ended, true) {
+            return None;
+        }
+        let before = self.overload.is_some();
+        if now_ns >= self.from_ns + self.window_ns / 2 {
+            let to = now_ns.min(self.from_ns + self.window_ns);
+            if let Some(w) = self.judge(self.from_ns, to) {
+                self.windows.push(w);
+                self.check_sustained();
+            }
+        }
+        self.overload.clone().filter(|_| !before)
+    }
+
     /// The report's `pace`. Unless the run was `stopped`, the window being filled is
-    /// judged too when it spans at least half a window.
+    /// judged first ([`PaceWatch::end`], if not called yet).
     pub fn finish(
         mut self,
         now_ns: u64,
@@ -391,11 +415,8 @@ impl PaceWatch {
         stopped: bool,
         instants_run: Option<(u64, u64)>,
     ) -> Pace {
-        if !stopped && now_ns >= self.from_ns + self.window_ns / 2 {
-            let to = now_ns.min(self.from_ns + self.window_ns);
-            if let Some(w) = self.judge(self.from_ns, to) {
-                self.windows.push(w);
-            }
+        if !stopped {
+            self.end(now_ns);
         }
         let worst = self
             .windows

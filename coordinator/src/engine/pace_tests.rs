@@ -174,3 +174,40 @@ fn a_backlog_at_full_rate_is_an_overload_after_two_windows() {
     });
     assert!(half.overload().is_none());
 }
+
+#[test]
+fn a_run_overloaded_to_its_end_is_found_as_it_ends() {
+    // A 3 s run at 40 % of the rate: one window judged while it runs, the second
+    // (half of one) only at the end; together they are the overload the run was
+    // never stopped for.
+    let mut w = PaceWatch::new(10, START, 10 * MS, 300);
+    feed(&mut w, 10, 50, (0, 3), |_, t| t * 40 / 1000);
+    assert!(w.overload().is_none(), "one window judged, not sustained");
+    let o = w
+        .end(START + 3_000 * MS)
+        .expect("the overload, found at the end");
+    assert!((o.rate - 40.0).abs() < 1.0, "{o:?}");
+    assert_eq!(o.seconds, 3.0);
+    assert!(w.end(START + 3_100 * MS).is_none(), "found once");
+    let p = w.finish(START + 3_100 * MS, false, false, Some((120, 120)));
+    assert!(p.overloaded && !p.stopped && p.message.is_some(), "{p:?}");
+    assert_eq!(p.windows.len(), 2, "{p:?}");
+}
+
+#[test]
+fn a_slow_last_window_alone_is_no_overload_at_the_end() {
+    // On time for 2 s, then 1 s at 40 %: one overloaded window, not two in a row.
+    let mut w = PaceWatch::new(10, START, 10 * MS, 300);
+    feed(&mut w, 10, 50, (0, 3), |_, t| match t {
+        0..=2000 => t / 10,
+        _ => 200 + (t - 2000) * 40 / 1000,
+    });
+    assert!(w.end(START + 3_000 * MS).is_none());
+    let p = w.finish(START + 3_000 * MS, false, false, None);
+    assert!(!p.overloaded, "{p:?}");
+    assert_eq!(
+        p.windows.iter().filter(|w| w.overloaded).count(),
+        1,
+        "{p:?}"
+    );
+}

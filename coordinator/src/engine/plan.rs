@@ -159,6 +159,7 @@ pub async fn execute(
         },
         stopping: false,
         stopped_for: None,
+        overloaded_at_end: None,
         hosts_down: Default::default(),
         queued: Default::default(),
     };
@@ -235,6 +236,7 @@ pub async fn execute(
         .any(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0));
     let traced = (!restarted || !figures.is_empty()) && run.stopped_for.is_none();
     let stopped_for = run.stopped_for.take();
+    let overloaded_at_end = run.overloaded_at_end.take();
     drop(run);
     if let Some(recording) = recording {
         let path = recording.path().to_path_buf();
@@ -262,6 +264,13 @@ pub async fn execute(
         // The results are written; the run still fails, saying why.
         anyhow::bail!(
             "{message} (results of the instants run in {})",
+            dir.display()
+        );
+    }
+    if let Some(message) = overloaded_at_end {
+        anyhow::bail!(
+            "{message} (found as the run ended, when its last window was judged: every \
+             instant ran, the counts are exact, results in {})",
             dir.display()
         );
     }

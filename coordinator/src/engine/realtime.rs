@@ -8,7 +8,10 @@
 //! the rate, the run is stopped (`Stop` to every agent, their final statuses
 //! collected, so the counts stay exact) and fails naming the rate reached, unless
 //! `--allow-overload` lets it carry on. An agent silent while the swarm is behind is
-//! said as the overload it is.
+//! said as the overload it is, and one silent while messages arrive late is hung
+//! only past the hang timeout plus that lag. A run too short to be stopped is judged
+//! as it ends: overloaded over its last two windows, it fails all the same (every
+//! instant run, the results written).
 
 use std::time::Duration;
 
@@ -166,10 +169,30 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             } else if run.inbox.pace.as_ref().is_some_and(|p| p.undecided(now_ns)) {
                 // Half a window at most: then the watch says overload or not.
                 continue;
-            } else if let Some(id) = silent(hang) {
-                // Killed for a restart (`hang.rs`), or the run's failure.
-                run.on_silent(id, run.inbox.heard.silence(id, now))?;
+            } else {
+                // Messages reaching the coordinator late now (a backlog building up
+                // before a window is judged overloaded) delay every agent's word
+                // alike: an agent is hung only when silent for the hang timeout
+                // beyond that lag. On time, the lag is milliseconds.
+                let lag = run
+                    .inbox
+                    .pace
+                    .as_ref()
+                    .map_or(Duration::ZERO, |p| p.recent_lag());
+                if let Some(id) = silent(hang + lag) {
+                    // Killed for a restart (`hang.rs`), or the run's failure.
+                    run.on_silent(id, run.inbox.heard.silence(id, now))?;
+                }
             }
+        }
+    }
+    // Every final status is in: the window being filled is judged now. Overloaded
+    // with the one before it, the run was overloaded to its end, too late to stop.
+    if let Some(o) = run.inbox.pace.as_mut().and_then(|p| p.end(net::unix_ns())) {
+        if allowed {
+            eprintln!("coordinator: warning: {}", o.message(true));
+        } else {
+            run.overloaded_at_end = Some(o.message(false));
         }
     }
     Ok(())
