@@ -25,8 +25,8 @@ pub struct AgentArgs {
     /// Write every K-th instant to the trace (the final state always).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub trace_every: u64,
-    /// Exit as soon as the parent process changes (the coordinator died): killed
-    /// by the kernel when it dies (`PR_SET_PDEATHSIG`), and watching it besides.
+    /// Exit as soon as the parent process dies (the coordinator): killed by the
+    /// kernel when it does (`PR_SET_PDEATHSIG`).
     #[arg(long)]
     pub exit_with_parent: bool,
     /// With --exit-with-parent: the pid of the process that started this one; the

@@ -111,7 +111,7 @@ pub fn init_tracing() {
 
 async fn run_process(args: &AgentArgs) -> Result<Summary, AgentError> {
     let keys = check_args(args)?;
-    let shutdown = shutdown_signal(args.exit_with_parent)?;
+    let shutdown = shutdown_signal()?;
     let credentials = match &args.auth_file {
         Some(path) => Some(net::read_credentials(path)?),
         None => None,

@@ -22,14 +22,12 @@ use crate::AgentError;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shutdown {
     Signal { name: &'static str, signo: i32 },
-    ParentGone,
 }
 
 impl From<Shutdown> for AgentError {
     fn from(s: Shutdown) -> AgentError {
         match s {
             Shutdown::Signal { name, signo } => AgentError::Interrupted { name, signo },
-            Shutdown::ParentGone => AgentError::ParentGone,
         }
     }
 }

@@ -1,17 +1,20 @@
 //! What ends an agent from outside the protocol: SIGINT, SIGTERM, and (with
 //! `--exit-with-parent`) its parent process going away — the kernel's
-//! `PR_SET_PDEATHSIG`, asked for here, and a watch on the parent besides: belt and
-//! braces beside the watch on the coordinator's liveliness token.
+//! `PR_SET_PDEATHSIG`, asked for here, beside the watch on the coordinator's
+//! liveliness token.
+//!
+//! No timer polls the parent besides: the kernel's signal covers every way the
+//! parent can go once the request has taken effect (checked at the start), and a
+//! poll every 200 ms cost each agent about 15 wake-ups a second (the sleep, the
+//! timer wheel's intermediate slot, the driver's unpark), a fifth of a lockstep
+//! agent's CPU at 1000 agents (BENCHMARKS.md).
 
 use std::future::Future;
-use std::time::Duration;
 
 use tokio::signal::unix::{signal, SignalKind};
 
 use crate::mailbox::Shutdown;
 use crate::AgentError;
-
-const PARENT_POLL: Duration = Duration::from_millis(200);
 
 /// Asks the kernel to kill this process (SIGKILL) when its parent dies — a stopped
 /// agent too, which could not notice by itself — and checks that the parent is still
@@ -33,32 +36,18 @@ pub fn die_with_parent(expected: Option<u32>) -> Result<(), AgentError> {
     }
 }
 
-/// A future that resolves when the agent must stop. Must be called inside the runtime.
-pub fn shutdown_signal(
-    exit_with_parent: bool,
-) -> Result<impl Future<Output = Shutdown> + Send + 'static, AgentError> {
+/// A future that resolves when the agent must stop (SIGINT or SIGTERM). Must be
+/// called inside the runtime.
+pub fn shutdown_signal() -> Result<impl Future<Output = Shutdown> + Send + 'static, AgentError> {
     let sig = |kind, name| {
         signal(kind).map_err(|e| AgentError::Protocol(format!("installing a {name} handler: {e}")))
     };
     let mut int = sig(SignalKind::interrupt(), "SIGINT")?;
     let mut term = sig(SignalKind::terminate(), "SIGTERM")?;
-    let parent = std::os::unix::process::parent_id();
     Ok(async move {
-        let parent_gone = async move {
-            if !exit_with_parent {
-                return std::future::pending().await;
-            }
-            loop {
-                tokio::time::sleep(PARENT_POLL).await;
-                if std::os::unix::process::parent_id() != parent {
-                    return Shutdown::ParentGone;
-                }
-            }
-        };
         tokio::select! {
             _ = int.recv() => Shutdown::Signal { name: "SIGINT", signo: libc::SIGINT },
             _ = term.recv() => Shutdown::Signal { name: "SIGTERM", signo: libc::SIGTERM },
-            s = parent_gone => s,
         }
     })
 }
