@@ -7,9 +7,10 @@
 //! The overload watch (`pace.rs`) judges what it hears: when the swarm cannot keep
 //! the rate, the run is stopped (`Stop` to every agent, their final statuses
 //! collected, so the counts stay exact) and fails naming the rate reached, unless
-//! `--allow-overload` lets it carry on. An agent silent while the swarm is behind is
-//! said as the overload it is, and one silent while messages arrive late is hung
-//! only past the hang timeout plus that lag. A run too short to be stopped is judged
+//! `--allow-overload` lets it carry on. While messages arrive late, an agent counts
+//! as silent only past the hang timeout plus that lag (a backlog or a burst at the
+//! start delays everyone's word alike); silent past it while the swarm is behind,
+//! it is said as the overload it is, else as hung. A run too short to be stopped is judged
 //! as it ends: overloaded over its last two windows, it fails all the same (every
 //! instant run, the results written).
 
@@ -152,37 +153,34 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
             })
         };
         if silent(hang).is_some() {
-            // Silence while the swarm is behind is the overload, not a hung agent.
+            // Messages reaching the coordinator late now (a backlog building up, or
+            // a burst at the start) delay every agent's word alike: an agent counts
+            // as silent only past the hang timeout plus that lag. On time, the lag
+            // is milliseconds.
+            let lag = run
+                .inbox
+                .pace
+                .as_ref()
+                .map_or(Duration::ZERO, |p| p.recent_lag());
+            // Silence while the swarm is behind is the overload, not a hung agent;
+            // within the lag it is neither, and the windows judge the pace.
             if let Some(o) = lagging() {
-                if !allowed {
-                    return stop_overloaded(run, &o).await;
-                }
-                let lag = run
-                    .inbox
-                    .pace
-                    .as_ref()
-                    .map_or(Duration::ZERO, |p| p.recent_lag());
-                match silent(OVERLOAD_HANG.max(hang + lag)) {
+                let limit = if allowed {
+                    OVERLOAD_HANG.max(hang + lag)
+                } else {
+                    hang + lag
+                };
+                match silent(limit) {
+                    Some(_) if !allowed => return stop_overloaded(run, &o).await,
                     Some(id) => run.on_silent(id, run.inbox.heard.silence(id, now))?,
                     None => continue,
                 }
             } else if run.inbox.pace.as_ref().is_some_and(|p| p.undecided(now_ns)) {
                 // Half a window at most: then the watch says overload or not.
                 continue;
-            } else {
-                // Messages reaching the coordinator late now (a backlog building up
-                // before a window is judged overloaded) delay every agent's word
-                // alike: an agent is hung only when silent for the hang timeout
-                // beyond that lag. On time, the lag is milliseconds.
-                let lag = run
-                    .inbox
-                    .pace
-                    .as_ref()
-                    .map_or(Duration::ZERO, |p| p.recent_lag());
-                if let Some(id) = silent(hang + lag) {
-                    // Killed for a restart (`hang.rs`), or the run's failure.
-                    run.on_silent(id, run.inbox.heard.silence(id, now))?;
-                }
+            } else if let Some(id) = silent(hang + lag) {
+                // Killed for a restart (`hang.rs`), or the run's failure.
+                run.on_silent(id, run.inbox.heard.silence(id, now))?;
             }
         }
     }
