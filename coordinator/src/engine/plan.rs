@@ -159,7 +159,6 @@ pub async fn execute(
         },
         stopping: false,
         stopped_for: None,
-        overloaded_at_end: None,
         hosts_down: Default::default(),
         queued: Default::default(),
     };
@@ -236,7 +235,14 @@ pub async fn execute(
         .any(|a| a.wire.as_ref().is_some_and(|w| w.restarts > 0));
     let traced = (!restarted || !figures.is_empty()) && run.stopped_for.is_none();
     let stopped_for = run.stopped_for.take();
-    let overloaded_at_end = run.overloaded_at_end.take();
+    // Not stopped, yet overloaded without --allow-overload: found as the run ended,
+    // judging its last windows after its last tick (`PaceWatch::end`; an overload
+    // found while it ran always stops it). Every instant ran; the run fails all the same.
+    let overloaded_at_end = report
+        .pace
+        .as_ref()
+        .filter(|p| p.overloaded && !p.stopped && !p.allowed)
+        .and_then(|p| p.message.clone());
     drop(run);
     if let Some(recording) = recording {
         let path = recording.path().to_path_buf();

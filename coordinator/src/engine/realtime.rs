@@ -185,12 +185,12 @@ pub async fn run(run: &mut PlanRun<'_>) -> Result<()> {
         }
     }
     // Every final status is in: the window being filled is judged now. Overloaded
-    // with the one before it, the run was overloaded to its end, too late to stop.
+    // with the one before it, the run was overloaded to its end, too late to stop
+    // (then it fails once its results are written, `plan.rs`, or with
+    // --allow-overload is said here).
     if let Some(o) = run.inbox.pace.as_mut().and_then(|p| p.end(net::unix_ns())) {
         if allowed {
             eprintln!("coordinator: warning: {}", o.message(true));
-        } else {
-            run.overloaded_at_end = Some(o.message(false));
         }
     }
     Ok(())

@@ -99,9 +99,6 @@ pub struct PlanRun<'a> {
     pub stopping: bool,
     /// Why the run was stopped early (the overload's message), if it was.
     pub stopped_for: Option<String>,
-    /// The overload found as the run ended, judging its last windows after its last
-    /// tick (`PaceWatch::end`): every instant ran, yet the run fails, saying so.
-    pub overloaded_at_end: Option<String>,
     /// Host daemons lost mid-run, waited for (under restarts; `hostloss.rs`).
     pub hosts_down: BTreeMap<String, HostDown>,
     /// What `next` hands out before reading the inbox again.
