@@ -1,6 +1,6 @@
 //! The floors the scale benchmark prints its figures beside, each started by the
 //! benchmark itself as child processes of its own executable (`--sleeper`, `--echo`,
-//! `--talker`, `--udp`, dispatched by [`child_role`]):
+//! `--talker`, `--udp`, `--udp-echo`, dispatched by [`child_role`]):
 //!
 //! - bare sleepers: N processes that only wake at the same period (clock_nanosleep to
 //!   an absolute deadline, no work), the cost of waking N processes;
@@ -10,9 +10,13 @@
 //!   degree — with no control law, trace or protocol: the cost of the messages alone;
 //! - plain loopback UDP ([`udp`]): N processes exchanging the same real-time traffic
 //!   with no middleware, one wake per message: the cost of the messages on this
-//!   kernel, the floor every real-time figure is divided by.
+//!   kernel, the floor every real-time figure is divided by;
+//! - the lockstep exchange over plain loopback UDP ([`udp_lockstep`]): the bare Zenoh
+//!   clients' steps, answers and samples with no middleware, the floor every lockstep
+//!   figure is divided by.
 
 pub mod udp;
+pub mod udp_lockstep;
 pub mod zenoh;
 
 use std::process::{Command, Stdio};
@@ -44,6 +48,10 @@ pub fn child_role(args: &[String]) -> bool {
             udp::node_child(&args[2..]);
             true
         }
+        Some("--udp-echo") => {
+            udp_lockstep::node_child(&args[2..]);
+            true
+        }
         Some("--talker") => {
             zenoh::talker_child(&args[2..]);
             true
@@ -56,6 +64,17 @@ pub fn child_role(args: &[String]) -> bool {
             match zenoh::lockstep(a(2) as usize, a(3) as usize, a(4), a(5)) {
                 Ok((rate, cpu)) => {
                     println!("{rate:.1} instants/s, {cpu:.1} µs CPU per client-instant")
+                }
+                Err(e) => eprintln!("{e}"),
+            }
+            true
+        }
+        // `--floor-udp-lockstep N DEGREE STEPS EVERY`.
+        Some("--floor-udp-lockstep") => {
+            let a = |i: usize| args[i].parse::<u64>().expect("a number");
+            match udp_lockstep::lockstep(a(2) as usize, a(3) as usize, a(4), a(5)) {
+                Ok((rate, cpu)) => {
+                    println!("{rate:.1} instants/s, {cpu:.1} µs CPU per node-instant")
                 }
                 Err(e) => eprintln!("{e}"),
             }

@@ -59,19 +59,8 @@ pub fn node_child(args: &[String]) {
     let num = |i: usize| -> u64 { args[i].parse().expect("a number") };
     let (id, n, degree) = (num(0) as usize, num(1) as usize, num(2) as usize);
     let (period_ns, ticks, every) = (num(3), num(4), num(5).max(1));
-    let socket = UdpSocket::bind("127.0.0.1:0").expect("a loopback socket");
+    let socket = bound_socket();
     socket.set_nonblocking(true).expect("non-blocking");
-    let big: libc::c_int = 1 << 20;
-    // SAFETY: setsockopt on our own socket with an int option.
-    unsafe {
-        libc::setsockopt(
-            socket.as_raw_fd(),
-            libc::SOL_SOCKET,
-            libc::SO_RCVBUF,
-            (&big as *const libc::c_int).cast(),
-            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
-        )
-    };
     let port = socket.local_addr().expect("an address").port();
     println!("port {port}");
     let _ = std::io::stdout().flush();
@@ -184,46 +173,19 @@ pub fn realtime(
     ticks: u64,
     every: u64,
 ) -> Result<Udp, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let observer = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
     observer
         .set_read_timeout(Some(Duration::from_millis(100)))
         .map_err(|e| e.to_string())?;
     let observer_port = observer.local_addr().map_err(|e| e.to_string())?.port();
-    let mut kids = Kids(Vec::with_capacity(n));
-    let mut ports = Vec::with_capacity(n);
-    for id in 1..=n {
-        let mut child = Command::new(&exe)
-            .arg("--udp")
-            .args([id, n, degree].map(|v| v.to_string()))
-            .args([period.as_nanos() as u64, ticks, every].map(|v| v.to_string()))
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .map_err(|e| format!("starting a UDP node: {e}"))?;
-        let out = child.stdout.take().ok_or("no stdout")?;
-        let mut out = std::io::BufReader::new(out);
-        let mut line = String::new();
-        out.read_line(&mut line).map_err(|e| e.to_string())?;
-        let port: u16 = line
-            .strip_prefix("port ")
-            .and_then(|p| p.trim().parse().ok())
-            .ok_or_else(|| format!("UDP node {id} said {line:?}, not its port"))?;
-        ports.push(port);
-        // Given back for `Kids::outputs`, which reads the rest of the output.
-        child.stdout = Some(out.into_inner());
-        kids.0.push(child);
-    }
+    let (mut kids, ports) = spawn_nodes(n, |id| {
+        let mut a = vec!["--udp".to_owned()];
+        a.extend([id, n, degree].map(|v| v.to_string()));
+        a.extend([period.as_nanos() as u64, ticks, every].map(|v| v.to_string()));
+        a
+    })?;
     let start = mono_ns() + 500_000_000;
-    let mut words = vec![start.to_string(), observer_port.to_string()];
-    words.extend(ports.iter().map(u16::to_string));
-    let line = words.join(" ") + "\n";
-    for k in &mut kids.0 {
-        let mut stdin = k.stdin.take().ok_or("no stdin")?;
-        stdin
-            .write_all(line.as_bytes())
-            .map_err(|e| e.to_string())?;
-    }
+    tell_ports(&mut kids, &[start, observer_port.into()], &ports)?;
     let counter = std::thread::spawn(move || {
         let run_ns = 500_000_000 + ticks * period.as_nanos() as u64 + 600_000_000;
         let end = mono_ns() + run_ns;
@@ -267,4 +229,68 @@ pub fn realtime(
         received,
         observed,
     })
+}
+
+/// Starts `n` nodes of this executable with `args(id)` (1-based), each of which
+/// binds a loopback UDP socket and prints `port P` first: the nodes and their ports.
+pub(super) fn spawn_nodes(
+    n: usize,
+    args: impl Fn(usize) -> Vec<String>,
+) -> Result<(Kids, Vec<u16>), String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let mut kids = Kids(Vec::with_capacity(n));
+    let mut ports = Vec::with_capacity(n);
+    for id in 1..=n {
+        let mut child = Command::new(&exe)
+            .args(args(id))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("starting a UDP node: {e}"))?;
+        let out = child.stdout.take().ok_or("no stdout")?;
+        let mut out = std::io::BufReader::new(out);
+        let mut line = String::new();
+        out.read_line(&mut line).map_err(|e| e.to_string())?;
+        let port: u16 = line
+            .strip_prefix("port ")
+            .and_then(|p| p.trim().parse().ok())
+            .ok_or_else(|| format!("UDP node {id} said {line:?}, not its port"))?;
+        ports.push(port);
+        // Given back for `Kids::outputs`, which reads the rest of the output.
+        child.stdout = Some(out.into_inner());
+        kids.0.push(child);
+    }
+    Ok((kids, ports))
+}
+
+/// Writes one line to every node's stdin: the words `first`, then every node's port.
+pub(super) fn tell_ports(kids: &mut Kids, first: &[u64], ports: &[u16]) -> Result<(), String> {
+    let mut words: Vec<String> = first.iter().map(u64::to_string).collect();
+    words.extend(ports.iter().map(u16::to_string));
+    let line = words.join(" ") + "\n";
+    for k in &mut kids.0 {
+        let mut stdin = k.stdin.take().ok_or("no stdin")?;
+        stdin
+            .write_all(line.as_bytes())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// A loopback UDP socket on a port of its own with a 1 MiB receive buffer (a burst of
+/// a step's samples must not overflow it).
+pub(super) fn bound_socket() -> UdpSocket {
+    let socket = UdpSocket::bind("127.0.0.1:0").expect("a loopback socket");
+    let big: libc::c_int = 1 << 20;
+    // SAFETY: setsockopt on our own socket with an int option.
+    unsafe {
+        libc::setsockopt(
+            socket.as_raw_fd(),
+            libc::SOL_SOCKET,
+            libc::SO_RCVBUF,
+            (&big as *const libc::c_int).cast(),
+            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        )
+    };
+    socket
 }
