@@ -13,8 +13,9 @@
 //! each agent's memory (peak RSS from getrusage, private and proportional
 //! memory sampled mid-run from /proc), each also as a ratio to N processes
 //! exchanging the same traffic over plain loopback UDP (`floor/udp.rs`, one wake per
-//! message); the lockstep rate beside the same steps, answers and samples over
-//! loopback UDP (`floor/udp_lockstep.rs`). A real-time run the coordinator stops as overloaded is said in its words
+//! message); the lockstep rate beside the bare Zenoh clients' barrier alone (no
+//! sample) and the same steps, answers and samples over loopback UDP
+//! (`floor/udp_lockstep.rs`). A real-time run the coordinator stops as overloaded is said in its words
 //! and tried again at half, a quarter and an eighth of the rate, until one holds: the
 //! best rate held at that size. The real-time CPU comparison with the floors is run
 //! again in alternating rounds (`rounds/`, 3 in all up to 100 agents, or
@@ -223,23 +224,7 @@ fn size(n: usize, tmp: &Path) -> Result<(), String> {
         .round()
         .max(1.0) as u64;
     let degree_n = degree.round() as usize;
-    let (bare_inst, bare_us) = floor::zenoh::lockstep(n, degree_n, r.steps as u64, every)?;
-    println!(
-        "  lockstep floor, {n} bare Zenoh clients answering a broadcast step (a sample every {every}th step to {degree_n} others): {bare_inst:.1} instants/s \
-         (swarm ÷ floor {:.2}), {bare_us:.1} µs CPU per client-instant (swarm ÷ floor {:.1}×)",
-        inst / bare_inst,
-        per / bare_us
-    );
-    let (udp_inst, udp_us) = floor::udp_lockstep::lockstep(n, degree_n, r.steps as u64, every)?;
-    println!(
-        "  lockstep plain-socket floor, {n} processes over loopback UDP (the same steps, answers and samples): \
-         {udp_inst:.1} instants/s, {udp_us:.1} µs CPU per node-instant; swarm ÷ UDP: pace {:.2}, CPU {:.1}×; \
-         bare Zenoh ÷ UDP: pace {:.2}, CPU {:.1}×",
-        inst / udp_inst,
-        per / udp_us,
-        bare_inst / udp_inst,
-        bare_us / udp_us
-    );
+    floor::lockstep_beside(n, degree_n, r.steps as u64, every, inst, per)?;
 
     // Real time.
     let speedup = if n <= 300 { 1.0 } else { 0.25 };

@@ -7,7 +7,8 @@
 //! - bare Zenoh clients ([`zenoh`]): N processes with the agents' Zenoh settings and
 //!   thread layout doing only the messaging of a run — the lockstep exchange (`Step`
 //!   broadcast, one reply each) or real-time publishing at the same period, rate and
-//!   degree — with no control law, trace or protocol: the cost of the messages alone;
+//!   degree — with no control law, trace or protocol: the cost of the messages alone
+//!   (in lockstep also with no sample at all: the barrier alone);
 //! - plain loopback UDP ([`udp`]): N processes exchanging the same real-time traffic
 //!   with no middleware, one wake per message: the cost of the messages on this
 //!   kernel, the floor every real-time figure is divided by;
@@ -125,6 +126,43 @@ pub fn own_cpu() -> f64 {
     unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
     let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
     s(ru.ru_utime) + s(ru.ru_stime)
+}
+
+/// The lockstep floors of a swarm that ran `inst` instants/s at `per` µs of agent CPU
+/// per agent-instant over `steps` instants, printed with the swarm's ratio to each:
+/// bare Zenoh clients with the swarm's sample rate (`every`) and degree, the same
+/// clients' barrier alone (no sample: what a Zenoh star costs per instant however few
+/// the events), and the same steps, answers and samples over plain loopback UDP.
+pub fn lockstep_beside(
+    n: usize,
+    degree: usize,
+    steps: u64,
+    every: u64,
+    inst: f64,
+    per: f64,
+) -> Result<(), String> {
+    let (bare_inst, bare_us) = zenoh::lockstep(n, degree, steps, every)?;
+    println!(
+        "  lockstep floor, {n} bare Zenoh clients answering a broadcast step (a sample every {every}th step to {degree} others): \
+         {bare_inst:.1} instants/s (swarm ÷ floor {:.2}), {bare_us:.1} µs CPU per client-instant (swarm ÷ floor {:.1}×)",
+        inst / bare_inst,
+        per / bare_us
+    );
+    let (alone_inst, alone_us) = zenoh::lockstep(n, degree, steps, u64::MAX)?;
+    println!(
+        "  the same clients' barrier alone (no sample): {alone_inst:.1} instants/s, {alone_us:.1} µs CPU per client-instant"
+    );
+    let (udp_inst, udp_us) = udp_lockstep::lockstep(n, degree, steps, every)?;
+    println!(
+        "  lockstep plain-socket floor, {n} processes over loopback UDP (the same steps, answers and samples): \
+         {udp_inst:.1} instants/s, {udp_us:.1} µs CPU per node-instant; swarm ÷ UDP: pace {:.2}, CPU {:.1}×; \
+         bare Zenoh ÷ UDP: pace {:.2}, CPU {:.1}×",
+        inst / udp_inst,
+        per / udp_us,
+        bare_inst / udp_inst,
+        bare_us / udp_us
+    );
+    Ok(())
 }
 
 /// CLOCK_MONOTONIC now, in ns.
