@@ -228,6 +228,13 @@ pub fn talker_child(args: &[String]) {
             + Duration::from_nanos(start_unix.saturating_sub(now_unix) + phase);
         let period = Duration::from_nanos(period_ns);
         let mut overruns = 0u64;
+        let yields: u32 = match std::env::var("AFFINE_FLOOR_LAYOUT").as_deref() {
+            Ok("app") => std::env::var("AFFINE_FLOOR_YIELDS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1),
+            _ => 0,
+        };
         if std::env::var("AFFINE_FLOOR_TICK").as_deref() != Ok("tokio") {
             // As agents tick (`agent/src/ticks.rs`): on this thread, blocked in
             // clock_nanosleep to an absolute deadline; zenoh's tasks run on its
@@ -241,6 +248,11 @@ pub fn talker_child(args: &[String]) {
                 }
                 if (k + id as u64).is_multiple_of(every) {
                     let _ = publisher.put_now(net::unix_ns().to_le_bytes().to_vec(), 0);
+                }
+                // With `AFFINE_FLOOR_LAYOUT=app` this thread is zenoh's `app-0`: rx and
+                // tx run only in these yields (BENCHMARKS.md, "Reading at the tick").
+                for _ in 0..yields {
+                    tokio::task::yield_now().await;
                 }
             }
         } else {
