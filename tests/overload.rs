@@ -81,7 +81,11 @@ fn an_overloaded_run_stops_early_naming_the_rate_it_kept() {
     let (kept, asked) = rate_named(&f.stderr)
         .unwrap_or_else(|| panic!("no rate named in the error:\n{}", f.stderr));
     assert_eq!(asked, 2000.0, "{}", f.stderr);
-    assert!(kept > 0.0 && kept < 0.9 * asked, "{}", f.stderr);
+    // Either the agents fell behind their clocks (the rate kept under 90 %) or the
+    // router fell behind the agents (a backlog: the rate kept, most messages late;
+    // since event samples are not express, a busy link batches them and the agents
+    // keep up to ~98 % here). The message names the rate either way.
+    assert!(kept > 0.0 && kept <= 1.05 * asked, "{}", f.stderr);
     assert!(f.stderr.contains("--allow-overload"), "{}", f.stderr);
     assert!(!f.stderr.contains(" hung"), "said as a hang:\n{}", f.stderr);
     // Stopped early: well before the 6 s asked would have run at the rate kept.

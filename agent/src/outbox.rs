@@ -1,6 +1,7 @@
 //! The agent's senders: its samples (on a declared key, not a publisher: see
-//! `net::Sender`, express for the instant's own broadcast, batched otherwise) and its
-//! status, counting what they send.
+//! `net::Sender`; express for the initial broadcast, not express for an event's, so
+//! that a busy link writes several in one batch) and its status, counting what they
+//! send.
 //!
 //! Why apart from `subscriptions.rs`: the state machines that publish (`instants.rs`, the
 //! real-time loop, the set-up) need the senders, and the subscriptions deliver into
@@ -19,8 +20,13 @@ use crate::AgentError;
 /// (`zenoh::Wait`): the lockstep state machine publishes from inside a callback.
 pub(crate) struct Outbox {
     sample: Sender,
-    /// The same key, not express: a lockstep sample rides in one write with the
-    /// `StepDone` (express, same priority) that always follows it at once.
+    /// The same key, not express, for every event's sample. In lockstep it rides in
+    /// one write with the `StepDone` (express, same priority) that always follows it
+    /// at once. In real time it goes out as soon as the link's TX task runs, and
+    /// where a link is busy (the router's fan-out, 300 agents at 100 ticks/s) the
+    /// samples queued behind it share one batch instead of a write each: the latency
+    /// tail of an overloaded run falls 6–15× (BENCHMARKS.md, "Event samples not
+    /// express").
     sample_batched: Sender,
     /// A declared publisher: the router caches its route (no subscriber has this
     /// exact key, so an undeclared key is routed afresh at every put). On a
@@ -75,7 +81,7 @@ impl Outbox {
         self.msg.events = events;
     }
 
-    /// `batched` when an express put follows at once (see `sample_batched`).
+    /// `batched`: not express (see `sample_batched`).
     pub fn sample_now(
         &mut self,
         k: u64,

@@ -99,7 +99,8 @@ fn ticks_loop(
             _ => false,
         } || (start.resumed && k == start.first);
         if let Some(s) = core.decide(k, forced) {
-            out.sample_now(k, false, &s, false)?;
+            // Not express: a busy link batches it (see `Outbox::sample_batched`).
+            out.sample_now(k, false, &s, true)?;
             last_sent = Some(Instant::now());
         }
         core.advance()?;

@@ -3,10 +3,10 @@
 //! One place for the session configuration of both ends (agents are clients of the
 //! coordinator, which is a router on loopback; multicast scouting and gossip off), for
 //! opening a session and reading back the port the router bound, and for the
-//! publication settings every sample and status uses (reliable `Block`, express, one
-//! priority so an agent's samples and status stay in order), and for who may join: user
-//! and password, access control, TLS (`tls.rs`). The protocol itself lives
-//! in `wire` and `wire::keys`; this crate only moves bytes.
+//! publication settings every sample and status uses (reliable `Block`, express unless
+//! batched, one priority so an agent's samples and status stay in order), and for who
+//! may join: user and password, access control, TLS (`tls.rs`). The protocol itself
+//! lives in `wire` and `wire::keys`; this crate only moves bytes.
 
 mod config;
 mod error;

@@ -48,9 +48,12 @@ pub async fn declare_publisher(
     declare_publisher_with(session, key, true).await
 }
 
-/// [`declare_publisher`], batched unless `express`: a non-express put waits in the
-/// link's current batch, which the next express put of the same priority (or zenoh's
-/// batching time limit) sends, in one write, with it.
+/// [`declare_publisher`], batched unless `express`. A non-express put goes into the
+/// link's current batch, which zenoh's TX task sends when it next runs: at once on an
+/// idle link, and on a busy one (back-pressure) together with the puts after it, up to
+/// zenoh's batching time limit (1 ms). An express put sends the current batch, itself
+/// included, at once; puts made on the TX task's own thread before it runs share one
+/// write either way.
 pub async fn declare_publisher_with(
     session: &zenoh::Session,
     key: String,

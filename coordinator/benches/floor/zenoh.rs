@@ -190,7 +190,8 @@ pub fn talker_child(args: &[String]) {
     let rt = runtime();
     let session = rt.block_on(client(&endpoint));
     let talk = async move {
-        let publisher = net::Sender::declare(&session, format!("floor/rt/{id}"), true)
+        // Not express, as an agent's event samples (`agent/src/outbox.rs`).
+        let publisher = net::Sender::declare(&session, format!("floor/rt/{id}"), false)
             .await
             .expect("a key");
         let latencies = Arc::new(Mutex::new(Vec::<u64>::with_capacity(4096)));
