@@ -25,8 +25,8 @@ pub(crate) struct Outbox {
     /// at once. In real time it goes out as soon as the link's TX task runs, and
     /// where a link is busy (the router's fan-out, 300 agents at 100 ticks/s) the
     /// samples queued behind it share one batch instead of a write each: the latency
-    /// tail of an overloaded run falls 6–15× (BENCHMARKS.md, "Event samples not
-    /// express").
+    /// tail of an overloaded run falls 6–15× (BENCHMARKS.md, "Kept: event samples
+    /// not express").
     sample_batched: Sender,
     /// A declared publisher: the router caches its route (no subscriber has this
     /// exact key, so an undeclared key is routed afresh at every put). On a

@@ -60,20 +60,15 @@ pub fn child_role(args: &[String]) -> bool {
         // The Zenoh floors alone, for experiments with their settings:
         // `--floor-lockstep N DEGREE STEPS EVERY`, `--floor-realtime N DEGREE
         // PERIOD_MS STEPS EVERY`.
-        Some("--floor-lockstep") => {
+        // `--floor-udp-lockstep N DEGREE STEPS EVERY` likewise, over plain UDP.
+        Some(which @ ("--floor-lockstep" | "--floor-udp-lockstep")) => {
             let a = |i: usize| args[i].parse::<u64>().expect("a number");
-            match zenoh::lockstep(a(2) as usize, a(3) as usize, a(4), a(5)) {
-                Ok((rate, cpu)) => {
-                    println!("{rate:.1} instants/s, {cpu:.1} µs CPU per client-instant")
-                }
-                Err(e) => eprintln!("{e}"),
-            }
-            true
-        }
-        // `--floor-udp-lockstep N DEGREE STEPS EVERY`.
-        Some("--floor-udp-lockstep") => {
-            let a = |i: usize| args[i].parse::<u64>().expect("a number");
-            match udp_lockstep::lockstep(a(2) as usize, a(3) as usize, a(4), a(5)) {
+            let (n, degree) = (a(2) as usize, a(3) as usize);
+            let floor = match which {
+                "--floor-lockstep" => zenoh::lockstep(n, degree, a(4), a(5)),
+                _ => udp_lockstep::lockstep(n, degree, a(4), a(5)),
+            };
+            match floor {
                 Ok((rate, cpu)) => {
                     println!("{rate:.1} instants/s, {cpu:.1} µs CPU per node-instant")
                 }
